@@ -1,0 +1,132 @@
+cmake_minimum_required(VERSION 3.22)
+project(motiondb VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(MOTIONDB_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(MOTIONDB_TSAN "Build with ThreadSanitizer" OFF)
+option(MOTIONDB_BUILD_TESTS "Build the test suite" ON)
+option(MOTIONDB_BUILD_BENCH "Build benchmarks" ON)
+if(MOTIONDB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MOTIONDB_TSAN)
+  add_compile_options(-fsanitize=thread)
+  add_link_options(-fsanitize=thread)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED CONFIG)
+find_package(SQLite3 REQUIRED)
+find_package(flann REQUIRED CONFIG)
+find_package(Protobuf REQUIRED)
+find_package(gRPC REQUIRED CONFIG)
+
+# Warnings are errors on our own code only (not on generated protobuf code).
+set(MOTIONDB_WARNINGS -Wall -Wextra -Werror)
+
+# Sources of a layer: every .cc in the folder except tests, fuzzers, mains.
+function(motiondb_sources out dir)
+  file(GLOB all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc)
+  list(FILTER all EXCLUDE REGEX "(_test|_fuzz|_main)\\.cc$")
+  set(${out} ${all} PARENT_SCOPE)
+endfunction()
+
+# --- core: formats and math, no network ------------------------------------
+motiondb_sources(CORE_SRCS core)
+add_library(motiondb_core STATIC ${CORE_SRCS})
+target_include_directories(motiondb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(motiondb_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_compile_options(motiondb_core PRIVATE ${MOTIONDB_WARNINGS})
+
+# --- index: SQLite catalog + FLANN k-NN ------------------------------------
+motiondb_sources(INDEX_SRCS index)
+add_library(motiondb_index STATIC ${INDEX_SRCS})
+target_link_libraries(motiondb_index PUBLIC motiondb_core SQLite::SQLite3 flann::flann_cpp)
+target_compile_options(motiondb_index PRIVATE ${MOTIONDB_WARNINGS})
+
+# --- proto: generated gRPC/protobuf code -----------------------------------
+set(PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/proto/motiondb.proto)
+set(PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/proto)
+file(MAKE_DIRECTORY ${PROTO_OUT})
+get_target_property(GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
+add_custom_command(
+  OUTPUT ${PROTO_OUT}/motiondb.pb.cc ${PROTO_OUT}/motiondb.pb.h
+         ${PROTO_OUT}/motiondb.grpc.pb.cc ${PROTO_OUT}/motiondb.grpc.pb.h
+  COMMAND protobuf::protoc
+  ARGS --proto_path=${CMAKE_CURRENT_SOURCE_DIR}/proto
+       --cpp_out=${PROTO_OUT} --grpc_out=${PROTO_OUT}
+       --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+       ${PROTO_SRC}
+  DEPENDS ${PROTO_SRC})
+add_library(motiondb_proto STATIC
+  ${PROTO_OUT}/motiondb.pb.cc ${PROTO_OUT}/motiondb.grpc.pb.cc)
+target_include_directories(motiondb_proto SYSTEM PUBLIC ${PROTO_OUT})
+target_link_libraries(motiondb_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# --- server: gRPC glue over index ------------------------------------------
+motiondb_sources(SERVER_SRCS server)
+add_library(motiondb_service STATIC ${SERVER_SRCS})
+target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
+  gRPC::grpc++ gRPC::grpc++_reflection)
+target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
+add_executable(motiondb-server server/server_main.cc)
+target_link_libraries(motiondb-server PRIVATE motiondb_service)
+target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
+
+# --- clients: the motiondb CLI ---------------------------------------------
+motiondb_sources(CLI_SRCS clients/cli)
+add_library(motiondb_cli STATIC ${CLI_SRCS})
+target_link_libraries(motiondb_cli PUBLIC motiondb_core motiondb_proto gRPC::grpc++)
+target_compile_options(motiondb_cli PRIVATE ${MOTIONDB_WARNINGS})
+add_executable(motiondb clients/cli/motiondb_main.cc)
+target_link_libraries(motiondb PRIVATE motiondb_cli)
+target_compile_options(motiondb PRIVATE ${MOTIONDB_WARNINGS})
+
+# --- tests -----------------------------------------------------------------
+if(MOTIONDB_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # One test binary per layer; tests sit beside the code they test.
+  function(motiondb_test_binary name dir)
+    file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cc)
+    if(srcs)
+      add_executable(${name} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_util.cc)
+      target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+      target_compile_options(${name} PRIVATE ${MOTIONDB_WARNINGS})
+      target_compile_definitions(${name} PRIVATE
+        MOTIONDB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+        MOTIONDB_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+      gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+        PROPERTIES ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR}")
+    endif()
+  endfunction()
+  motiondb_test_binary(core_tests core motiondb_core)
+  motiondb_test_binary(index_tests index motiondb_index)
+  motiondb_test_binary(server_tests server motiondb_service)
+  motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
+endif()
+
+# --- benchmarks (print tables; not tests) ----------------------------------
+if(MOTIONDB_BUILD_BENCH)
+  file(GLOB BENCH_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+  foreach(src ${BENCH_SRCS})
+    get_filename_component(bname ${src} NAME_WE)
+    add_executable(${bname} ${src})
+    target_link_libraries(${bname} PRIVATE motiondb_index)
+    target_compile_options(${bname} PRIVATE ${MOTIONDB_WARNINGS})
+  endforeach()
+endif()

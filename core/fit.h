@@ -1,0 +1,104 @@
+// The centralized network of Vakulenko et al. (Sensors 2017): n oscillator
+// centers q_i(t) drive N satellites Phi_j(q); every coordinate is
+// x_k(t) = W_k0 + sum_j W_kj Phi_j(q(t)). Frequencies come from a search
+// minimising the paper's relative error (eq. 26), W from least squares.
+#ifndef MOTIONDB_CORE_FIT_H_
+#define MOTIONDB_CORE_FIT_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/motion.h"
+#include "core/status.h"
+
+namespace motiondb {
+
+enum class BasisKind : int {
+  kTorus = 0,       // periodic bumps on each oscillator phase, product grid
+  kPaperRbf = 1,    // paper basis B: Gaussian RBF on q = sin(w t), grid
+  kHarmonic = 2,    // paper basis A: cos(b j q_i)
+  kPolynomial = 3,  // paper basis C: monomials of q
+};
+// "torus", "paper", "harmonic", "polynomial".
+const char* BasisKindName(BasisKind kind);
+bool ParseBasisKind(std::string_view name, BasisKind* kind);
+
+// Everything needed to evaluate a segment's satellites from stored numbers.
+struct BasisSpec {
+  BasisKind kind = BasisKind::kTorus;
+  int oscillators = 2;
+  int per_axis = 10;       // grid points per oscillator (torus / paper)
+  double sharpness = 1.0;  // b of the paper (RBF width, harmonic step)
+  // Number of satellites Phi_j (excluding the constant term).
+  int satellites() const;
+};
+
+struct SegmentModel {
+  int start = 0;  // first frame, inclusive
+  int end = 0;    // last frame, exclusive
+  std::vector<double> frequencies_hz;  // ascending, one per oscillator
+  BasisSpec basis;
+  // (1 + satellites) x (3 * points); row 0 multiplies the constant term.
+  Eigen::MatrixXd weights;
+  double relative_error = 0.0;  // eq. (26), mean over points with data
+  double rmse_mm = 0.0;         // over every coordinate sample with data
+  double mpjpe_mm = 0.0;        // mean per-point Euclidean error
+  int frames() const { return end - start; }
+};
+
+struct MotionModel {
+  double fps = 0.0;
+  int frames = 0;
+  int points = 0;
+  std::vector<SegmentModel> segments;
+  double relative_error = 0.0;  // frame-weighted mean over segments
+  double mpjpe_mm = 0.0;        // over all frames
+  double fit_seconds = 0.0;     // wall time of search + least squares
+};
+
+struct FitOptions {
+  int oscillators = 2;
+  int satellites = 100;
+  BasisKind basis = BasisKind::kTorus;
+  // Empty: the whole motion is one segment. Otherwise interior cut frames,
+  // strictly increasing, each in (0, frames).
+  std::vector<int> cuts;
+  // Points whose trajectories drive the frequency search; the others are
+  // fitted with the frequencies found. Empty: an automatic choice.
+  std::vector<std::string> frequency_markers;
+  // Search range; min_hz <= 0 means "half a cycle over the segment".
+  double min_hz = 0.0;
+  double max_hz = 4.0;
+};
+
+// Checks option ranges against a motion; InvalidArgument names the field.
+Status ValidateFitOptions(const FitOptions& options, const Motion& motion);
+
+// Fits every segment of `motion`. Points/coordinates that are NaN in a
+// frame are left out of the least squares and of the errors.
+Status FitMotion(const Motion& motion, const FitOptions& options,
+                 MotionModel* model);
+
+// Evaluates the network of one segment at its own frames:
+// (end - start) x (3 * points), millimetres. Deterministic: exactly the
+// positions FitMotion used to compute the segment's errors.
+Status EvaluateSegment(const SegmentModel& segment, double fps,
+                       Eigen::MatrixXd* positions);
+
+// Evaluates every segment and returns frames x (3 * points).
+Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions);
+
+// Frequency search only: the best `options.oscillators` frequencies for the
+// coordinates `coords` (frames x C, no NaN handling beyond skipping NaN
+// columns) sampled at `fps`. Used for per-body-part features.
+Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
+                         const FitOptions& options,
+                         std::vector<double>* frequencies_hz,
+                         double* relative_error);
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CORE_FIT_H_

@@ -1,0 +1,47 @@
+// Reading motions from files or uploaded bytes, and writing positions.
+#ifndef MOTIONDB_CORE_MOTION_IO_H_
+#define MOTIONDB_CORE_MOTION_IO_H_
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/motion.h"
+#include "core/status.h"
+
+namespace motiondb {
+
+struct ReadOptions {
+  // "auto" (by extension), "bvh"; more formats as readers land.
+  std::string format = "auto";
+  // Millimetres per file length unit; <= 0 infers it (BVH: CMU cgspeed
+  // files use 1/0.45 inch, files whose skeleton is metre-sized use metres).
+  double unit_scale_mm = 0.0;
+};
+
+// Reads `path`; motion->name is the file name without extension.
+// Errors name the file and the line or byte offset.
+Status ReadMotionFile(const std::string& path, const ReadOptions& options,
+                      Motion* motion);
+
+// Parses the bytes of a file in `format` ("bvh", ...; "auto" guesses from
+// `source_name`'s extension). `source_name` is used in messages and as the
+// motion name (without extension); no file is opened.
+Status ParseMotion(const std::string& bytes, const std::string& source_name,
+                   const ReadOptions& options, Motion* motion);
+
+// Writes the CONTRACT position CSV: frame,time_s,NAME_x,NAME_y,NAME_z,...
+// `positions` is frames x (3 * names); NaN cells are written empty.
+Status WritePositionsCsv(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions);
+
+// Stable 64-bit FNV-1a digest of `bytes` as 16 hex digits (dedupe key).
+std::string ContentHash(const std::string& bytes);
+
+// Reads a whole file into *bytes; IOError names the path.
+Status ReadFileBytes(const std::string& path, std::string* bytes);
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CORE_MOTION_IO_H_

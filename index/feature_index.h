@@ -1,0 +1,65 @@
+// FeatureIndex: exact k-NN over segment feature vectors under per-query
+// body-part weights (FAISS-style: one interface, brute force as reference).
+// Distance = sum over parts p of weight_p * d_p, where d_p is the squared
+// Euclidean distance between the two vectors' dimensions of part p.
+#ifndef MOTIONDB_INDEX_FEATURE_INDEX_H_
+#define MOTIONDB_INDEX_FEATURE_INDEX_H_
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/features.h"
+#include "core/motion.h"
+#include "core/status.h"
+
+namespace motiondb {
+
+struct SegmentKey {
+  int64_t motion_id = 0;
+  int segment = 0;
+  bool operator==(const SegmentKey& o) const {
+    return motion_id == o.motion_id && segment == o.segment;
+  }
+};
+
+struct SearchParams {
+  int k = 10;
+  std::array<double, kNumBodyParts> part_weights{{1, 1, 1, 1, 1, 1}};
+  // Segments of this motion are never returned (the query's own motion).
+  int64_t exclude_motion_id = -1;
+};
+
+struct SegmentHit {
+  SegmentKey key;
+  double distance = 0.0;
+  std::array<double, kNumBodyParts> part_distances{};
+};
+
+class FeatureIndex {
+ public:
+  virtual ~FeatureIndex() = default;
+  // Adds one vector of kFeatureDims floats. InvalidArgument if the size is
+  // wrong or a value is not finite; AlreadyExists if the key is present.
+  virtual Status Add(const SegmentKey& key, const std::vector<float>& features) = 0;
+  // Removes every segment of the motion; removing an absent motion is OK.
+  virtual Status RemoveMotion(int64_t motion_id) = 0;
+  // The k nearest stored segments, ascending distance, ties broken by key.
+  // InvalidArgument for a bad query size, NaN, negative or non-finite weight,
+  // k < 1.
+  virtual Status Search(const std::vector<float>& query,
+                        const SearchParams& params,
+                        std::vector<SegmentHit>* hits) const = 0;
+  virtual int64_t size() const = 0;
+};
+
+// Linear scan; the reference every other index is tested against.
+std::unique_ptr<FeatureIndex> NewBruteForceIndex();
+// FLANN kd-tree with a part-weighted distance functor; exact (eps = 0).
+// Not thread-safe by itself: MotionStore serialises writers against readers.
+std::unique_ptr<FeatureIndex> NewKdTreeIndex();
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_INDEX_FEATURE_INDEX_H_

@@ -1,0 +1,100 @@
+// MotionStore: the database as the server sees it. Ingest fits a motion,
+// stores it in the Catalog and adds its segments to the FeatureIndex;
+// queries search the index under per-call weights. Thread-safe: queries run
+// concurrently, writers are serialised and exclude readers only briefly.
+#ifndef MOTIONDB_INDEX_MOTION_STORE_H_
+#define MOTIONDB_INDEX_MOTION_STORE_H_
+
+#include <array>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <string>
+#include <vector>
+
+#include "core/fit.h"
+#include "core/motion.h"
+#include "core/status.h"
+#include "index/catalog.h"
+#include "index/feature_index.h"
+
+namespace motiondb {
+
+struct IngestOptions {
+  FitOptions fit;
+  std::string label;  // overrides motion.label when not empty
+};
+
+struct IngestResult {
+  bool skipped = false;  // same content already stored (under stored_name)
+  std::string stored_name;
+  MotionSummary summary;
+  MotionModel model;
+};
+
+struct QueryOptions {
+  int k = 10;
+  std::array<double, kNumBodyParts> part_weights{{1, 1, 1, 1, 1, 1}};
+  std::string label_filter;  // only motions with exactly this label
+  int offset = 0;            // pagination: skip this many hits
+};
+
+struct QueryHit {
+  std::string motion;
+  int segment = 0;
+  double distance = 0.0;
+  std::string label;
+  std::array<double, kNumBodyParts> part_distances{};
+};
+
+struct StoreStats {
+  CatalogStats catalog;
+  int64_t indexed_segments = 0;
+};
+
+class MotionStore {
+ public:
+  // Opens the catalog at `db_path` and rebuilds the index from it.
+  static Status Open(const std::string& db_path,
+                     std::unique_ptr<MotionStore>* out);
+  MotionStore(const MotionStore&) = delete;
+  MotionStore& operator=(const MotionStore&) = delete;
+
+  // Fits and stores `motion` (positions in mm). `content_hash` identifies
+  // the uploaded bytes; an identical hash is a skip, not a duplicate.
+  // AlreadyExists when another motion holds the name.
+  Status Ingest(const Motion& motion, const std::string& content_hash,
+                const IngestOptions& options, IngestResult* result);
+
+  // Hits for every segment of a stored motion (segment < 0) or one segment;
+  // the motion itself is excluded; best hit per (motion, segment) kept.
+  Status QueryByMotion(const std::string& name, int segment,
+                       const QueryOptions& options,
+                       std::vector<QueryHit>* hits);
+  Status QueryByFeatures(const std::vector<float>& features,
+                         const QueryOptions& options,
+                         std::vector<QueryHit>* hits);
+  // Fits `clip` on the fly (default fit options) and queries with it.
+  Status QueryByClip(const Motion& clip, const QueryOptions& options,
+                     std::vector<QueryHit>* hits);
+
+  Status GetMotion(const std::string& name, StoredMotion* motion);
+  Status ListMotions(std::vector<MotionSummary>* out);
+  Status DeleteMotion(const std::string& name);
+  Status Stats(StoreStats* stats);
+
+ private:
+  MotionStore() = default;
+  Status SearchLocked(const std::vector<std::vector<float>>& queries,
+                      int64_t exclude_id, const QueryOptions& options,
+                      std::vector<QueryHit>* hits);
+
+  std::unique_ptr<Catalog> catalog_;
+  std::unique_ptr<FeatureIndex> index_;
+  std::mutex write_mu_;             // one writer at a time
+  mutable std::shared_mutex index_mu_;  // guards index_ and catalog_ reads
+};
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_INDEX_MOTION_STORE_H_
