@@ -82,18 +82,22 @@ add_library(motiondb_service STATIC ${SERVER_SRCS})
 target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
   gRPC::grpc++ gRPC::grpc++_reflection)
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
-add_executable(motiondb-server server/server_main.cc)
-target_link_libraries(motiondb-server PRIVATE motiondb_service)
-target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/server_main.cc)
+  add_executable(motiondb-server server/server_main.cc)
+  target_link_libraries(motiondb-server PRIVATE motiondb_service)
+  target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
+endif()
 
 # --- clients: the motiondb CLI ---------------------------------------------
 motiondb_sources(CLI_SRCS clients/cli)
 add_library(motiondb_cli STATIC ${CLI_SRCS})
 target_link_libraries(motiondb_cli PUBLIC motiondb_core motiondb_proto gRPC::grpc++)
 target_compile_options(motiondb_cli PRIVATE ${MOTIONDB_WARNINGS})
-add_executable(motiondb clients/cli/motiondb_main.cc)
-target_link_libraries(motiondb PRIVATE motiondb_cli)
-target_compile_options(motiondb PRIVATE ${MOTIONDB_WARNINGS})
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/motiondb_main.cc)
+  add_executable(motiondb clients/cli/motiondb_main.cc)
+  target_link_libraries(motiondb PRIVATE motiondb_cli)
+  target_compile_options(motiondb PRIVATE ${MOTIONDB_WARNINGS})
+endif()
 
 # --- tests -----------------------------------------------------------------
 if(MOTIONDB_BUILD_TESTS)
