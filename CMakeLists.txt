@@ -53,7 +53,7 @@ target_compile_options(motiondb_core PRIVATE ${MOTIONDB_WARNINGS})
 
 # --- index: SQLite catalog + FLANN k-NN ------------------------------------
 motiondb_sources(INDEX_SRCS index)
-add_library(motiondb_index STATIC ${INDEX_SRCS})
+add_library(motiondb_index STATIC ${INDEX_SRCS} ${CMAKE_CURRENT_SOURCE_DIR}/index/catalog.h)
 target_link_libraries(motiondb_index PUBLIC motiondb_core SQLite::SQLite3 flann::flann_cpp)
 target_compile_options(motiondb_index PRIVATE ${MOTIONDB_WARNINGS})
 
@@ -78,7 +78,7 @@ target_link_libraries(motiondb_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 # --- server: gRPC glue over index ------------------------------------------
 motiondb_sources(SERVER_SRCS server)
-add_library(motiondb_service STATIC ${SERVER_SRCS})
+add_library(motiondb_service STATIC ${SERVER_SRCS} ${PROTO_OUT}/motiondb.pb.h)
 target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
   gRPC::grpc++ gRPC::grpc++_reflection)
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
@@ -90,7 +90,7 @@ endif()
 
 # --- clients: the motiondb CLI ---------------------------------------------
 motiondb_sources(CLI_SRCS clients/cli)
-add_library(motiondb_cli STATIC ${CLI_SRCS})
+add_library(motiondb_cli STATIC ${CLI_SRCS} ${PROTO_OUT}/motiondb.pb.h)
 target_link_libraries(motiondb_cli PUBLIC motiondb_core motiondb_proto gRPC::grpc++)
 target_compile_options(motiondb_cli PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/motiondb_main.cc)
