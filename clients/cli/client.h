@@ -1,0 +1,60 @@
+// Connection to a motiondb-server shared by the client commands: the
+// --server/--token/--tls-ca/--timeout flags, per-call metadata, and the
+// CONTRACT error line "motiondb: <CODE>: <message>".
+#ifndef MOTIONDB_CLIENTS_CLI_CLIENT_H_
+#define MOTIONDB_CLIENTS_CLI_CLIENT_H_
+
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "clients/cli/flags.h"
+#include "motiondb.grpc.pb.h"
+
+namespace motiondb {
+namespace cli {
+
+constexpr char kDefaultServer[] = "127.0.0.1:50051";
+
+// Adds --server, --token, --tls-ca and --timeout to `flags`.
+void AddClientFlags(FlagParser* flags);
+
+// "NOT_FOUND", "UNAVAILABLE", ... for a gRPC status code.
+const char* GrpcCodeName(grpc::StatusCode code);
+
+// Prints "motiondb: <CODE>: <message>" on stderr; returns kExitRuntime.
+int ReportRpcError(const grpc::Status& status);
+
+class Client {
+ public:
+  // Reads the client flags (falling back to $MOTIONDB_SERVER and
+  // $MOTIONDB_TOKEN). Returns nullptr and stores a usage message in *error
+  // when a flag value is bad.
+  static std::unique_ptr<Client> FromFlags(const FlagParser& flags,
+                                           std::string* error);
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  // Adds "authorization: Bearer <token>" (when a token was given) and the
+  // --timeout deadline to a fresh context. Call once per RPC.
+  void Prepare(grpc::ClientContext* context) const;
+  // Like Prepare, without a deadline (for long streams such as ingest).
+  void PrepareNoDeadline(grpc::ClientContext* context) const;
+
+  v1::MotionDb::Stub* stub() const { return stub_.get(); }
+  const std::string& target() const { return target_; }
+
+ private:
+  Client() = default;
+  std::string target_;
+  std::string token_;
+  double timeout_s_ = 0.0;  // <= 0: no deadline
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::MotionDb::Stub> stub_;
+};
+
+}  // namespace cli
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CLIENTS_CLI_CLIENT_H_

@@ -1,0 +1,70 @@
+#include "clients/cli/command_util.h"
+
+#include <cctype>
+#include <filesystem>
+#include <iostream>
+
+namespace motiondb {
+namespace cli {
+
+int ExitCodeFor(const Status& status) {
+  switch (status.code()) {
+    case Status::Code::kOk:
+      return kExitOk;
+    case Status::Code::kInvalidArgument:
+    case Status::Code::kNotFound:
+    case Status::Code::kAlreadyExists:
+    case Status::Code::kCorruption:
+    case Status::Code::kIOError:
+    case Status::Code::kUnimplemented:
+      return kExitUsage;
+    case Status::Code::kResourceExhausted:
+    case Status::Code::kInternal:
+      return kExitRuntime;
+  }
+  return kExitRuntime;
+}
+
+int ReportStatus(const std::string& command, const Status& status) {
+  std::cerr << "motiondb " << command << ": " << status.message() << "\n";
+  return ExitCodeFor(status);
+}
+
+void AddReadFlags(FlagParser* flags) {
+  flags->AddValue("--format", "auto|bvh|amc|c3d|trc|csv",
+                  "input format (default: from the file extension)");
+  flags->AddValue("--asf", "SKELETON.asf", "skeleton file for AMC input");
+}
+
+bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
+                          std::string* error) {
+  const std::string format = flags.Get("--format", "auto");
+  static const char* const kFormats[] = {"auto", "bvh", "amc",
+                                         "c3d",  "trc", "csv"};
+  bool known = false;
+  for (const char* f : kFormats) known = known || format == f;
+  if (!known) {
+    *error = "--format: unknown format '" + format +
+             "' (expected auto, bvh, amc, c3d, trc or csv)";
+    return false;
+  }
+  options->format = format;
+  if (flags.Has("--asf")) {
+    // core::ReadOptions has no skeleton path yet; AMC needs one.
+    *error = "--asf: ASF/AMC input is not supported yet";
+    return false;
+  }
+  return true;
+}
+
+std::string ExtensionOf(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  for (char& c : ext) {
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return ext;
+}
+
+}  // namespace cli
+}  // namespace motiondb

@@ -1,0 +1,35 @@
+// Writing reconstructed/converted positions to the file types the CONTRACT
+// allows for --out: the position CSV (core WritePositionsCsv) or TRC.
+#ifndef MOTIONDB_CLIENTS_CLI_POSITION_OUTPUT_H_
+#define MOTIONDB_CLIENTS_CLI_POSITION_OUTPUT_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/status.h"
+
+namespace motiondb {
+namespace cli {
+
+// InvalidArgument naming `flag` unless `path` ends in .csv or .trc
+// (case-insensitive). Call before doing expensive work.
+Status CheckPositionsPath(const std::string& flag, const std::string& path);
+
+// Writes frames x (3 * names) millimetre positions to `path`, choosing the
+// format from the extension. NaN samples are written as empty cells.
+Status WritePositionsFile(const std::string& path,
+                          const std::vector<std::string>& point_names,
+                          double fps, const Eigen::MatrixXd& positions);
+
+// The OpenSim/Vicon TRC text format (PathFileType 4, units mm, 1-based
+// frame numbers).
+Status WritePositionsTrc(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions);
+
+}  // namespace cli
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CLIENTS_CLI_POSITION_OUTPUT_H_
