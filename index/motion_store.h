@@ -10,6 +10,7 @@
 #include <mutex>
 #include <shared_mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "core/fit.h"
@@ -85,14 +86,21 @@ class MotionStore {
 
  private:
   MotionStore() = default;
-  Status SearchLocked(const std::vector<std::vector<float>>& queries,
+  Status SearchIndex(const std::vector<std::vector<float>>& queries,
                       int64_t exclude_id, const QueryOptions& options,
                       std::vector<QueryHit>* hits);
 
-  std::unique_ptr<Catalog> catalog_;
+  // What a hit needs to be reported, by motion id.
+  struct IndexedMotion {
+    std::string name;
+    std::string label;
+  };
+
+  std::unique_ptr<Catalog> catalog_;  // internally serialised (SQLite)
   std::unique_ptr<FeatureIndex> index_;
-  std::mutex write_mu_;             // one writer at a time
-  mutable std::shared_mutex index_mu_;  // guards index_ and catalog_ reads
+  std::unordered_map<int64_t, IndexedMotion> motions_;
+  std::mutex write_mu_;                 // one writer at a time
+  mutable std::shared_mutex index_mu_;  // guards index_ and motions_
 };
 
 }  // namespace motiondb

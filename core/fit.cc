@@ -1,0 +1,369 @@
+#include "core/fit.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "core/basis.h"
+#include "core/frequency_search.h"
+#include "core/least_squares.h"
+
+namespace motiondb {
+
+const char* BasisKindName(BasisKind kind) {
+  switch (kind) {
+    case BasisKind::kTorus: return "torus";
+    case BasisKind::kPaperRbf: return "paper";
+    case BasisKind::kHarmonic: return "harmonic";
+    case BasisKind::kPolynomial: return "polynomial";
+  }
+  return "unknown";
+}
+
+bool ParseBasisKind(std::string_view name, BasisKind* kind) {
+  static const BasisKind kAll[] = {BasisKind::kTorus, BasisKind::kPaperRbf,
+                                   BasisKind::kHarmonic,
+                                   BasisKind::kPolynomial};
+  for (BasisKind k : kAll) {
+    if (name == BasisKindName(k)) {
+      *kind = k;
+      return true;
+    }
+  }
+  return false;
+}
+
+int BasisSpec::satellites() const { return BasisSatellites(*this); }
+
+namespace {
+
+constexpr int kMinSegmentFrames = 8;
+
+// The paper's eq. (26) per point, then the mean over points with data.
+// x and fit are frames x (3 * points).
+double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
+  const int points = static_cast<int>(x.cols() / 3);
+  double total = 0.0;
+  int counted = 0;
+  for (int k = 0; k < points; ++k) {
+    double sum_rel = 0.0;
+    int axes = 0;
+    for (int a = 0; a < 3; ++a) {
+      const int c = 3 * k + a;
+      double err = 0.0, norm = 0.0;
+      for (int r = 0; r < x.rows(); ++r) {
+        const double v = x(r, c);
+        if (std::isnan(v)) continue;
+        const double d = v - fit(r, c);
+        err += d * d;
+        norm += v * v;
+      }
+      if (norm > 0) {
+        sum_rel += err / norm;
+        ++axes;
+      } else if (err > 0) {
+        // A coordinate that is identically zero: relative error undefined;
+        // count it as fully wrong only if the fit is not zero too.
+        sum_rel += 1.0;
+        ++axes;
+      }
+    }
+    if (axes > 0) {
+      total += std::sqrt(sum_rel / axes);
+      ++counted;
+    }
+  }
+  return counted > 0 ? total / counted : 0.0;
+}
+
+struct AbsoluteErrors {
+  double rmse_mm = 0.0;
+  double mpjpe_mm = 0.0;
+  double sq_sum = 0.0;     // sum of squared coordinate errors
+  int64_t coord_count = 0;
+  double dist_sum = 0.0;   // sum of per-point Euclidean errors
+  int64_t point_count = 0;
+};
+
+AbsoluteErrors ComputeAbsoluteErrors(const Eigen::MatrixXd& x,
+                                     const Eigen::MatrixXd& fit) {
+  AbsoluteErrors e;
+  const int points = static_cast<int>(x.cols() / 3);
+  for (int r = 0; r < x.rows(); ++r) {
+    for (int k = 0; k < points; ++k) {
+      double d2 = 0.0;
+      bool valid = true;
+      for (int a = 0; a < 3; ++a) {
+        const double v = x(r, 3 * k + a);
+        if (std::isnan(v)) {
+          valid = false;
+          continue;
+        }
+        const double d = v - fit(r, 3 * k + a);
+        d2 += d * d;
+        e.sq_sum += d * d;
+        ++e.coord_count;
+      }
+      if (valid) {
+        e.dist_sum += std::sqrt(d2);
+        ++e.point_count;
+      }
+    }
+  }
+  if (e.coord_count > 0) e.rmse_mm = std::sqrt(e.sq_sum / e.coord_count);
+  if (e.point_count > 0) e.mpjpe_mm = e.dist_sum / e.point_count;
+  return e;
+}
+
+// Frame times (s) of `rows` frames starting at 0, every `stride` frames.
+Eigen::VectorXd FrameTimes(int rows, int stride, double fps) {
+  Eigen::VectorXd t(rows);
+  for (int i = 0; i < rows; ++i) t(i) = static_cast<double>(i) * stride / fps;
+  return t;
+}
+
+// Columns of the points named in `names` (all points when empty).
+Status SearchColumns(const Motion& motion,
+                     const std::vector<std::string>& names,
+                     std::vector<int>* cols) {
+  cols->clear();
+  if (names.empty()) {
+    for (int c = 0; c < 3 * motion.points(); ++c) cols->push_back(c);
+    return Status::OK();
+  }
+  for (const std::string& n : names) {
+    auto it = std::find(motion.point_names.begin(), motion.point_names.end(), n);
+    if (it == motion.point_names.end()) {
+      return Status::InvalidArgument("--frequency-markers: '" + n +
+                                     "' is not a joint/marker of " +
+                                     motion.name);
+    }
+    const int k = static_cast<int>(it - motion.point_names.begin());
+    for (int a = 0; a < 3; ++a) cols->push_back(3 * k + a);
+  }
+  return Status::OK();
+}
+
+}  // namespace
+
+Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
+  if (options.oscillators < 1 || options.oscillators > 4)
+    return Status::InvalidArgument("oscillators must be 1..4, got " +
+                                   std::to_string(options.oscillators));
+  if (options.satellites < 1 || options.satellites > 1024)
+    return Status::InvalidArgument("satellites must be 1..1024, got " +
+                                   std::to_string(options.satellites));
+  if (!(motion.fps > 0) || !std::isfinite(motion.fps))
+    return Status::InvalidArgument(motion.name + ": fps must be positive");
+  if (motion.points() < 1 || motion.positions.cols() != 3 * motion.points())
+    return Status::InvalidArgument(motion.name +
+                                   ": positions do not match the point list");
+  if (motion.frames() < kMinSegmentFrames)
+    return Status::InvalidArgument(
+        motion.name + ": needs at least " + std::to_string(kMinSegmentFrames) +
+        " frames, has " + std::to_string(motion.frames()));
+  int prev = 0;
+  for (size_t i = 0; i < options.cuts.size(); ++i) {
+    const int c = options.cuts[i];
+    if (c <= prev || c >= motion.frames())
+      return Status::InvalidArgument(
+          "segments: cut " + std::to_string(c) + " (position " +
+          std::to_string(i + 1) + ") must increase and lie in (0, " +
+          std::to_string(motion.frames()) + ")");
+    if (c - prev < kMinSegmentFrames)
+      return Status::InvalidArgument("segments: segment ending at frame " +
+                                     std::to_string(c) + " is shorter than " +
+                                     std::to_string(kMinSegmentFrames) +
+                                     " frames");
+    prev = c;
+  }
+  if (motion.frames() - prev < kMinSegmentFrames)
+    return Status::InvalidArgument("segments: last segment is shorter than " +
+                                   std::to_string(kMinSegmentFrames) +
+                                   " frames");
+  if (!(options.max_hz > 0) || (options.min_hz > 0 && options.min_hz >= options.max_hz))
+    return Status::InvalidArgument("frequency range is empty");
+  std::vector<int> cols;
+  return SearchColumns(motion, options.frequency_markers, &cols);
+}
+
+Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
+                         const FitOptions& options,
+                         std::vector<double>* frequencies_hz,
+                         double* relative_error) {
+  if (coords.rows() < kMinSegmentFrames)
+    return Status::InvalidArgument("frequency search needs at least " +
+                                   std::to_string(kMinSegmentFrames) +
+                                   " frames");
+  const std::vector<int> cols = CompleteColumnIndices(coords);
+  if (cols.empty())
+    return Status::InvalidArgument(
+        "frequency search: no coordinate has data in every frame");
+  Eigen::MatrixXd x(coords.rows(), cols.size());
+  for (size_t i = 0; i < cols.size(); ++i) x.col(i) = coords.col(cols[i]);
+  SearchOutcome found = RunFrequencySearch(x, fps, options);
+  *frequencies_hz = found.frequencies_hz;
+  if (relative_error != nullptr) *relative_error = found.error;
+  return Status::OK();
+}
+
+Status EvaluateSegment(const SegmentModel& segment, double fps,
+                       Eigen::MatrixXd* positions) {
+  if (!(fps > 0)) return Status::InvalidArgument("fps must be positive");
+  if (segment.end <= segment.start)
+    return Status::InvalidArgument("segment has no frames");
+  if (static_cast<int>(segment.frequencies_hz.size()) !=
+      segment.basis.oscillators)
+    return Status::Corruption("segment has " +
+                              std::to_string(segment.frequencies_hz.size()) +
+                              " frequencies for " +
+                              std::to_string(segment.basis.oscillators) +
+                              " oscillators");
+  if (segment.weights.rows() != segment.basis.satellites() + 1)
+    return Status::Corruption("segment weights have " +
+                              std::to_string(segment.weights.rows()) +
+                              " rows, basis needs " +
+                              std::to_string(segment.basis.satellites() + 1));
+  Eigen::VectorXd t = FrameTimes(segment.frames(), 1, fps);
+  Eigen::MatrixXd phi;
+  EvaluateBasis(segment.basis, segment.frequencies_hz, t, &phi);
+  positions->noalias() = phi * segment.weights;
+  return Status::OK();
+}
+
+namespace {
+
+Status FitSegment(const Motion& motion, const FitOptions& options, int start,
+                  int end, SegmentModel* seg) {
+  const int frames = end - start;
+  const double fps = motion.fps;
+  Eigen::MatrixXd x = motion.positions.middleRows(start, frames);
+
+  // 1. Frequencies from the search coordinates.
+  std::vector<int> cols;
+  MOTIONDB_RETURN_IF_ERROR(
+      SearchColumns(motion, options.frequency_markers, &cols));
+  Eigen::MatrixXd xs(frames, cols.size());
+  for (size_t i = 0; i < cols.size(); ++i) xs.col(i) = x.col(cols[i]);
+  std::vector<double> freqs;
+  MOTIONDB_RETURN_IF_ERROR(
+      SearchFrequencies(xs, fps, options, &freqs, nullptr));
+
+  // 2. Sharpness and ridge by error on held-out frames (every 4th frame),
+  // fitted on the rest, over all coordinates.
+  BasisSpec spec = PlanSearch(options, frames, fps).spec;
+  Eigen::VectorXd t_all = FrameTimes(frames, 1, fps);
+  std::vector<int> train, test;
+  for (int r = 0; r < frames; ++r) (r % 4 == 3 ? test : train).push_back(r);
+  Eigen::MatrixXd x_train(train.size(), x.cols()), x_test(test.size(), x.cols());
+  Eigen::VectorXd t_train(train.size()), t_test(test.size());
+  for (size_t i = 0; i < train.size(); ++i) {
+    x_train.row(i) = x.row(train[i]);
+    t_train(i) = t_all(train[i]);
+  }
+  for (size_t i = 0; i < test.size(); ++i) {
+    x_test.row(i) = x.row(test[i]);
+    t_test(i) = t_all(test[i]);
+  }
+  double best_err = std::numeric_limits<double>::infinity();
+  double best_sharp = spec.sharpness, best_lambda = 1e-6;
+  for (double sharp : SharpnessCandidates(spec)) {
+    BasisSpec s = spec;
+    s.sharpness = sharp;
+    Eigen::MatrixXd phi_train, phi_test;
+    EvaluateBasis(s, freqs, t_train, &phi_train);
+    EvaluateBasis(s, freqs, t_test, &phi_test);
+    for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
+      Eigen::MatrixXd w = SolveWeights(phi_train, x_train, lambda);
+      AbsoluteErrors e = ComputeAbsoluteErrors(x_test, phi_test * w);
+      if (e.rmse_mm < best_err) {
+        best_err = e.rmse_mm;
+        best_sharp = sharp;
+        best_lambda = lambda;
+      }
+    }
+  }
+  spec.sharpness = best_sharp;
+
+  // 3. Final weights on every frame; errors from the reconstruction itself.
+  Eigen::MatrixXd phi;
+  EvaluateBasis(spec, freqs, t_all, &phi);
+  seg->start = start;
+  seg->end = end;
+  seg->frequencies_hz = freqs;
+  seg->basis = spec;
+  seg->weights = SolveWeights(phi, x, best_lambda);
+  Eigen::MatrixXd fit;
+  MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, fps, &fit));
+  seg->relative_error = RelativeError(x, fit);
+  AbsoluteErrors e = ComputeAbsoluteErrors(x, fit);
+  seg->rmse_mm = e.rmse_mm;
+  seg->mpjpe_mm = e.mpjpe_mm;
+  return Status::OK();
+}
+
+}  // namespace
+
+Status FitMotion(const Motion& motion, const FitOptions& options,
+                 MotionModel* model) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateFitOptions(options, motion));
+  const auto t0 = std::chrono::steady_clock::now();
+  MotionModel out;
+  out.fps = motion.fps;
+  out.frames = motion.frames();
+  out.points = motion.points();
+  std::vector<int> bounds;
+  bounds.push_back(0);
+  for (int c : options.cuts) bounds.push_back(c);
+  bounds.push_back(motion.frames());
+  double rel_weighted = 0.0;
+  double dist_sum = 0.0;
+  int64_t dist_count = 0;
+  for (size_t i = 0; i + 1 < bounds.size(); ++i) {
+    SegmentModel seg;
+    MOTIONDB_RETURN_IF_ERROR(
+        FitSegment(motion, options, bounds[i], bounds[i + 1], &seg));
+    rel_weighted += seg.relative_error * seg.frames();
+    Eigen::MatrixXd fit;
+    MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(seg, motion.fps, &fit));
+    AbsoluteErrors e = ComputeAbsoluteErrors(
+        motion.positions.middleRows(seg.start, seg.frames()), fit);
+    dist_sum += e.dist_sum;
+    dist_count += e.point_count;
+    out.segments.push_back(std::move(seg));
+  }
+  out.relative_error = rel_weighted / motion.frames();
+  out.mpjpe_mm = dist_count > 0 ? dist_sum / dist_count : 0.0;
+  out.fit_seconds = std::chrono::duration<double>(
+                        std::chrono::steady_clock::now() - t0)
+                        .count();
+  *model = std::move(out);
+  return Status::OK();
+}
+
+Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions) {
+  if (model.segments.empty())
+    return Status::InvalidArgument("model has no segments");
+  Eigen::MatrixXd out(model.frames, 3 * model.points);
+  for (const SegmentModel& seg : model.segments) {
+    if (seg.start < 0 || seg.end > model.frames ||
+        seg.weights.cols() != 3 * model.points)
+      return Status::Corruption("segment [" + std::to_string(seg.start) + ", " +
+                                std::to_string(seg.end) +
+                                ") does not fit the model");
+    Eigen::MatrixXd part;
+    MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(seg, model.fps, &part));
+    out.middleRows(seg.start, seg.frames()) = part;
+  }
+  *positions = std::move(out);
+  return Status::OK();
+}
+
+}  // namespace motiondb

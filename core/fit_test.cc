@@ -1,0 +1,166 @@
+#include "core/fit.h"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/basis.h"
+
+namespace motiondb {
+namespace {
+
+// A motion whose single point follows x(t) given per axis.
+Motion SignalMotion(double fps, int frames,
+                    double (*fx)(double), double (*fy)(double),
+                    double (*fz)(double)) {
+  Motion m;
+  m.name = "signal";
+  m.fps = fps;
+  m.point_names = {"p"};
+  m.point_parts = {0};
+  m.positions.resize(frames, 3);
+  for (int f = 0; f < frames; ++f) {
+    const double t = f / fps;
+    m.positions(f, 0) = fx(t);
+    m.positions(f, 1) = fy(t);
+    m.positions(f, 2) = fz(t);
+  }
+  return m;
+}
+
+double TwoPi() { return 2 * M_PI; }
+
+TEST(FitTest, RecoversOneFrequency) {
+  Motion m = SignalMotion(
+      60, 480,
+      [](double t) { return 500 + 80 * std::sin(TwoPi() * 0.8 * t); },
+      [](double t) { return 900 + 30 * std::cos(TwoPi() * 0.8 * t + 0.3) +
+                            10 * std::sin(TwoPi() * 1.6 * t); },
+      [](double t) { return 200 + 50 * std::sin(TwoPi() * 0.8 * t + 1.0); });
+  FitOptions o;
+  o.oscillators = 1;
+  o.satellites = 12;
+  MotionModel model;
+  ASSERT_TRUE(FitMotion(m, o, &model).ok());
+  ASSERT_EQ(model.segments.size(), 1u);
+  ASSERT_EQ(model.segments[0].frequencies_hz.size(), 1u);
+  EXPECT_NEAR(model.segments[0].frequencies_hz[0], 0.8, 0.8 * 0.02);
+  EXPECT_LT(model.mpjpe_mm, 1.0);
+}
+
+TEST(FitTest, RecoversTwoFrequencies) {
+  // A slow sway at 0.23 Hz and a rhythm at 1.1 Hz, mixed nonlinearly.
+  Motion m = SignalMotion(
+      60, 900,
+      [](double t) {
+        return 300 + 120 * std::sin(TwoPi() * 0.23 * t) +
+               40 * std::sin(TwoPi() * 1.1 * t);
+      },
+      [](double t) {
+        return 800 + 60 * std::cos(TwoPi() * 1.1 * t) *
+                         (1 + 0.5 * std::sin(TwoPi() * 0.23 * t));
+      },
+      [](double t) { return 100 + 70 * std::cos(TwoPi() * 0.23 * t + 0.4); });
+  FitOptions o;
+  o.oscillators = 2;
+  // 2 x 25 satellites, as in the paper's Table 1. (Much larger networks
+  // can explain this signal equally well with other frequency pairs.)
+  o.satellites = 25;
+  MotionModel model;
+  ASSERT_TRUE(FitMotion(m, o, &model).ok());
+  const std::vector<double>& f = model.segments[0].frequencies_hz;
+  ASSERT_EQ(f.size(), 2u);
+  EXPECT_LT(f[0], f[1]);  // canonical ascending order
+  EXPECT_NEAR(f[0], 0.23, 0.23 * 0.03);
+  EXPECT_NEAR(f[1], 1.1, 1.1 * 0.03);
+  EXPECT_LT(model.segments[0].relative_error, 2e-3);
+}
+
+TEST(FitTest, ReconstructionReproducesReportedErrors) {
+  Motion m = SignalMotion(
+      120, 600, [](double t) { return 10 * t + 5 * std::sin(TwoPi() * t); },
+      [](double t) { return 1000 + 20 * std::sin(TwoPi() * 2.0 * t); },
+      [](double t) { return std::cos(TwoPi() * 0.5 * t) * 100; });
+  FitOptions o;
+  o.satellites = 25;
+  o.cuts = {250};
+  MotionModel model;
+  ASSERT_TRUE(FitMotion(m, o, &model).ok());
+  ASSERT_EQ(model.segments.size(), 2u);
+  Eigen::MatrixXd rec;
+  ASSERT_TRUE(ReconstructMotion(model, &rec).ok());
+  ASSERT_EQ(rec.rows(), 600);
+  double dist = 0;
+  for (int f = 0; f < 600; ++f)
+    dist += (rec.row(f) - m.positions.row(f)).norm();
+  EXPECT_DOUBLE_EQ(model.mpjpe_mm, dist / 600);
+  // Evaluating a segment alone gives exactly the same numbers.
+  Eigen::MatrixXd seg1;
+  ASSERT_TRUE(EvaluateSegment(model.segments[1], 120, &seg1).ok());
+  EXPECT_TRUE((seg1.array() == rec.middleRows(250, 350).array()).all());
+}
+
+TEST(FitTest, RejectsBadOptionsNamingTheField) {
+  Motion m = SignalMotion(
+      60, 100, [](double t) { return t; }, [](double t) { return t; },
+      [](double t) { return t; });
+  MotionModel model;
+  FitOptions o;
+  o.oscillators = 7;
+  Status st = FitMotion(m, o, &model);
+  EXPECT_EQ(st.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(st.message().find("oscillators"), std::string::npos);
+  o = FitOptions();
+  o.cuts = {50, 40};
+  st = FitMotion(m, o, &model);
+  EXPECT_NE(st.message().find("segments"), std::string::npos);
+  o = FitOptions();
+  o.frequency_markers = {"nope"};
+  st = FitMotion(m, o, &model);
+  EXPECT_NE(st.message().find("nope"), std::string::npos);
+}
+
+TEST(BasisTest, SatelliteCountsAndConstantColumn) {
+  BasisSpec s;
+  s.kind = BasisKind::kTorus;
+  s.oscillators = 2;
+  s.per_axis = 10;
+  EXPECT_EQ(s.satellites(), 100);
+  s.kind = BasisKind::kPolynomial;
+  EXPECT_EQ(s.satellites(), 99);
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(50, 0, 2);
+  Eigen::MatrixXd phi;
+  for (BasisKind k : {BasisKind::kTorus, BasisKind::kPaperRbf,
+                      BasisKind::kHarmonic, BasisKind::kPolynomial}) {
+    s.kind = k;
+    EvaluateBasis(s, {0.3, 1.2}, t, &phi);
+    EXPECT_EQ(phi.cols(), s.satellites() + 1) << BasisKindName(k);
+    EXPECT_TRUE((phi.col(0).array() == 1.0).all());
+    EXPECT_TRUE(phi.allFinite());
+  }
+}
+
+TEST(BasisTest, TorusIsGaussianOnOscillatorState) {
+  // exp(b (cos(theta - c) - 1)) == exp(-b/2 |u - u_c|^2) with u on the
+  // unit circle: the torus basis is an RBF on (sin theta, cos theta).
+  BasisSpec s;
+  s.kind = BasisKind::kTorus;
+  s.oscillators = 1;
+  s.per_axis = 4;
+  s.sharpness = 3.0;
+  Eigen::VectorXd t(1);
+  t << 0.37;
+  Eigen::MatrixXd phi;
+  EvaluateBasis(s, {0.9}, t, &phi);
+  const double theta = 2 * M_PI * 0.9 * 0.37;
+  for (int j = 0; j < 4; ++j) {
+    const double c = 2 * M_PI * j / 4;
+    const double d2 = std::pow(std::sin(theta) - std::sin(c), 2) +
+                      std::pow(std::cos(theta) - std::cos(c), 2);
+    EXPECT_NEAR(phi(0, 1 + j), std::exp(-1.5 * d2), 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace motiondb

@@ -1,0 +1,334 @@
+#include "core/frequency_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/basis.h"
+#include "core/least_squares.h"
+
+namespace motiondb {
+
+namespace {
+
+// The search fits at least this many frames (more when the basis is big).
+constexpr int kSearchFramesFloor = 240;
+// Principal components kept for the search target.
+constexpr int kMaxComponents = 24;
+// Spectral peaks turned into candidates.
+constexpr int kPeaks = 5;
+constexpr double kSearchLambda = 1e-6;
+
+// The search target: scaled, subsampled, centred and PCA-reduced
+// coordinates. Squared residuals here sum to the paper's squared relative
+// errors (eq. 23-25) over all columns, up to the discarded variance.
+struct SearchTarget {
+  Eigen::MatrixXd y;  // frames x components
+  Eigen::VectorXd t;  // seconds from the segment start
+  double discarded = 0.0;
+  double total = 0.0;  // sum of squared scaled values (denominators)
+  int columns = 0;
+};
+
+SearchTarget MakeTarget(const Eigen::MatrixXd& x, double fps, int stride) {
+  SearchTarget target;
+  const int rows = static_cast<int>((x.rows() + stride - 1) / stride);
+  std::vector<int> cols;
+  std::vector<double> scale;
+  for (int c = 0; c < x.cols(); ++c) {
+    const double norm = x.col(c).squaredNorm();
+    if (norm > 0) {
+      cols.push_back(c);
+      scale.push_back(1.0 / std::sqrt(norm));
+    }
+  }
+  Eigen::MatrixXd z(rows, cols.size());
+  for (int r = 0; r < rows; ++r)
+    for (size_t i = 0; i < cols.size(); ++i)
+      z(r, i) = x(r * stride, cols[i]) * scale[i];
+  target.columns = static_cast<int>(cols.size());
+  target.total = z.squaredNorm();
+  target.t.resize(rows);
+  for (int r = 0; r < rows; ++r) target.t(r) = static_cast<double>(r) * stride / fps;
+  Eigen::RowVectorXd mean = z.colwise().mean();
+  z.rowwise() -= mean;
+  const double centred = z.squaredNorm();
+  if (z.cols() <= kMaxComponents) {
+    target.y = std::move(z);
+    return target;
+  }
+  Eigen::MatrixXd cov = z.transpose() * z;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  // Eigenvalues ascending: keep the largest until 1e-7 of the variance
+  // is left (or kMaxComponents).
+  const int c = static_cast<int>(cov.rows());
+  int keep = 0;
+  double kept = 0.0;
+  while (keep < kMaxComponents && keep < c) {
+    kept += std::max(0.0, eig.eigenvalues()(c - 1 - keep));
+    ++keep;
+    if (centred - kept <= 1e-7 * centred) break;
+  }
+  target.y = z * eig.eigenvectors().rightCols(keep);
+  target.discarded = std::max(0.0, centred - target.y.squaredNorm());
+  return target;
+}
+
+class Objective {
+ public:
+  Objective(const SearchTarget& target, const BasisSpec& spec)
+      : target_(target), spec_(spec) {}
+
+  double operator()(const std::vector<double>& freqs) {
+    ++evaluations_;
+    Eigen::MatrixXd phi;
+    EvaluateBasis(spec_, freqs, target_.t, &phi);
+    Eigen::MatrixXd w =
+        RidgeSolve(Gram(phi), phi.transpose() * target_.y, kSearchLambda);
+    const double sse = (target_.y - phi * w).squaredNorm() + target_.discarded;
+    return std::sqrt(sse / std::max(target_.columns, 1));
+  }
+  int evaluations() const { return evaluations_; }
+
+ private:
+  const SearchTarget& target_;
+  BasisSpec spec_;
+  int evaluations_ = 0;
+};
+
+// Frequencies of the strongest peaks of the pooled power spectrum of
+// target.y (detrended, Hann-windowed), on a grid of step df.
+std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
+                                  double hi, double df) {
+  const int rows = static_cast<int>(target.y.rows());
+  if (rows < 4) return {};
+  Eigen::MatrixXd y = target.y;
+  // Detrend: travel and drift would otherwise swamp the low frequencies.
+  const double tm = target.t.mean();
+  const Eigen::VectorXd tc = target.t.array() - tm;
+  const double stt = tc.squaredNorm();
+  for (int c = 0; c < y.cols(); ++c) {
+    const double slope = tc.dot(y.col(c)) / stt;
+    y.col(c) -= (slope * tc).eval();
+    y.col(c).array() -= y.col(c).mean();
+  }
+  for (int r = 0; r < rows; ++r)
+    y.row(r) *= 0.5 - 0.5 * std::cos(2 * M_PI * r / (rows - 1));
+  const int count =
+      std::min(4000, std::max(2, static_cast<int>((hi - lo) / df) + 1));
+  Eigen::MatrixXd cs(rows, count), sn(rows, count);
+  for (int j = 0; j < count; ++j) {
+    const double w = 2 * M_PI * (lo + j * df);
+    for (int r = 0; r < rows; ++r) {
+      cs(r, j) = std::cos(w * target.t(r));
+      sn(r, j) = std::sin(w * target.t(r));
+    }
+  }
+  const Eigen::MatrixXd a = y.transpose() * cs, b = y.transpose() * sn;
+  const Eigen::VectorXd power =
+      (a.array().square() + b.array().square()).colwise().sum().transpose();
+  std::vector<std::pair<double, double>> peaks;  // (power, hz)
+  for (int j = 0; j < count; ++j) {
+    const bool left = j == 0 || power(j) >= power(j - 1);
+    const bool right = j + 1 == count || power(j) > power(j + 1);
+    if (!left || !right) continue;
+    double hz = lo + j * df;
+    if (j > 0 && j + 1 < count) {
+      // Parabolic interpolation of log power: the grid alone is df coarse,
+      // and the objective's basins are barely wider than that.
+      const double a = std::log(power(j - 1) + 1e-300);
+      const double b = std::log(power(j) + 1e-300);
+      const double c = std::log(power(j + 1) + 1e-300);
+      const double den = a - 2 * b + c;
+      if (den < 0) hz += df * std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
+    }
+    peaks.push_back({power(j), hz});
+  }
+  std::sort(peaks.rbegin(), peaks.rend());
+  std::vector<double> out;
+  for (const auto& p : peaks) {
+    if (static_cast<int>(out.size()) == kPeaks) break;
+    out.push_back(p.second);
+  }
+  return out;
+}
+
+struct Candidate {
+  std::vector<double> freqs;
+  double error = std::numeric_limits<double>::infinity();
+};
+
+}  // namespace
+
+int PerAxisFor(int satellites, int oscillators, BasisKind kind) {
+  const int extra =
+      (kind == BasisKind::kHarmonic || kind == BasisKind::kPolynomial) ? 1 : 0;
+  int best = 1;
+  double best_gap = std::numeric_limits<double>::infinity();
+  for (int m = 1; m <= 1024; ++m) {
+    const double count = std::pow(m, oscillators) - extra;
+    const double gap = std::fabs(count - satellites);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = m;
+    }
+    if (count > satellites) break;
+  }
+  return best;
+}
+
+std::vector<double> SharpnessCandidates(const BasisSpec& spec) {
+  const int m = std::max(spec.per_axis, 1);
+  std::vector<double> out;
+  switch (spec.kind) {
+    case BasisKind::kTorus: {
+      // von Mises concentration for a bump of angular width s * spacing.
+      const double spacing = 2 * M_PI / m;
+      for (double s : {0.45, 0.6, 0.8, 1.1})
+        out.push_back(1.0 / std::pow(s * spacing, 2));
+      break;
+    }
+    case BasisKind::kPaperRbf: {
+      const double spacing = m > 1 ? 2.0 / (m - 1) : 2.0;
+      for (double s : {0.45, 0.6, 0.8, 1.1}) out.push_back(1.0 / (s * spacing));
+      break;
+    }
+    case BasisKind::kHarmonic:
+      for (double b : {0.5, 1.0, 1.5}) out.push_back(b);
+      break;
+    case BasisKind::kPolynomial:
+      out.push_back(1.0);
+      break;
+  }
+  return out;
+}
+
+SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
+  SearchPlan plan;
+  plan.spec.kind = options.basis;
+  plan.spec.oscillators = options.oscillators;
+  plan.spec.per_axis =
+      PerAxisFor(options.satellites, options.oscillators, options.basis);
+  const std::vector<double> sharp = SharpnessCandidates(plan.spec);
+  plan.spec.sharpness = sharp[sharp.size() / 2];
+  const int p = plan.spec.satellites() + 1;
+  const int target = std::max(kSearchFramesFloor, 3 * p);
+  plan.stride = std::max(1, frames / target);
+  const double duration = frames / fps;
+  plan.lo_hz = options.min_hz > 0 ? options.min_hz : 0.5 / duration;
+  // Stay well under the Nyquist rate of the subsampled frames.
+  plan.hi_hz = std::min(options.max_hz, fps / plan.stride / 4.0);
+  if (plan.hi_hz <= plan.lo_hz) plan.hi_hz = plan.lo_hz * 4;
+  return plan;
+}
+
+SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
+                                 const FitOptions& options) {
+  const int frames = static_cast<int>(coords.rows());
+  const SearchPlan plan = PlanSearch(options, frames, fps);
+  const SearchTarget target = MakeTarget(coords, fps, plan.stride);
+  Objective objective(target, plan.spec);
+  const int n = options.oscillators;
+  const double lo = plan.lo_hz, hi = plan.hi_hz;
+  const double duration = frames / fps;
+  const double df = 1.0 / (4.0 * duration);
+
+  // Candidate frequencies: spectral peaks, their halves (the basis already
+  // represents harmonics of an oscillator), and slow clocks.
+  std::vector<double> cand;
+  for (double p : SpectralPeaks(target, lo, hi, df)) {
+    cand.push_back(p);
+    cand.push_back(p / 2);
+  }
+  for (double c : {0.5, 0.65, 0.8, 0.95}) cand.push_back(c / duration);
+  std::sort(cand.begin(), cand.end());
+  std::vector<double> uniq;
+  for (double c : cand) {
+    c = std::clamp(c, lo, hi);
+    if (uniq.empty() || c - uniq.back() > df / 2) uniq.push_back(c);
+  }
+
+  std::vector<Candidate> starts;
+  auto consider = [&](std::vector<double> f) {
+    std::sort(f.begin(), f.end());
+    Candidate c;
+    c.error = objective(f);
+    c.freqs = std::move(f);
+    starts.push_back(std::move(c));
+  };
+  const int u = static_cast<int>(uniq.size());
+  if (n == 1) {
+    for (double f : uniq) consider({f});
+  } else if (n == 2) {
+    for (int i = 0; i < u; ++i)
+      for (int j = i + 1; j < u; ++j) consider({uniq[i], uniq[j]});
+    if (u < 2) consider({lo, hi});
+  } else {
+    // Random search, as in the paper, over candidate subsets and over
+    // log-uniform vectors.
+    std::mt19937_64 rng(0x5eed + n);
+    std::uniform_int_distribution<int> pick(0, std::max(u - 1, 0));
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int s = 0; s < 30 * n; ++s) {
+      std::vector<double> f(n);
+      for (double& v : f)
+        v = u > 0 && s % 3 != 2 ? uniq[pick(rng)] : lo * std::pow(hi / lo, unit(rng));
+      consider(f);
+    }
+  }
+  std::sort(starts.begin(), starts.end(),
+            [](const Candidate& a, const Candidate& b) { return a.error < b.error; });
+
+  Candidate best = starts.front();
+  const int refine = std::min<int>(5, static_cast<int>(starts.size()));
+  for (int s = 0; s < refine; ++s) {
+    Candidate cur = starts[s];
+    double step = df;
+    for (int round = 0; round < 4; ++round, step /= 2) {
+      for (int iter = 0; iter < 6; ++iter) {
+        bool improved = false;
+        for (int i = 0; i < n; ++i) {
+          for (int dir = -1; dir <= 1; dir += 2) {
+            std::vector<double> f = cur.freqs;
+            f[i] = std::clamp(f[i] + dir * step, lo, hi);
+            std::sort(f.begin(), f.end());
+            const double e = objective(f);
+            if (e < cur.error) {
+              cur.freqs = std::move(f);
+              cur.error = e;
+              improved = true;
+            }
+          }
+        }
+        if (!improved) break;
+      }
+    }
+    if (cur.error < best.error) best = cur;
+  }
+  // Octave check: a network at f/2 can replay anything one at f does, so
+  // the search may land on a subharmonic. Prefer the highest frequency
+  // that explains the data as well (the shortest period), as pitch
+  // trackers do.
+  for (int i = 0; i < n; ++i) {
+    while (best.freqs[i] * 2 <= hi) {
+      std::vector<double> f = best.freqs;
+      f[i] *= 2;
+      std::sort(f.begin(), f.end());
+      const double e = objective(f);
+      if (!(e <= best.error * 1.05 + 1e-12)) break;
+      best.freqs = f;
+      best.error = std::min(e, best.error);
+    }
+  }
+  SearchOutcome out;
+  out.frequencies_hz = best.freqs;
+  out.error = best.error;
+  out.evaluations = objective.evaluations();
+  return out;
+}
+
+}  // namespace motiondb
