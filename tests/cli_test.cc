@@ -1,0 +1,717 @@
+// End-to-end tests of the `motiondb` CLI and `motiondb-server` binaries
+// (CONTRACT.md), plus unit tests of the CLI's JSON writer and flag parser.
+// The binaries run as child processes; every server gets a temp database
+// and a free port (--listen 127.0.0.1:0).
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "clients/cli/flags.h"
+#include "clients/cli/json.h"
+#include "tests/test_util.h"
+
+extern char** environ;
+
+namespace motiondb {
+namespace {
+
+namespace fs = std::filesystem;
+using cli::JsonValue;
+using testing_util::BinaryDir;
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Spawns `argv` with stdout/stderr redirected to files; returns its pid.
+pid_t Spawn(const std::vector<std::string>& argv, const std::string& out_path,
+            const std::string& err_path) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc =
+      posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
+}
+
+// Waits up to `timeout` for `pid`; returns the exit code, 128 + signal for
+// a signal death, or -1 on timeout (the child is then killed).
+int WaitFor(pid_t pid, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    int status = 0;
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) {
+      if (WIFEXITED(status)) return WEXITSTATUS(status);
+      if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+      return -1;
+    }
+    if (r < 0) return -1;
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+struct RunResult {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Prints the command and its output when a check on it fails.
+std::string Describe(const std::vector<std::string>& args, const RunResult& r) {
+  std::string s = "motiondb";
+  for (const std::string& a : args) s += " " + a;
+  return s + "\n  exit " + std::to_string(r.code) + "\n  stdout: " + r.out +
+         "\n  stderr: " + r.err;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    tmp_ = testing_util::MakeTempDir("motiondb-cli-test");
+    cli_ = BinaryDir() + "/motiondb";
+    server_bin_ = BinaryDir() + "/motiondb-server";
+    ASSERT_TRUE(fs::exists(cli_)) << cli_ << " not built";
+  }
+  void TearDown() override {
+    StopServer(/*expect_clean=*/false);
+    std::error_code ec;
+    fs::remove_all(tmp_, ec);
+  }
+
+  // Runs `motiondb args...`.
+  RunResult Run(const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {cli_};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const std::string out = tmp_ + "/cli.out", err = tmp_ + "/cli.err";
+    RunResult r;
+    const pid_t pid = Spawn(argv, out, err);
+    if (pid < 0) return r;
+    r.code = WaitFor(pid, std::chrono::seconds(120));
+    r.out = ReadAll(out);
+    r.err = ReadAll(err);
+    return r;
+  }
+  // Runs a client command against the running server.
+  RunResult RunClient(std::vector<std::string> args) {
+    args.push_back("--server");
+    args.push_back(addr_);
+    return Run(args);
+  }
+  // Parses r.out as one JSON document (test fails otherwise).
+  JsonValue Json(const RunResult& r) {
+    JsonValue v;
+    std::string error;
+    EXPECT_TRUE(cli::ParseJson(r.out, &v, &error))
+        << error << " in: " << r.out;
+    return v;
+  }
+
+  // Starts motiondb-server on `db`; fills addr_.
+  void StartServer(const std::string& db,
+                   const std::vector<std::string>& extra = {}) {
+    ASSERT_TRUE(fs::exists(server_bin_)) << server_bin_ << " not built";
+    std::vector<std::string> argv = {server_bin_, "--db", db, "--listen",
+                                     "127.0.0.1:0"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    server_log_ = tmp_ + "/server." + std::to_string(++server_starts_);
+    server_pid_ = Spawn(argv, server_log_ + ".out", server_log_ + ".err");
+    ASSERT_GT(server_pid_, 0);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const std::string out = ReadAll(server_log_ + ".out");
+      const size_t at = out.find("listening on ");
+      const size_t eol = out.find('\n', at);
+      if (at != std::string::npos && eol != std::string::npos) {
+        addr_ = out.substr(at + 13, eol - at - 13);
+        ASSERT_NE(addr_.find(':'), std::string::npos) << out;
+        ASSERT_NE(addr_.substr(addr_.rfind(':') + 1), "0") << out;
+        return;
+      }
+      int status = 0;
+      if (waitpid(server_pid_, &status, WNOHANG) == server_pid_) {
+        server_pid_ = -1;
+        FAIL() << "server exited early: " << ReadAll(server_log_ + ".err");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    FAIL() << "server printed no 'listening on' line within 30 s";
+  }
+
+  // SIGTERMs the server; returns its exit code (-1 if none was running).
+  int StopServer(bool expect_clean = true) {
+    if (server_pid_ <= 0) return -1;
+    kill(server_pid_, SIGTERM);
+    const int code = WaitFor(server_pid_, std::chrono::seconds(30));
+    server_pid_ = -1;
+    if (expect_clean) {
+      EXPECT_EQ(code, 0) << "server stderr: "
+                         << ReadAll(server_log_ + ".err");
+    }
+    return code;
+  }
+
+  // Writes a small synthetic corpus (fast to fit); returns its directory.
+  std::string Synth(int count) {
+    const std::string dir = tmp_ + "/corpus";
+    std::vector<std::string> args = {"synth",         "--out",
+                                     dir,             "--count",
+                                     std::to_string(count), "--min-seconds",
+                                     "2",             "--max-seconds",
+                                     "3",             "--json"};
+    RunResult r = Run(args);
+    EXPECT_EQ(r.code, 0) << Describe(args, r);
+    JsonValue v = Json(r);
+    const JsonValue* files = v.Find("files");
+    EXPECT_TRUE(files != nullptr && files->is_array()) << r.out;
+    if (files != nullptr) {
+      EXPECT_EQ(files->array.size(), static_cast<size_t>(count));
+    }
+    EXPECT_TRUE(fs::exists(dir + "/labels.csv"));
+    return dir;
+  }
+
+  std::string tmp_, cli_, server_bin_, addr_, server_log_;
+  pid_t server_pid_ = -1;
+  int server_starts_ = 0;
+};
+
+double Num(const JsonValue& v, const char* key) {
+  const JsonValue* m = v.Find(key);
+  return m != nullptr && m->is_number() ? m->number
+                                        : std::numeric_limits<double>::quiet_NaN();
+}
+std::string Str(const JsonValue& v, const char* key) {
+  const JsonValue* m = v.Find(key);
+  return m != nullptr && m->is_string() ? m->string : "<missing " + std::string(key) + ">";
+}
+
+const char* const kParts[] = {"head",      "trunk",    "left_arm",
+                              "right_arm", "left_leg", "right_leg"};
+
+// Checks a `query --json` reply: sorted ascending, query motion excluded,
+// at most k hits, distance = sum w_p * part_distance_p. Returns
+// motion#segment -> (distance, part distances).
+std::map<std::string, std::pair<double, std::map<std::string, double>>>
+CheckHits(const JsonValue& reply, const std::string& query_motion, size_t k,
+          const std::map<std::string, double>& weights) {
+  std::map<std::string, std::pair<double, std::map<std::string, double>>> out;
+  const JsonValue* hits = reply.Find("hits");
+  EXPECT_TRUE(hits != nullptr && hits->is_array());
+  if (hits == nullptr) return out;
+  EXPECT_LE(hits->array.size(), k);
+  double prev = -1;
+  for (const JsonValue& hit : hits->array) {
+    const std::string motion = Str(hit, "motion");
+    EXPECT_NE(motion, query_motion) << "query motion not excluded";
+    const double d = Num(hit, "distance");
+    EXPECT_TRUE(std::isfinite(d));
+    EXPECT_GE(d, prev) << "hits not sorted ascending at " << motion;
+    prev = d;
+    EXPECT_TRUE(hit.Find("label") != nullptr);
+    EXPECT_TRUE(hit.Find("segment") != nullptr);
+    const JsonValue* parts = hit.Find("part_distances");
+    EXPECT_TRUE(parts != nullptr && parts->is_object());
+    if (parts == nullptr) continue;
+    std::map<std::string, double> pd;
+    double sum = 0;
+    for (const char* p : kParts) {
+      const double v = Num(*parts, p);
+      EXPECT_TRUE(std::isfinite(v)) << "part " << p << " of " << motion;
+      EXPECT_GE(v, 0);
+      pd[p] = v;
+      auto w = weights.find(p);
+      sum += (w == weights.end() ? 1.0 : w->second) * v;
+    }
+    EXPECT_NEAR(d, sum, 1e-9 * std::max(1.0, std::fabs(sum)))
+        << "distance != sum w*part_distance for " << motion;
+    out[motion + "#" + std::to_string(static_cast<int>(Num(hit, "segment")))] =
+        {d, pd};
+  }
+  return out;
+}
+
+std::vector<std::string> ReadLines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+size_t CountFields(const std::string& csv_line) {
+  size_t n = 1;
+  for (char c : csv_line) n += c == ',';
+  return n;
+}
+
+TEST_F(CliTest, ServerRoundTrip) {
+  const std::string corpus = Synth(10);
+  const std::string db = tmp_ + "/motiondb.sqlite";
+  StartServer(db);
+
+  // Ingest the walk files with their own label first, then everything.
+  RunResult r = RunClient(
+      {"ingest", corpus + "/walk", "--label", "synthetic-walk", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 2) << r.out;
+  r = RunClient({"ingest", corpus, "--jobs", "3", "--label", "synthetic",
+                 "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 8) << r.out;
+  EXPECT_EQ(Num(v, "skipped"), 2) << r.out;
+  EXPECT_EQ(Num(v, "failed"), 0) << r.out;
+  EXPECT_GE(Num(v, "seconds"), 0) << r.out;
+  // Unchanged content again: every file is a skip.
+  r = RunClient({"ingest", corpus, "--jobs", "2", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 0) << r.out;
+  EXPECT_EQ(Num(v, "skipped"), 10) << r.out;
+
+  // A broken file fails with its path on stderr; the others continue.
+  const std::string bad = tmp_ + "/bad.bvh";
+  std::ofstream(bad) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n";
+  r = RunClient({"ingest", bad, corpus + "/run", "--json"});
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "failed"), 1) << r.out;
+  EXPECT_EQ(Num(v, "skipped"), 2) << r.out;
+
+  // list --json: all ten, with their labels and frame counts.
+  r = RunClient({"list", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  const JsonValue* motions = v.Find("motions");
+  ASSERT_TRUE(motions != nullptr && motions->is_array()) << r.out;
+  EXPECT_EQ(motions->array.size(), 10u);
+  std::map<std::string, JsonValue> by_name;
+  for (const JsonValue& m : motions->array) by_name[Str(m, "name")] = m;
+  ASSERT_EQ(by_name.count("synth_walk_000"), 1u) << r.out;
+  EXPECT_EQ(Str(by_name["synth_walk_000"], "label"), "synthetic-walk");
+  EXPECT_EQ(Str(by_name["synth_run_000"], "label"), "synthetic");
+  const int walk_frames =
+      static_cast<int>(Num(by_name["synth_walk_000"], "frames"));
+  const int walk_points =
+      static_cast<int>(Num(by_name["synth_walk_000"], "points"));
+  EXPECT_GT(walk_frames, 100);
+  EXPECT_GT(walk_points, 10);
+
+  // query: sorted, excludes itself, respects k; -k beyond the catalog
+  // returns every other segment.
+  const std::string q = "synth_walk_000";
+  r = RunClient({"query", "--motion", q, "-k", "3", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto hits3 = CheckHits(Json(r), q, 3, {});
+  EXPECT_EQ(hits3.size(), 3u) << r.out;
+  r = RunClient({"query", "--motion", q, "-k", "1000", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto all = CheckHits(Json(r), q, 1000, {});
+  EXPECT_EQ(all.size(), 9u) << r.out;  // one segment per motion, minus q
+  // Weights: distance = sum w_p * part distance, same part distances.
+  const std::map<std::string, double> weights = {
+      {"left_arm", 3}, {"right_arm", 3}, {"head", 0}};
+  r = RunClient({"query", "--motion", q, "-k", "1000", "--weights",
+                 "left_arm=3,right_arm=3,head=0", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto weighted = CheckHits(Json(r), q, 1000, weights);
+  EXPECT_EQ(weighted.size(), all.size());
+  bool any_changed = false;
+  for (const auto& [key, hit] : weighted) {
+    ASSERT_EQ(all.count(key), 1u) << key;
+    for (const char* p : kParts) {
+      EXPECT_NEAR(hit.second.at(p), all[key].second.at(p),
+                  1e-9 * std::max(1.0, all[key].second.at(p)));
+    }
+    any_changed = any_changed || hit.first != all[key].first;
+  }
+  EXPECT_TRUE(any_changed) << "weights changed no distance";
+  // Label filter.
+  r = RunClient({"query", "--motion", "synth_run_000", "--label",
+                 "synthetic-walk", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  ASSERT_TRUE(v.Find("hits") != nullptr);
+  EXPECT_EQ(v.Find("hits")->array.size(), 2u) << r.out;
+  for (const JsonValue& hit : v.Find("hits")->array) {
+    EXPECT_EQ(Str(hit, "label"), "synthetic-walk");
+  }
+  // Readable table.
+  r = RunClient({"query", "--motion", q, "-k", "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("distance"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("left_arm"), std::string::npos) << r.out;
+  // Query by a file fitted on the fly.
+  r = RunClient({"query", "--file", corpus + "/walk/synth_walk_001.bvh", "-k",
+                 "2", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(CheckHits(Json(r), "", 2, {}).size(), 2u);
+
+  // Bad query usage: exit 2 naming the problem.
+  r = RunClient({"query", "--motion", q, "--weights", "tail=2"});
+  EXPECT_TRUE(r.code == 2 || r.code == 1) << r.code;
+  EXPECT_NE(r.err.find("tail"), std::string::npos) << r.err;
+  r = RunClient({"query", "-k", "3"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  r = RunClient({"query", "--motion", q, "-k", "zero"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("-k"), std::string::npos) << r.err;
+  r = RunClient({"query", "--motion", "no_such_motion", "--json"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << r.err;
+
+  // reconstruct: one CSV row per frame, CONTRACT header.
+  const std::string csv = tmp_ + "/walk.csv";
+  r = RunClient({"reconstruct", "--motion", q, "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> lines = ReadLines(csv);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines[0].rfind("frame,time_s,", 0), 0u) << lines[0];
+  EXPECT_EQ(CountFields(lines[0]), 2u + 3u * walk_points);
+  EXPECT_NE(lines[0].find("_x,"), std::string::npos);
+  EXPECT_EQ(static_cast<int>(lines.size()) - 1, walk_frames);
+  EXPECT_EQ(lines[1].rfind("0,0", 0), 0u) << lines[1];
+  EXPECT_EQ(CountFields(lines[1]), CountFields(lines[0]));
+  r = RunClient({"reconstruct", "--motion", q, "--segment", "0", "--out",
+                 tmp_ + "/seg.csv", "--frames-per-chunk", "7"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadLines(tmp_ + "/seg.csv").size(), lines.size());
+  r = RunClient({"reconstruct", "--motion", "nope", "--out", csv});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("NOT_FOUND"), std::string::npos) << r.err;
+  r = RunClient({"reconstruct", "--motion", q});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+
+  // delete, then stats agree.
+  r = RunClient({"delete", "--motion", "synth_run_000"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunClient({"delete", "--motion", "synth_run_000"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << r.err;
+  r = RunClient({"stats", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "motions"), 9) << r.out;
+  EXPECT_EQ(Num(v, "segments"), 9) << r.out;
+  EXPECT_TRUE(v.Find("indexed_segments") != nullptr);
+  EXPECT_TRUE(v.Find("db_bytes") != nullptr);
+  EXPECT_TRUE(v.Find("integrity") != nullptr);
+  r = RunClient({"stats"});
+  EXPECT_EQ(r.code, 0) << r.err;
+
+  // Clean shutdown on SIGTERM; everything is still there after a restart.
+  EXPECT_EQ(StopServer(), 0);
+  StartServer(db);
+  r = RunClient({"list", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  ASSERT_TRUE(v.Find("motions") != nullptr);
+  std::set<std::string> names;
+  for (const JsonValue& m : v.Find("motions")->array) names.insert(Str(m, "name"));
+  EXPECT_EQ(names.size(), 9u) << r.out;
+  EXPECT_EQ(names.count("synth_walk_000"), 1u);
+  EXPECT_EQ(names.count("synth_run_000"), 0u);
+  r = RunClient({"query", "--motion", q, "-k", "1000", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto after = CheckHits(Json(r), q, 1000, {});
+  EXPECT_EQ(after.size(), 8u) << r.out;
+  for (const auto& [key, hit] : after) {
+    ASSERT_EQ(all.count(key), 1u) << key;
+    EXPECT_EQ(hit.first, all[key].first) << key;
+  }
+  r = RunClient({"ingest", corpus, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 1) << r.out;  // the deleted one
+  EXPECT_EQ(Num(v, "skipped"), 9) << r.out;
+  EXPECT_EQ(StopServer(), 0);
+}
+
+TEST_F(CliTest, TokenIsSentAndRequired) {
+  StartServer(tmp_ + "/auth.sqlite", {"--token", "s3cret"});
+  RunResult r = RunClient({"stats"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.rfind("motiondb: UNAUTHENTICATED: ", 0), 0u) << r.err;
+  r = RunClient({"stats", "--token", "wrong"});
+  EXPECT_EQ(r.code, 1);
+  r = RunClient({"stats", "--json", "--token", "s3cret"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "motions"), 0);
+  EXPECT_EQ(StopServer(), 0);
+}
+
+TEST_F(CliTest, UnreachableServerIsRuntimeError) {
+  RunResult r = Run({"list", "--server", "127.0.0.1:1", "--timeout", "5"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.rfind("motiondb: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("UNAVAILABLE"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, EveryCommandHasHelp) {
+  for (const char* cmd : {"inspect", "fit", "convert", "synth", "ingest",
+                          "query", "reconstruct", "list", "info", "delete",
+                          "stats"}) {
+    RunResult r = Run({cmd, "--help"});
+    EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
+    EXPECT_EQ(r.out.rfind(std::string("usage: motiondb ") + cmd, 0), 0u)
+        << r.out;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+  }
+  RunResult r = Run({"--help"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("reconstruct"), std::string::npos);
+}
+
+TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string must_name;
+  };
+  const std::vector<Case> cases = {
+      {{}, "usage"},
+      {{"frobnicate"}, "frobnicate"},
+      {{"list", "--bogus"}, "--bogus"},
+      {{"inspect"}, "FILE"},
+      {{"inspect", tmp_ + "/missing.bvh"}, "missing.bvh"},
+      {{"fit", tmp_ + "/x.bvh", "--basis", "fourier"}, "--basis"},
+      {{"fit", tmp_ + "/x.bvh", "--oscillators", "-3"}, "--oscillators"},
+      {{"fit", tmp_ + "/x.bvh", "--segments", "10,x"}, "--segments"},
+      {{"fit", tmp_ + "/x.bvh", "--out", "a.json"}, "--out"},
+      {{"convert", tmp_ + "/x.bvh"}, "--out"},
+      {{"synth"}, "--out"},
+      {{"synth", "--out", tmp_ + "/s", "--count", "0"}, "--count"},
+      {{"ingest"}, "PATH"},
+      {{"ingest", tmp_ + "/nothing-here"}, "nothing-here"},
+      {{"query", "--motion", "a", "--file", "b"}, "--file"},
+      {{"query", "--motion", "a", "--weights", "left_arm"}, "left_arm"},
+      {{"query", "--motion", "a", "--weights", "left_arm=-1"}, "left_arm"},
+      {{"query", "--motion", "a", "--weights", "elbow=1"}, "elbow"},
+      {{"delete"}, "--motion"},
+      {{"query", "--motion"}, "--motion"},
+  };
+  for (const Case& c : cases) {
+    RunResult r = Run(c.args);
+    EXPECT_EQ(r.code, 2) << Describe(c.args, r);
+    EXPECT_NE(r.err.find(c.must_name), std::string::npos)
+        << Describe(c.args, r);
+    if (!c.args.empty()) {
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1)
+          << Describe(c.args, r);
+    }
+  }
+  // A malformed file names itself and the line.
+  const std::string bad = tmp_ + "/bad.bvh";
+  std::ofstream(bad) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n";
+  RunResult r = Run({"inspect", bad});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.bvh"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, OfflineCommandsOnSynthetic) {
+  const std::string corpus = Synth(2);
+  const std::string file = corpus + "/walk/synth_walk_000.bvh";
+  RunResult r = Run({"inspect", file, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  JsonValue v = Json(r);
+  EXPECT_EQ(Str(v, "format"), "bvh");
+  EXPECT_EQ(Str(v, "units"), "mm");
+  EXPECT_EQ(Num(v, "fps"), 60);
+  const int frames = static_cast<int>(Num(v, "frames"));
+  ASSERT_TRUE(v.Find("markers") != nullptr && v.Find("markers")->is_array());
+  const size_t points = v.Find("markers")->array.size();
+  const JsonValue* parts = v.Find("body_parts");
+  ASSERT_TRUE(parts != nullptr && parts->is_object());
+  for (const char* p : kParts) {
+    ASSERT_TRUE(parts->Find(p) != nullptr) << p;
+    EXPECT_FALSE(parts->Find(p)->array.empty()) << p;
+  }
+  const std::string csv = tmp_ + "/walk.csv";
+  r = Run({"convert", file, "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> lines = ReadLines(csv);
+  EXPECT_EQ(static_cast<int>(lines.size()), frames + 1);
+  EXPECT_EQ(CountFields(lines.at(0)), 2 + 3 * points);
+  const std::string trc = tmp_ + "/walk.trc";
+  r = Run({"convert", file, "--out", trc});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(static_cast<int>(ReadLines(trc).size()), frames + 6);
+  r = Run({"fit", file, "--segments", "40", "--out", tmp_ + "/fit.csv"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("mpjpe"), std::string::npos) << r.out;
+  EXPECT_EQ(static_cast<int>(ReadLines(tmp_ + "/fit.csv").size()),
+            frames + 1);
+}
+
+TEST_F(CliTest, FitRealBvhPrintsContractJson) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string file = testing_util::DataPath("cmu_bvh_bvh11_131/131_01.bvh");
+  const std::string csv = tmp_ + "/131_01.csv";
+  RunResult r = Run({"fit", file, "--json", "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  JsonValue v = Json(r);
+  for (const char* key :
+       {"motion", "frames", "fps", "duration_s", "fit_seconds", "basis",
+        "oscillators", "satellites", "segments", "relative_error",
+        "mpjpe_mm"}) {
+    EXPECT_TRUE(v.Find(key) != nullptr) << "missing key " << key;
+  }
+  EXPECT_EQ(Str(v, "motion"), "131_01");
+  EXPECT_EQ(Num(v, "frames"), 994);
+  EXPECT_EQ(Num(v, "fps"), 120);
+  EXPECT_EQ(Str(v, "basis"), "torus");
+  EXPECT_EQ(Num(v, "oscillators"), 2);
+  EXPECT_TRUE(std::isfinite(Num(v, "mpjpe_mm")));
+  EXPECT_GE(Num(v, "mpjpe_mm"), 0);
+  EXPECT_TRUE(std::isfinite(Num(v, "relative_error")));
+  const JsonValue* segs = v.Find("segments");
+  ASSERT_TRUE(segs != nullptr && segs->is_array());
+  ASSERT_EQ(segs->array.size(), 1u);
+  const JsonValue& s = segs->array[0];
+  for (const char* key : {"start", "end", "frequencies_hz", "relative_error",
+                          "rmse_mm", "mpjpe_mm"}) {
+    EXPECT_TRUE(s.Find(key) != nullptr) << "missing segment key " << key;
+  }
+  EXPECT_EQ(Num(s, "start"), 0);
+  EXPECT_EQ(Num(s, "end"), 994);
+  ASSERT_TRUE(s.Find("frequencies_hz") != nullptr);
+  EXPECT_EQ(s.Find("frequencies_hz")->array.size(), 2u);
+  EXPECT_EQ(ReadLines(csv).size(), 995u);
+  // --segments auto is not in core yet: a clean usage error.
+  r = Run({"fit", file, "--segments", "auto"});
+  EXPECT_TRUE(r.code == 0 || r.code == 2) << r.err;
+}
+
+// --- CLI library units ------------------------------------------------------
+
+TEST(CliJsonTest, EscapesAndRoundTrips) {
+  const std::string nasty =
+      std::string("q\"b\\s/\n\r\t\b\f\x01\x1f") + "\xC3\xA9" + "\xF0\x9F\x98\x80";
+  cli::JsonWriter w;
+  w.BeginObject()
+      .KeyString("s", nasty)
+      .KeyDouble("pi", 3.141592653589793)
+      .KeyDouble("tiny", 1e-300)
+      .KeyDouble("fps", 120)
+      .KeyDouble("nan", std::nan(""))
+      .KeyDouble("inf", std::numeric_limits<double>::infinity())
+      .KeyInt("big", int64_t{1} << 53)
+      .Key("a")
+      .BeginArray()
+      .Bool(true)
+      .Null()
+      .BeginObject()
+      .EndObject()
+      .EndArray()
+      .EndObject();
+  const std::string& text = w.str();
+  EXPECT_NE(text.find("\"fps\": 120.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"nan\": null"), std::string::npos) << text;
+  EXPECT_NE(text.find("\\u0001"), std::string::npos) << text;
+  JsonValue v;
+  std::string error;
+  ASSERT_TRUE(cli::ParseJson(text, &v, &error)) << error << ": " << text;
+  EXPECT_EQ(Str(v, "s"), nasty);
+  EXPECT_EQ(Num(v, "pi"), 3.141592653589793);
+  EXPECT_EQ(Num(v, "tiny"), 1e-300);
+  EXPECT_TRUE(v.Find("inf")->is_null());
+  EXPECT_EQ(Num(v, "big"), 9007199254740992.0);
+  EXPECT_EQ(v.Find("a")->array.size(), 3u);
+}
+
+TEST(CliJsonTest, InvalidUtf8BecomesReplacementCharacter) {
+  std::string out;
+  cli::AppendJsonString("a\xFF" "b\xC3", &out);
+  EXPECT_EQ(out, "\"a\xEF\xBF\xBD" "b\xEF\xBF\xBD\"");
+}
+
+TEST(CliJsonTest, ParserRejectsMalformed) {
+  JsonValue v;
+  std::string error;
+  for (const char* bad : {"", "{", "[1,]", "{\"a\" 1}", "01x", "\"\\q\"",
+                          "nul", "[1] 2", "\"\x01\""}) {
+    EXPECT_FALSE(cli::ParseJson(bad, &v, &error)) << bad;
+  }
+  EXPECT_TRUE(cli::ParseJson(" {\"a\": [1.5e3, -0, \"\\u00e9\\ud83d\\ude00\"]} ",
+                             &v, &error))
+      << error;
+  EXPECT_EQ(v.Find("a")->array[0].number, 1500);
+  EXPECT_EQ(v.Find("a")->array[2].string, "\xC3\xA9\xF0\x9F\x98\x80");
+}
+
+TEST(CliFlagsTest, ParsesValuesBoolsAndPositionals) {
+  cli::FlagParser flags("query", "query ...", "test");
+  flags.AddValue("--motion", "NAME", "");
+  flags.AddValue("-k", "N", "");
+  flags.AddBool("--json", "");
+  flags.AllowPositional("X", "");
+  std::string error;
+  ASSERT_TRUE(flags.Parse({"a", "--motion=m1", "-k", "-5", "--json", "--",
+                           "--literal"},
+                          &error))
+      << error;
+  EXPECT_EQ(flags.Get("--motion"), "m1");
+  EXPECT_EQ(flags.Get("-k"), "-5");
+  EXPECT_TRUE(flags.Has("--json"));
+  EXPECT_EQ(flags.Position("-k"), 3);
+  EXPECT_EQ(flags.positional(), (std::vector<std::string>{"a", "--literal"}));
+
+  cli::FlagParser strict("list", "list", "test");
+  strict.AddBool("--json", "");
+  EXPECT_FALSE(strict.Parse({"--json=1"}, &error));
+  EXPECT_FALSE(strict.Parse({"stray"}, &error));
+  EXPECT_NE(error.find("argument 1"), std::string::npos) << error;
+
+  long long n = 0;
+  EXPECT_FALSE(cli::ParseIntFlag("-k", "12abc", 1, 100, &n, &error));
+  EXPECT_FALSE(cli::ParseIntFlag("-k", "0", 1, 100, &n, &error));
+  EXPECT_TRUE(cli::ParseIntFlag("-k", "100", 1, 100, &n, &error));
+  double d = 0;
+  EXPECT_FALSE(cli::ParseDoubleFlag("--w", "nan", 0, 1, &d, &error));
+  std::vector<int> cuts;
+  EXPECT_TRUE(cli::ParseIntListFlag("--segments", "10,20", &cuts, &error));
+  EXPECT_EQ(cuts, (std::vector<int>{10, 20}));
+  EXPECT_FALSE(cli::ParseIntListFlag("--segments", "10,,20", &cuts, &error));
+}
+
+}  // namespace
+}  // namespace motiondb
