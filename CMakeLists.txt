@@ -14,6 +14,17 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+# Eigen's kernels are 2-3x faster with AVX2/FMA. Enabled when the build
+# machine has them (the binaries then need such a CPU: x86-64-v3, 2013+).
+option(MOTIONDB_AVX2 "Compile with -mavx2 -mfma when the CPU supports it" ON)
+if(MOTIONDB_AVX2 AND EXISTS /proc/cpuinfo)
+  file(READ /proc/cpuinfo MOTIONDB_CPUINFO)
+  if(MOTIONDB_CPUINFO MATCHES " avx2 " AND MOTIONDB_CPUINFO MATCHES " fma ")
+    add_compile_options(-mavx2 -mfma)
+    message(STATUS "motiondb: AVX2/FMA enabled")
+  endif()
+endif()
+
 option(MOTIONDB_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(MOTIONDB_TSAN "Build with ThreadSanitizer" OFF)
 option(MOTIONDB_BUILD_TESTS "Build the test suite" ON)

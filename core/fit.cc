@@ -256,41 +256,56 @@ Status FitSegment(const Motion& motion, const FitOptions& options, int start,
   MOTIONDB_RETURN_IF_ERROR(
       SearchFrequencies(xs, fps, options, &freqs, nullptr));
 
-  // 2. Sharpness and ridge by error on held-out frames (every 4th frame),
-  // fitted on the rest, over all coordinates.
-  BasisSpec spec = PlanSearch(options, frames, fps).spec;
+  // 2. Sharpness and ridge chosen by the error on held-out frames: fit on
+  // every q-th frame, test on the frames halfway between (complete
+  // coordinates only; one Gram matrix per sharpness serves every ridge).
+  const SearchPlan plan = PlanSearch(options, frames, fps);
+  BasisSpec spec = plan.spec;
   Eigen::VectorXd t_all = FrameTimes(frames, 1, fps);
+  double best_lambda = 1e-6;
+  const std::vector<int> cols_ok = CompleteColumnIndices(x);
+  const int q = std::max(2, plan.stride);
   std::vector<int> train, test;
-  for (int r = 0; r < frames; ++r) (r % 4 == 3 ? test : train).push_back(r);
-  Eigen::MatrixXd x_train(train.size(), x.cols()), x_test(test.size(), x.cols());
-  Eigen::VectorXd t_train(train.size()), t_test(test.size());
-  for (size_t i = 0; i < train.size(); ++i) {
-    x_train.row(i) = x.row(train[i]);
-    t_train(i) = t_all(train[i]);
+  for (int r = 0; r < frames; ++r) {
+    if (r % q == 0) train.push_back(r);
+    if (r % q == q / 2) test.push_back(r);
   }
-  for (size_t i = 0; i < test.size(); ++i) {
-    x_test.row(i) = x.row(test[i]);
-    t_test(i) = t_all(test[i]);
-  }
-  double best_err = std::numeric_limits<double>::infinity();
-  double best_sharp = spec.sharpness, best_lambda = 1e-6;
-  for (double sharp : SharpnessCandidates(spec)) {
-    BasisSpec s = spec;
-    s.sharpness = sharp;
-    Eigen::MatrixXd phi_train, phi_test;
-    EvaluateBasis(s, freqs, t_train, &phi_train);
-    EvaluateBasis(s, freqs, t_test, &phi_test);
-    for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
-      Eigen::MatrixXd w = SolveWeights(phi_train, x_train, lambda);
-      AbsoluteErrors e = ComputeAbsoluteErrors(x_test, phi_test * w);
-      if (e.rmse_mm < best_err) {
-        best_err = e.rmse_mm;
-        best_sharp = sharp;
-        best_lambda = lambda;
+  if (!cols_ok.empty() && static_cast<int>(train.size()) > 8) {
+    Eigen::MatrixXd x_train(train.size(), cols_ok.size());
+    Eigen::MatrixXd x_test(test.size(), cols_ok.size());
+    Eigen::VectorXd t_train(train.size()), t_test(test.size());
+    for (size_t i = 0; i < train.size(); ++i) {
+      for (size_t c = 0; c < cols_ok.size(); ++c)
+        x_train(i, c) = x(train[i], cols_ok[c]);
+      t_train(i) = t_all(train[i]);
+    }
+    for (size_t i = 0; i < test.size(); ++i) {
+      for (size_t c = 0; c < cols_ok.size(); ++c)
+        x_test(i, c) = x(test[i], cols_ok[c]);
+      t_test(i) = t_all(test[i]);
+    }
+    double best_err = std::numeric_limits<double>::infinity();
+    double best_sharp = spec.sharpness;
+    for (double sharp : SharpnessCandidates(spec)) {
+      BasisSpec s = spec;
+      s.sharpness = sharp;
+      Eigen::MatrixXd phi_train, phi_test;
+      EvaluateBasis(s, freqs, t_train, &phi_train);
+      EvaluateBasis(s, freqs, t_test, &phi_test);
+      const Eigen::MatrixXd g = Gram(phi_train);
+      const Eigen::MatrixXd b = phi_train.transpose() * x_train;
+      for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
+        const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
+        const double err = (x_test - phi_test * w).squaredNorm();
+        if (err < best_err) {
+          best_err = err;
+          best_sharp = sharp;
+          best_lambda = lambda;
+        }
       }
     }
+    spec.sharpness = best_sharp;
   }
-  spec.sharpness = best_sharp;
 
   // 3. Final weights on every frame; errors from the reconstruction itself.
   Eigen::MatrixXd phi;

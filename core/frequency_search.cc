@@ -22,6 +22,8 @@ constexpr int kMaxComponents = 24;
 // Spectral peaks turned into candidates.
 constexpr int kPeaks = 5;
 constexpr double kSearchLambda = 1e-6;
+// Grid points per oscillator of the network that ranks candidates.
+constexpr int kCoarsePerAxis = 6;
 
 // The search target: scaled, subsampled, centred and PCA-reduced
 // coordinates. Squared residuals here sum to the paper's squared relative
@@ -226,12 +228,55 @@ SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
   return plan;
 }
 
+namespace {
+
+// Shrinking pattern search in Hz around `start`: steps df, df/2, ...
+Candidate Refine(Objective& objective, Candidate cur, double df, int rounds,
+                 double lo, double hi) {
+  const int n = static_cast<int>(cur.freqs.size());
+  double step = df;
+  for (int round = 0; round < rounds; ++round, step /= 2) {
+    for (int iter = 0; iter < 6; ++iter) {
+      bool improved = false;
+      for (int i = 0; i < n; ++i) {
+        for (int dir = -1; dir <= 1; dir += 2) {
+          std::vector<double> f = cur.freqs;
+          f[i] = std::clamp(f[i] + dir * step, lo, hi);
+          std::sort(f.begin(), f.end());
+          const double e = objective(f);
+          if (e < cur.error) {
+            cur.freqs = std::move(f);
+            cur.error = e;
+            improved = true;
+          }
+        }
+      }
+      if (!improved) break;
+    }
+  }
+  return cur;
+}
+
+bool ByError(const Candidate& a, const Candidate& b) { return a.error < b.error; }
+
+}  // namespace
+
 SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
                                  const FitOptions& options) {
   const int frames = static_cast<int>(coords.rows());
   const SearchPlan plan = PlanSearch(options, frames, fps);
   const SearchTarget target = MakeTarget(coords, fps, plan.stride);
-  Objective objective(target, plan.spec);
+  // Candidates are ranked with a coarse network (a few bumps per
+  // oscillator, ~10x cheaper to fit); the winners are refined with the
+  // network actually requested.
+  BasisSpec coarse_spec = plan.spec;
+  coarse_spec.per_axis = std::min(plan.spec.per_axis, kCoarsePerAxis);
+  {
+    const std::vector<double> sharp = SharpnessCandidates(coarse_spec);
+    coarse_spec.sharpness = sharp[sharp.size() / 2];
+  }
+  Objective coarse(target, coarse_spec);
+  Objective full(target, plan.spec);
   const int n = options.oscillators;
   const double lo = plan.lo_hz, hi = plan.hi_hz;
   const double duration = frames / fps;
@@ -256,7 +301,7 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   auto consider = [&](std::vector<double> f) {
     std::sort(f.begin(), f.end());
     Candidate c;
-    c.error = objective(f);
+    c.error = coarse(f);
     c.freqs = std::move(f);
     starts.push_back(std::move(c));
   };
@@ -276,39 +321,24 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
     for (int s = 0; s < 30 * n; ++s) {
       std::vector<double> f(n);
       for (double& v : f)
-        v = u > 0 && s % 3 != 2 ? uniq[pick(rng)] : lo * std::pow(hi / lo, unit(rng));
+        v = u > 0 && s % 3 != 2 ? uniq[pick(rng)]
+                                : lo * std::pow(hi / lo, unit(rng));
       consider(f);
     }
   }
-  std::sort(starts.begin(), starts.end(),
-            [](const Candidate& a, const Candidate& b) { return a.error < b.error; });
+  std::sort(starts.begin(), starts.end(), ByError);
 
-  Candidate best = starts.front();
-  const int refine = std::min<int>(5, static_cast<int>(starts.size()));
+  // Refine the best few coarsely, then judge them with the full network.
+  std::vector<Candidate> finalists;
+  const int refine = std::min<int>(4, static_cast<int>(starts.size()));
   for (int s = 0; s < refine; ++s) {
-    Candidate cur = starts[s];
-    double step = df;
-    for (int round = 0; round < 4; ++round, step /= 2) {
-      for (int iter = 0; iter < 6; ++iter) {
-        bool improved = false;
-        for (int i = 0; i < n; ++i) {
-          for (int dir = -1; dir <= 1; dir += 2) {
-            std::vector<double> f = cur.freqs;
-            f[i] = std::clamp(f[i] + dir * step, lo, hi);
-            std::sort(f.begin(), f.end());
-            const double e = objective(f);
-            if (e < cur.error) {
-              cur.freqs = std::move(f);
-              cur.error = e;
-              improved = true;
-            }
-          }
-        }
-        if (!improved) break;
-      }
-    }
-    if (cur.error < best.error) best = cur;
+    Candidate c = Refine(coarse, starts[s], df, 3, lo, hi);
+    c.error = full(c.freqs);
+    finalists.push_back(std::move(c));
   }
+  std::sort(finalists.begin(), finalists.end(), ByError);
+  Candidate best = Refine(full, finalists.front(), df / 4, 2, lo, hi);
+
   // Octave check: a network at f/2 can replay anything one at f does, so
   // the search may land on a subharmonic. Prefer the highest frequency
   // that explains the data as well (the shortest period), as pitch
@@ -318,7 +348,7 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
       std::vector<double> f = best.freqs;
       f[i] *= 2;
       std::sort(f.begin(), f.end());
-      const double e = objective(f);
+      const double e = full(f);
       if (!(e <= best.error * 1.05 + 1e-12)) break;
       best.freqs = f;
       best.error = std::min(e, best.error);
@@ -327,7 +357,7 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   SearchOutcome out;
   out.frequencies_hz = best.freqs;
   out.error = best.error;
-  out.evaluations = objective.evaluations();
+  out.evaluations = coarse.evaluations() + full.evaluations();
   return out;
 }
 
