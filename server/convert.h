@@ -1,0 +1,44 @@
+// Conversions between the proto API and the store's structs, with the
+// request checks that belong to the API (ranges, names) rather than the store.
+#ifndef MOTIONDB_SERVER_CONVERT_H_
+#define MOTIONDB_SERVER_CONVERT_H_
+
+#include <string>
+
+#include "core/fit.h"
+#include "core/motion.h"
+#include "core/status.h"
+#include "index/catalog.h"
+#include "index/motion_store.h"
+#include "motiondb.pb.h"
+
+namespace motiondb {
+
+// FitSettings -> FitOptions (zero/empty fields keep FitOptions' defaults).
+// InvalidArgument names the field: fit.oscillators (1..4), fit.satellites
+// (1..1024), fit.basis (a known basis), fit.cuts (strictly increasing, > 0).
+// Cuts against the motion's length are checked by CheckCutsInRange.
+Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out);
+// InvalidArgument when a cut is not inside (0, frames).
+Status CheckCutsInRange(const FitOptions& options, const Motion& motion);
+
+// k, offset, weights and label filter of a query. Unset k means 10;
+// InvalidArgument for k outside 1..max_k, negative offset, an unknown body
+// part (named) or a negative / non-finite weight.
+Status QueryOptionsFromProto(const v1::QueryRequest& request, int max_k,
+                             QueryOptions* out);
+
+// Everything stored about a motion: points, body parts, segments with
+// their frequencies, errors and features.
+void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out);
+// The fields a List summary carries (no segments or points).
+void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out);
+void HitToProto(const QueryHit& hit, v1::QueryHit* out);
+
+// The last path component of `file_name` ("a/b/c.bvh" -> "c.bvh"); request
+// names are labels, never paths to open.
+std::string BaseName(const std::string& file_name);
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_SERVER_CONVERT_H_

@@ -1,0 +1,102 @@
+// MotionDbService: the gRPC API (proto/motiondb.proto) over a MotionStore.
+// Glue only: requests are validated here, then handed to the store; every
+// store Status reaches the client with its message unchanged.
+#ifndef MOTIONDB_SERVER_SERVICE_H_
+#define MOTIONDB_SERVER_SERVICE_H_
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "core/status.h"
+#include "index/motion_store.h"
+#include "motiondb.grpc.pb.h"
+#include "server/semaphore.h"
+
+namespace motiondb {
+
+struct ServiceOptions {
+  // Largest accepted upload (Ingest file or Query clip), in bytes.
+  int64_t max_upload_bytes = int64_t{256} << 20;
+  // Fits (Ingest, Query by clip) running at once; <= 0 = hardware threads.
+  int fit_workers = 0;
+  // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
+  // stream fails with RESOURCE_EXHAUSTED. <= 0 = unlimited.
+  int max_concurrent_streams = 64;
+  // Non-empty: every RPC of this service needs metadata
+  // "authorization: Bearer <token>" (health checks are a separate service).
+  std::string token;
+};
+
+// Limits of the API, checked before anything reaches the store.
+constexpr int kDefaultK = 10;
+constexpr int kMaxK = 10000;
+constexpr int kDefaultFramesPerChunk = 256;
+constexpr int kMaxFramesPerChunk = 4096;
+// Reconstruct chunks are also kept under this many bytes of positions so a
+// client with gRPC's default 4 MiB receive limit can read them.
+constexpr int64_t kMaxChunkPayloadBytes = int64_t{3} << 20;
+
+// Maps a MotionDB Status onto a gRPC status; the message is unchanged.
+grpc::Status ToGrpcStatus(const Status& status);
+
+class MotionDbService final : public motiondb::v1::MotionDb::Service {
+ public:
+  // `store` must outlive the service.
+  MotionDbService(MotionStore* store, ServiceOptions options);
+  MotionDbService(const MotionDbService&) = delete;
+  MotionDbService& operator=(const MotionDbService&) = delete;
+
+  grpc::Status Ingest(grpc::ServerContext* ctx,
+                      grpc::ServerReader<v1::IngestRequest>* reader,
+                      v1::IngestReply* reply) override;
+  grpc::Status Query(grpc::ServerContext* ctx, const v1::QueryRequest* request,
+                     v1::QueryReply* reply) override;
+  grpc::Status Reconstruct(grpc::ServerContext* ctx,
+                           const v1::ReconstructRequest* request,
+                           grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
+  grpc::Status GetMotion(grpc::ServerContext* ctx,
+                         const v1::GetMotionRequest* request,
+                         v1::MotionInfo* reply) override;
+  grpc::Status ListMotions(grpc::ServerContext* ctx,
+                           const v1::ListMotionsRequest* request,
+                           v1::ListMotionsReply* reply) override;
+  grpc::Status DeleteMotion(grpc::ServerContext* ctx,
+                            const v1::DeleteMotionRequest* request,
+                            v1::DeleteMotionReply* reply) override;
+  grpc::Status Stats(grpc::ServerContext* ctx, const v1::StatsRequest* request,
+                     v1::StatsReply* reply) override;
+
+  const ServiceOptions& options() const { return options_; }
+  // Fits allowed at once (ServiceOptions.fit_workers resolved).
+  int fit_workers() const { return fit_workers_; }
+  // Streaming RPCs running right now.
+  int active_streams() const { return active_streams_.load(); }
+
+ private:
+  class StreamSlot;
+
+  grpc::Status CheckAuth(grpc::ServerContext* ctx) const;
+  grpc::Status IngestImpl(grpc::ServerContext* ctx,
+                          grpc::ServerReader<v1::IngestRequest>* reader,
+                          v1::IngestReply* reply);
+  grpc::Status QueryImpl(grpc::ServerContext* ctx,
+                         const v1::QueryRequest* request, v1::QueryReply* reply);
+  grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
+                               const v1::ReconstructRequest* request,
+                               grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  // Waits for a fit permit; a non-OK status when the call ended meanwhile.
+  grpc::Status AcquireFitPermit(grpc::ServerContext* ctx);
+
+  MotionStore* store_;
+  ServiceOptions options_;
+  int fit_workers_;
+  CountingSemaphore fit_permits_;
+  std::atomic<int> active_streams_{0};
+};
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_SERVER_SERVICE_H_

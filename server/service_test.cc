@@ -1,0 +1,973 @@
+// In-process gRPC round trips through MotionDbService over a real
+// MotionStore in a temp directory.
+#include "server/service.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+
+#include "core/features.h"
+#include "core/fit.h"
+#include "core/motion.h"
+#include "core/motion_io.h"
+#include "index/motion_store.h"
+#include "motiondb.grpc.pb.h"
+#include "tests/test_util.h"
+
+namespace motiondb {
+namespace {
+
+// gmock is not linked: a plain substring check.
+#define EXPECT_CONTAINS(text, sub)                                   \
+  EXPECT_NE(std::string(text).find(sub), std::string::npos)          \
+      << "'" << (text) << "' does not contain '" << (sub) << "'"
+
+// --- synthetic BVH ----------------------------------------------------------
+
+struct BvhJoint {
+  const char* name;
+  int parent;  // index into the table, -1 for the root
+  double offset[3];
+};
+
+// A small CMU-named skeleton: every body part has joints.
+const BvhJoint kSkeleton[] = {
+    {"Hips", -1, {0, 0, 0}},
+    {"LeftUpLeg", 0, {1.0, -0.5, 0}},    {"LeftLeg", 1, {0, -4.0, 0}},
+    {"LeftFoot", 2, {0, -4.0, 0}},       {"RightUpLeg", 0, {-1.0, -0.5, 0}},
+    {"RightLeg", 4, {0, -4.0, 0}},       {"RightFoot", 5, {0, -4.0, 0}},
+    {"Spine", 0, {0, 2.0, 0}},           {"Neck", 7, {0, 4.0, 0}},
+    {"Head", 8, {0, 1.5, 0}},            {"LeftShoulder", 7, {1.5, 3.5, 0}},
+    {"LeftArm", 10, {1.5, 0, 0}},        {"LeftForeArm", 11, {3.0, 0, 0}},
+    {"LeftHand", 12, {2.5, 0, 0}},       {"RightShoulder", 7, {-1.5, 3.5, 0}},
+    {"RightArm", 14, {-1.5, 0, 0}},      {"RightForeArm", 15, {-3.0, 0, 0}},
+    {"RightHand", 16, {-2.5, 0, 0}},
+};
+constexpr int kJoints = sizeof(kSkeleton) / sizeof(kSkeleton[0]);
+
+void WriteJoint(std::ostringstream& out, int j, int depth) {
+  const std::string pad(depth, '\t');
+  const BvhJoint& joint = kSkeleton[j];
+  out << pad << (j == 0 ? "ROOT " : "JOINT ") << joint.name << "\n" << pad << "{\n";
+  out << pad << "\tOFFSET " << joint.offset[0] << " " << joint.offset[1] << " "
+      << joint.offset[2] << "\n";
+  if (j == 0) {
+    out << pad << "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+  } else {
+    out << pad << "\tCHANNELS 3 Zrotation Xrotation Yrotation\n";
+  }
+  bool leaf = true;
+  for (int c = 0; c < kJoints; ++c) {
+    if (kSkeleton[c].parent == j) {
+      WriteJoint(out, c, depth + 1);
+      leaf = false;
+    }
+  }
+  if (leaf) {
+    out << pad << "\tEnd Site\n" << pad << "\t{\n"
+        << pad << "\t\tOFFSET 0 -1 0\n" << pad << "\t}\n";
+  }
+  out << pad << "}\n";
+}
+
+// A periodic "walk": limbs swing at `hz` with amplitude `amp_deg`, the head
+// nods at twice the rate. `frames` frames at `fps`.
+std::string MakeBvh(double hz, double amp_deg, int frames, double fps = 60.0) {
+  std::ostringstream out;
+  out.precision(6);
+  out << std::fixed;
+  out << "HIERARCHY\n";
+  WriteJoint(out, 0, 0);
+  out << "MOTION\nFrames: " << frames << "\nFrame Time: " << 1.0 / fps << "\n";
+  const double kTwoPi = 6.283185307179586;
+  for (int f = 0; f < frames; ++f) {
+    const double t = f / fps;
+    const double s = std::sin(kTwoPi * hz * t);
+    const double c = std::cos(kTwoPi * hz * t);
+    out << 2.0 * t << " " << 0.3 * s << " 0.0 0.0 0.0 " << 5.0 * s;
+    for (int j = 1; j < kJoints; ++j) {
+      const std::string name = kSkeleton[j].name;
+      double x = 0.0, z = 0.0;
+      if (name == "LeftUpLeg" || name == "RightArm") x = amp_deg * s;
+      if (name == "RightUpLeg" || name == "LeftArm") x = -amp_deg * s;
+      if (name == "LeftLeg" || name == "RightLeg") x = 0.5 * amp_deg * (1 + c);
+      if (name == "LeftForeArm" || name == "RightForeArm") z = 0.3 * amp_deg * (1 + s);
+      if (name == "Head") x = 0.2 * amp_deg * std::sin(2 * kTwoPi * hz * t);
+      if (name == "Spine") z = 0.1 * amp_deg * c;
+      out << " " << z << " " << x << " 0.0";
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+// The 1-based line of the first frame row in MakeBvh's text.
+int FirstFrameLine(const std::string& bvh) {
+  std::istringstream in(bvh);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.rfind("Frame Time:", 0) == 0) return n + 1;
+  }
+  return -1;
+}
+
+v1::FitSettings FastFit() {
+  v1::FitSettings fit;
+  fit.set_satellites(25);
+  return fit;
+}
+
+// --- the in-process server --------------------------------------------------
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void TearDown() override { Stop(); }
+
+  void Start(ServiceOptions options = ServiceOptions()) {
+    Stop();
+    dir_ = testing_util::MakeTempDir("motiondb-service-test");
+    ASSERT_TRUE(MotionStore::Open(dir_ + "/db.sqlite", &store_).ok());
+    if (options.fit_workers <= 0) options.fit_workers = 2;
+    service_ = std::make_unique<MotionDbService>(store_.get(), options);
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    builder.RegisterService(service_.get());
+    builder.SetMaxReceiveMessageSize(64 << 20);
+    server_ = builder.BuildAndStart();
+    ASSERT_NE(server_, nullptr);
+    ASSERT_GT(port, 0);
+    channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                   grpc::InsecureChannelCredentials());
+    stub_ = v1::MotionDb::NewStub(channel_);
+  }
+
+  void Stop() {
+    stub_.reset();
+    channel_.reset();
+    if (server_ != nullptr) {
+      server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+      server_.reset();
+    }
+    service_.reset();
+    store_.reset();
+    if (!dir_.empty()) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir_, ec);
+      dir_.clear();
+    }
+  }
+
+  // A context with the token (if any) and a generous deadline.
+  std::unique_ptr<grpc::ClientContext> Context(const std::string& token = "") {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+    return ctx;
+  }
+
+  // Streams `bytes` in `chunk`-byte pieces after `header` (no header when
+  // send_header is false).
+  grpc::Status Upload(const v1::IngestHeader& header, const std::string& bytes,
+                      size_t chunk, v1::IngestReply* reply,
+                      const std::string& token = "", bool send_header = true) {
+    auto ctx = Context(token);
+    auto writer = stub_->Ingest(ctx.get(), reply);
+    if (send_header) {
+      v1::IngestRequest first;
+      *first.mutable_header() = header;
+      if (!writer->Write(first)) return writer->Finish();
+    }
+    for (size_t pos = 0; pos < bytes.size(); pos += chunk) {
+      v1::IngestRequest piece;
+      piece.set_chunk(bytes.substr(pos, chunk));
+      if (!writer->Write(piece)) break;
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  }
+
+  grpc::Status UploadBvh(const std::string& file_name, const std::string& bytes,
+                         v1::IngestReply* reply, const v1::FitSettings& fit = FastFit(),
+                         const std::string& label = "", const std::string& token = "") {
+    v1::IngestHeader header;
+    header.set_file_name(file_name);
+    header.set_label(label);
+    *header.mutable_fit() = fit;
+    header.set_total_bytes(static_cast<int64_t>(bytes.size()));
+    return Upload(header, bytes, 997, reply, token);
+  }
+
+  grpc::Status Query(const v1::QueryRequest& request, v1::QueryReply* reply,
+                     const std::string& token = "") {
+    auto ctx = Context(token);
+    return stub_->Query(ctx.get(), request, reply);
+  }
+
+  // Streams a reconstruction; fills the chunks received.
+  grpc::Status Reconstruct(const v1::ReconstructRequest& request,
+                           std::vector<v1::ReconstructChunk>* chunks) {
+    auto ctx = Context();
+    auto reader = stub_->Reconstruct(ctx.get(), request);
+    v1::ReconstructChunk chunk;
+    while (reader->Read(&chunk)) chunks->push_back(chunk);
+    return reader->Finish();
+  }
+
+  // grpc.health.v1.Health/Check for the overall server ("" service) via the
+  // generic stub; returns the status and sets *serving.
+  grpc::Status HealthCheck(bool* serving) {
+    grpc::GenericStub generic(channel_);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    grpc::CompletionQueue cq;
+    grpc::Slice empty("", 0);
+    grpc::ByteBuffer request(&empty, 1);  // HealthCheckRequest{service: ""}
+    auto call = generic.PrepareUnaryCall(&ctx, "/grpc.health.v1.Health/Check",
+                                         request, &cq);
+    call->StartCall();
+    grpc::ByteBuffer response;
+    grpc::Status status;
+    call->Finish(&response, &status, reinterpret_cast<void*>(1));
+    void* tag = nullptr;
+    bool ok = false;
+    EXPECT_TRUE(cq.Next(&tag, &ok));
+    std::vector<grpc::Slice> slices;
+    std::string bytes;
+    if (status.ok() && response.Dump(&slices).ok()) {
+      for (const auto& s : slices) {
+        bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+      }
+    }
+    // HealthCheckResponse{status: SERVING} is field 1 varint 1.
+    *serving = bytes == std::string("\x08\x01", 2);
+    cq.Shutdown();
+    while (cq.Next(&tag, &ok)) {
+    }
+    return status;
+  }
+
+  std::string dir_;
+  std::unique_ptr<MotionStore> store_;
+  std::unique_ptr<MotionDbService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::MotionDb::Stub> stub_;
+};
+
+// Three short walks: a and b are near-identical, c is twice as fast with a
+// different swing.
+class ServiceCorpusTest : public ServiceTest {
+ protected:
+  void SetUp() override {
+    Start();
+    bvh_a_ = MakeBvh(1.0, 30.0, 150);
+    bvh_b_ = MakeBvh(1.05, 28.0, 150);
+    bvh_c_ = MakeBvh(2.3, 12.0, 150);
+    v1::IngestReply reply;
+    grpc::Status st = UploadBvh("walk_a.bvh", bvh_a_, &reply, FastFit(), "walk");
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    EXPECT_FALSE(reply.skipped());
+    info_a_ = reply.motion();
+    st = UploadBvh("walk_b.bvh", bvh_b_, &reply, FastFit(), "walk");
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    st = UploadBvh("dir/sub/run_c.bvh", bvh_c_, &reply, FastFit(), "run");
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  }
+
+  std::string bvh_a_, bvh_b_, bvh_c_;
+  v1::MotionInfo info_a_;
+};
+
+TEST_F(ServiceCorpusTest, IngestReplyDescribesTheStoredMotion) {
+  EXPECT_EQ(info_a_.name(), "walk_a");
+  EXPECT_EQ(info_a_.label(), "walk");
+  EXPECT_EQ(info_a_.source_format(), "bvh");
+  EXPECT_EQ(info_a_.frames(), 150);
+  EXPECT_NEAR(info_a_.fps(), 60.0, 1e-3);
+  EXPECT_EQ(info_a_.point_names_size(), kJoints);
+  EXPECT_EQ(info_a_.point_count(), kJoints);
+  EXPECT_EQ(info_a_.content_hash(), ContentHash(bvh_a_));
+  EXPECT_EQ(info_a_.satellites() > 0, true);
+  ASSERT_GE(info_a_.segments_size(), 1);
+  EXPECT_EQ(info_a_.segment_count(), info_a_.segments_size());
+  const v1::SegmentInfo& seg = info_a_.segments(0);
+  EXPECT_EQ(seg.start(), 0);
+  EXPECT_EQ(seg.end(), 150);
+  EXPECT_EQ(seg.frequencies_hz_size(), 2);
+  EXPECT_EQ(seg.features_size(), kFeatureDims);
+  EXPECT_GT(seg.rmse_mm(), 0.0);
+  // Every body part of the synthetic skeleton is present with its joints.
+  for (const char* part : {"head", "trunk", "left_arm", "right_arm", "left_leg", "right_leg"}) {
+    ASSERT_EQ(info_a_.body_parts().count(part), 1u) << part;
+    EXPECT_GT(info_a_.body_parts().at(part).names_size(), 0) << part;
+  }
+  const auto& left_leg = info_a_.body_parts().at("left_leg").names();
+  EXPECT_NE(std::find(left_leg.begin(), left_leg.end(), "LeftLeg"), left_leg.end());
+}
+
+TEST_F(ServiceCorpusTest, SecondIdenticalUploadIsSkipped) {
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("walk_a.bvh", bvh_a_, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(reply.skipped());
+  EXPECT_EQ(reply.motion().name(), "walk_a");
+  EXPECT_EQ(reply.fit_seconds(), 0.0);
+  // The same bytes under another name are still the stored motion.
+  st = UploadBvh("copy_of_a.bvh", bvh_a_, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(reply.skipped());
+  EXPECT_EQ(reply.motion().name(), "walk_a");
+
+  auto ctx = Context();
+  v1::ListMotionsReply list;
+  ASSERT_TRUE(stub_->ListMotions(ctx.get(), v1::ListMotionsRequest(), &list).ok());
+  EXPECT_EQ(list.motions_size(), 3);
+}
+
+TEST_F(ServiceCorpusTest, DifferentContentUnderATakenNameIsAlreadyExists) {
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("walk_a.bvh", MakeBvh(1.5, 20.0, 120), &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::ALREADY_EXISTS) << st.error_message();
+  EXPECT_CONTAINS(st.error_message(), "walk_a");
+}
+
+TEST_F(ServiceCorpusTest, GetListAndStats) {
+  {
+    auto ctx = Context();
+    v1::GetMotionRequest req;
+    req.set_motion("run_c");  // the directory part of the file name is dropped
+    v1::MotionInfo info;
+    grpc::Status st = stub_->GetMotion(ctx.get(), req, &info);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    EXPECT_EQ(info.name(), "run_c");
+    EXPECT_EQ(info.source_file(), "run_c.bvh");
+    EXPECT_EQ(info.label(), "run");
+    EXPECT_EQ(info.segments_size(), 1);
+  }
+  {
+    auto ctx = Context();
+    v1::ListMotionsReply list;
+    ASSERT_TRUE(stub_->ListMotions(ctx.get(), v1::ListMotionsRequest(), &list).ok());
+    ASSERT_EQ(list.motions_size(), 3);
+    for (const auto& m : list.motions()) {
+      EXPECT_EQ(m.frames(), 150);
+      EXPECT_EQ(m.segment_count(), 1);
+      EXPECT_EQ(m.point_count(), kJoints);
+    }
+  }
+  {
+    auto ctx = Context();
+    v1::ListMotionsRequest req;
+    req.set_label_filter("walk");
+    v1::ListMotionsReply list;
+    ASSERT_TRUE(stub_->ListMotions(ctx.get(), req, &list).ok());
+    ASSERT_EQ(list.motions_size(), 2);
+    for (const auto& m : list.motions()) EXPECT_EQ(m.label(), "walk");
+  }
+  {
+    auto ctx = Context();
+    v1::StatsReply stats;
+    ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+    EXPECT_EQ(stats.motions(), 3);
+    EXPECT_EQ(stats.segments(), 3);
+    EXPECT_EQ(stats.indexed_segments(), 3);
+    EXPECT_GT(stats.db_bytes(), 0);
+    EXPECT_EQ(stats.integrity(), "ok");
+    EXPECT_GT(stats.schema_version(), 0);
+  }
+}
+
+TEST_F(ServiceCorpusTest, QueryByMotionWithWeightsReturnsTheOthers) {
+  v1::QueryRequest req;
+  req.set_motion("walk_a");
+  (*req.mutable_weights())["left_leg"] = 2.0;
+  (*req.mutable_weights())["head"] = 0.0;
+  v1::QueryReply reply;
+  grpc::Status st = Query(req, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(reply.hits_size(), 2);
+  for (const auto& hit : reply.hits()) {
+    EXPECT_NE(hit.motion(), "walk_a");
+    ASSERT_EQ(hit.part_distances_size(), kNumBodyParts);
+    // distance = sum over parts of weight x part distance.
+    double sum = 0.0;
+    for (const auto& [part, d] : hit.part_distances()) {
+      EXPECT_GE(d, 0.0) << part;
+      const double w = part == "left_leg" ? 2.0 : part == "head" ? 0.0 : 1.0;
+      sum += w * d;
+    }
+    EXPECT_NEAR(hit.distance(), sum, 1e-6 * (1.0 + sum));
+  }
+  EXPECT_LE(reply.hits(0).distance(), reply.hits(1).distance());
+  EXPECT_EQ(reply.hits(0).motion(), "walk_b");
+  EXPECT_EQ(reply.hits(0).label(), "walk");
+  EXPECT_EQ(reply.hits(1).motion(), "run_c");
+
+  // k and offset page through the same ranking; the label filter narrows it.
+  req.set_k(1);
+  reply.Clear();
+  ASSERT_TRUE(Query(req, &reply).ok());
+  ASSERT_EQ(reply.hits_size(), 1);
+  EXPECT_EQ(reply.hits(0).motion(), "walk_b");
+  req.set_offset(1);
+  reply.Clear();
+  ASSERT_TRUE(Query(req, &reply).ok());
+  ASSERT_EQ(reply.hits_size(), 1);
+  EXPECT_EQ(reply.hits(0).motion(), "run_c");
+  req.set_offset(0);
+  req.clear_k();
+  req.set_label_filter("run");
+  reply.Clear();
+  ASSERT_TRUE(Query(req, &reply).ok());
+  ASSERT_EQ(reply.hits_size(), 1);
+  EXPECT_EQ(reply.hits(0).motion(), "run_c");
+}
+
+TEST_F(ServiceCorpusTest, QueryOneSegmentAndByFeatures) {
+  v1::QueryRequest req;
+  req.set_motion("walk_a");
+  req.set_has_segment(true);
+  req.set_segment(0);
+  v1::QueryReply reply;
+  ASSERT_TRUE(Query(req, &reply).ok());
+  EXPECT_EQ(reply.hits_size(), 2);
+
+  // A's own features find A first (nothing is excluded for a raw vector).
+  v1::QueryRequest by_features;
+  for (float v : info_a_.segments(0).features()) by_features.mutable_features()->add_values(v);
+  reply.Clear();
+  grpc::Status st = Query(by_features, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(reply.hits_size(), 3);
+  EXPECT_EQ(reply.hits(0).motion(), "walk_a");
+  EXPECT_NEAR(reply.hits(0).distance(), 0.0, 1e-9);
+}
+
+TEST_F(ServiceCorpusTest, QueryByClipFitsOnTheFly) {
+  // The clip is fitted with default settings; b's own bytes find b.
+  v1::QueryRequest req;
+  req.mutable_clip()->set_file_name("probe.bvh");
+  req.mutable_clip()->set_data(bvh_b_);
+  v1::QueryReply reply;
+  grpc::Status st = Query(req, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(reply.hits_size(), 3);
+  EXPECT_EQ(reply.hits(0).motion(), "walk_b");
+  EXPECT_NEAR(reply.hits(0).distance(), 0.0, 1e-6);
+  EXPECT_LE(reply.hits(1).distance(), reply.hits(2).distance());
+
+  // A broken clip names its line.
+  std::string bad = MakeBvh(1.0, 30.0, 20);
+  bad.replace(bad.find("MOTION"), 6, "MOTON");
+  req.mutable_clip()->set_data(bad);
+  st = Query(req, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(), "probe.bvh:");
+}
+
+TEST_F(ServiceCorpusTest, DeleteThenNotFound) {
+  auto ctx = Context();
+  v1::DeleteMotionRequest del;
+  del.set_motion("walk_b");
+  v1::DeleteMotionReply del_reply;
+  ASSERT_TRUE(stub_->DeleteMotion(ctx.get(), del, &del_reply).ok());
+  EXPECT_TRUE(del_reply.deleted());
+
+  ctx = Context();
+  v1::GetMotionRequest get;
+  get.set_motion("walk_b");
+  v1::MotionInfo info;
+  grpc::Status st = stub_->GetMotion(ctx.get(), get, &info);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_CONTAINS(st.error_message(), "walk_b");
+
+  ctx = Context();
+  st = stub_->DeleteMotion(ctx.get(), del, &del_reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::NOT_FOUND);
+
+  v1::QueryRequest q;
+  q.set_motion("walk_a");
+  v1::QueryReply reply;
+  ASSERT_TRUE(Query(q, &reply).ok());
+  ASSERT_EQ(reply.hits_size(), 1);
+  EXPECT_EQ(reply.hits(0).motion(), "run_c");
+
+  ctx = Context();
+  v1::StatsReply stats;
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.motions(), 2);
+  EXPECT_EQ(stats.indexed_segments(), 2);
+
+  // Deleted content may be ingested again.
+  v1::IngestReply ingest;
+  st = UploadBvh("walk_b.bvh", bvh_b_, &ingest);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_FALSE(ingest.skipped());
+}
+
+// Concatenates the chunks' positions, checking the chunk framing.
+Eigen::MatrixXd Assemble(const std::vector<v1::ReconstructChunk>& chunks, int points,
+                         int expected_first, int per_chunk) {
+  const int cols = 3 * points;
+  int total = chunks.empty() ? 0 : chunks[0].total_frames();
+  Eigen::MatrixXd out(total, cols);
+  int frame = 0;
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const auto& chunk = chunks[i];
+    if (i > 0) {
+      EXPECT_EQ(chunk.point_names_size(), 0);
+      EXPECT_EQ(chunk.total_frames(), 0);
+    }
+    EXPECT_EQ(chunk.first_frame(), expected_first + frame);
+    EXPECT_EQ(chunk.positions_size() % cols, 0);
+    const int n = chunk.positions_size() / cols;
+    if (i + 1 < chunks.size()) {
+      EXPECT_EQ(n, per_chunk);
+    }
+    EXPECT_LE(frame + n, total);
+    if (frame + n > total) break;
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < cols; ++c) out(frame + r, c) = chunk.positions(r * cols + c);
+    }
+    frame += n;
+  }
+  EXPECT_EQ(frame, total);
+  return out;
+}
+
+TEST_F(ServiceTest, ReconstructMatchesTheStoredModelExactly) {
+  Start();
+  v1::FitSettings fit = FastFit();
+  fit.add_cuts(70);
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("cut.bvh", MakeBvh(1.0, 25.0, 160), &reply, fit);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(reply.motion().segments_size(), 2);
+  EXPECT_EQ(reply.motion().segments(0).end(), 70);
+  EXPECT_EQ(reply.motion().segments(1).start(), 70);
+
+  StoredMotion stored;
+  ASSERT_TRUE(store_->GetMotion("cut", &stored).ok());
+  Eigen::MatrixXd expected;
+  ASSERT_TRUE(ReconstructMotion(stored.model, &expected).ok());
+  ASSERT_EQ(expected.rows(), 160);
+
+  v1::ReconstructRequest req;
+  req.set_motion("cut");
+  req.set_frames_per_chunk(32);
+  std::vector<v1::ReconstructChunk> chunks;
+  st = Reconstruct(req, &chunks);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(chunks.size(), 5u);  // 32 * 5 = 160
+  EXPECT_EQ(chunks[0].total_frames(), 160);
+  EXPECT_NEAR(chunks[0].fps(), 60.0, 1e-3);
+  ASSERT_EQ(chunks[0].point_names_size(), kJoints);
+  EXPECT_EQ(chunks[0].point_names(0), "Hips");
+  Eigen::MatrixXd got = Assemble(chunks, kJoints, 0, 32);
+  ASSERT_EQ(got.rows(), expected.rows());
+  ASSERT_EQ(got.cols(), expected.cols());
+  EXPECT_TRUE((got.array() == expected.array()).all()) << "max diff "
+      << (got - expected).cwiseAbs().maxCoeff();
+
+  // One segment: its own frames, numbered from its start.
+  Eigen::MatrixXd seg_expected;
+  ASSERT_TRUE(EvaluateSegment(stored.model.segments[1], stored.model.fps, &seg_expected).ok());
+  req.set_has_segment(true);
+  req.set_segment(1);
+  req.set_frames_per_chunk(0);  // default 256: one chunk
+  chunks.clear();
+  st = Reconstruct(req, &chunks);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(chunks.size(), 1u);
+  EXPECT_EQ(chunks[0].total_frames(), 90);
+  got = Assemble(chunks, kJoints, 70, 256);
+  ASSERT_EQ(got.rows(), seg_expected.rows());
+  EXPECT_TRUE((got.array() == seg_expected.array()).all());
+  // The segment is the tail of the whole reconstruction.
+  EXPECT_TRUE((got.array() == expected.bottomRows(90).array()).all());
+
+  // Bad requests.
+  req.set_segment(2);
+  chunks.clear();
+  st = Reconstruct(req, &chunks);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(), "segment 2");
+  req.set_has_segment(false);
+  req.set_frames_per_chunk(5000);
+  st = Reconstruct(req, &chunks);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(), "frames_per_chunk");
+  req.set_frames_per_chunk(0);
+  req.set_motion("nope");
+  st = Reconstruct(req, &chunks);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceCorpusTest, BadRequestMatrix) {
+  struct Case {
+    const char* what;
+    grpc::Status status;
+    grpc::StatusCode code;
+    const char* substring;
+  };
+  std::vector<Case> cases;
+  v1::IngestReply ingest;
+
+  // Ingest.
+  v1::IngestHeader header;
+  header.set_file_name("x.bvh");
+  cases.push_back({"chunk before header", Upload(header, bvh_a_, 500, &ingest, "", false),
+                   grpc::StatusCode::INVALID_ARGUMENT, "first message must be a header"});
+  cases.push_back({"empty stream", Upload(header, "", 500, &ingest, "", false),
+                   grpc::StatusCode::INVALID_ARGUMENT, "first message must be a header"});
+  cases.push_back({"no file name", Upload(v1::IngestHeader(), bvh_a_, 500, &ingest),
+                   grpc::StatusCode::INVALID_ARGUMENT, "file_name"});
+  cases.push_back({"no data", Upload(header, "", 500, &ingest),
+                   grpc::StatusCode::INVALID_ARGUMENT, "x.bvh"});
+  {
+    v1::IngestHeader h = header;
+    h.set_total_bytes(static_cast<int64_t>(bvh_a_.size()) + 10);
+    cases.push_back({"short upload", Upload(h, bvh_a_, 500, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "total_bytes"});
+  }
+  {
+    // A frame row one value short: the message names file and line.
+    std::string bad = MakeBvh(1.0, 30.0, 10);
+    const int line = FirstFrameLine(bad) + 3;
+    size_t pos = 0;
+    for (int l = 1; l < line; ++l) pos = bad.find('\n', pos) + 1;
+    const size_t eol = bad.find('\n', pos);
+    const size_t last_space = bad.rfind(' ', eol);
+    bad.erase(last_space, eol - last_space);
+    v1::IngestReply r;
+    grpc::Status st = UploadBvh("bad.bvh", bad, &r);
+    const std::string where = "bad.bvh:" + std::to_string(line);
+    cases.push_back({"bad BVH", st, grpc::StatusCode::INVALID_ARGUMENT, ""});
+    EXPECT_CONTAINS(st.error_message(), where) << st.error_message();
+  }
+  cases.push_back({"not BVH at all", UploadBvh("junk.bvh", "hello\nworld\n", &ingest),
+                   grpc::StatusCode::INVALID_ARGUMENT, "junk.bvh:1"});
+  {
+    v1::FitSettings fit = FastFit();
+    fit.set_oscillators(7);
+    cases.push_back({"oscillators", UploadBvh("f1.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.oscillators"});
+    fit = FastFit();
+    fit.set_satellites(5000);
+    cases.push_back({"satellites", UploadBvh("f2.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.satellites"});
+    fit = FastFit();
+    fit.set_basis("wavelet");
+    cases.push_back({"basis", UploadBvh("f3.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "wavelet"});
+    fit = FastFit();
+    fit.add_cuts(50);
+    fit.add_cuts(40);
+    cases.push_back({"cuts order", UploadBvh("f4.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts"});
+    fit = FastFit();
+    fit.add_cuts(150);
+    cases.push_back({"cut range", UploadBvh("f5.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts"});
+  }
+
+  // Query.
+  v1::QueryReply qr;
+  v1::QueryRequest q;
+  q.set_motion("walk_a");
+  {
+    v1::QueryRequest r = q;
+    (*r.mutable_weights())["tail"] = 1.0;
+    cases.push_back({"unknown part", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "'tail'"});
+  }
+  {
+    v1::QueryRequest r = q;
+    (*r.mutable_weights())["left_arm"] = -0.5;
+    cases.push_back({"negative weight", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "left_arm"});
+  }
+  {
+    v1::QueryRequest r = q;
+    (*r.mutable_weights())["trunk"] = std::numeric_limits<double>::quiet_NaN();
+    cases.push_back({"NaN weight", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "trunk"});
+    (*r.mutable_weights())["trunk"] = std::numeric_limits<double>::infinity();
+    cases.push_back({"inf weight", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "trunk"});
+  }
+  {
+    v1::QueryRequest r = q;
+    r.set_k(0);
+    cases.push_back({"k=0", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT, "k must be"});
+    r.set_k(-3);
+    cases.push_back({"k<0", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT, "k must be"});
+    r.set_k(10001);
+    cases.push_back({"k too big", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "10000"});
+    r.set_k(5);
+    r.set_offset(-1);
+    cases.push_back({"offset", Query(r, &qr), grpc::StatusCode::INVALID_ARGUMENT, "offset"});
+  }
+  {
+    v1::QueryRequest r;
+    r.set_motion("no_such_motion");
+    cases.push_back({"unknown motion", Query(r, &qr), grpc::StatusCode::NOT_FOUND,
+                     "no_such_motion"});
+    cases.push_back({"no target", Query(v1::QueryRequest(), &qr),
+                     grpc::StatusCode::INVALID_ARGUMENT, "target"});
+    v1::QueryRequest f;
+    f.mutable_features()->add_values(1.0f);
+    cases.push_back({"short features", Query(f, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "features"});
+  }
+  {
+    auto ctx = Context();
+    v1::GetMotionRequest get;
+    get.set_motion("no_such_motion");
+    v1::MotionInfo info;
+    cases.push_back({"get unknown", stub_->GetMotion(ctx.get(), get, &info),
+                     grpc::StatusCode::NOT_FOUND, "no_such_motion"});
+  }
+
+  for (const Case& c : cases) {
+    EXPECT_EQ(c.status.error_code(), c.code)
+        << c.what << ": " << c.status.error_message();
+    EXPECT_CONTAINS(c.status.error_message(), c.substring) << c.what;
+  }
+
+  // Nothing above was stored.
+  auto ctx = Context();
+  v1::StatsReply stats;
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.motions(), 3);
+}
+
+TEST_F(ServiceTest, OversizeUploadIsResourceExhausted) {
+  const std::string small = MakeBvh(1.0, 30.0, 12);
+  const std::string bvh = MakeBvh(1.0, 30.0, 60);
+  ServiceOptions options;
+  options.max_upload_bytes = static_cast<int64_t>(small.size()) + 64;
+  const std::string limit = std::to_string(options.max_upload_bytes);
+  Start(options);
+  ASSERT_GT(static_cast<int64_t>(bvh.size()), options.max_upload_bytes);
+  v1::IngestReply reply;
+  // Declared in the header: rejected before any data.
+  grpc::Status st = UploadBvh("big.bvh", bvh, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), limit);
+  // Undeclared: rejected once the bytes pass the limit.
+  v1::IngestHeader header;
+  header.set_file_name("big.bvh");
+  st = Upload(header, bvh, 1000, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), limit);
+  // A clip query has the same limit.
+  v1::QueryRequest q;
+  q.mutable_clip()->set_file_name("big.bvh");
+  q.mutable_clip()->set_data(bvh);
+  v1::QueryReply qr;
+  st = Query(q, &qr);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  // A small file still fits.
+  st = UploadBvh("small.bvh", small, &reply);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+}
+
+TEST_F(ServiceTest, TokenIsRequiredExceptForHealthChecks) {
+  ServiceOptions options;
+  options.token = "s3cret";
+  Start(options);
+  const std::string bvh = MakeBvh(1.0, 30.0, 90);
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("t.bvh", bvh, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_CONTAINS(st.error_message(), "missing or wrong bearer token");
+  st = UploadBvh("t.bvh", bvh, &reply, FastFit(), "", "wrong");
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  st = UploadBvh("t.bvh", bvh, &reply, FastFit(), "", "s3cret");
+  ASSERT_TRUE(st.ok()) << st.error_message();
+
+  {
+    auto ctx = Context();
+    v1::ListMotionsReply list;
+    st = stub_->ListMotions(ctx.get(), v1::ListMotionsRequest(), &list);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    auto ctx = Context("s3cretX");
+    v1::StatsReply stats;
+    st = stub_->Stats(ctx.get(), v1::StatsRequest(), &stats);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    auto ctx = Context("s3cret");
+    v1::StatsReply stats;
+    st = stub_->Stats(ctx.get(), v1::StatsRequest(), &stats);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    EXPECT_EQ(stats.motions(), 1);
+  }
+  {
+    v1::QueryRequest q;
+    q.set_motion("t");
+    v1::QueryReply qr;
+    EXPECT_EQ(Query(q, &qr).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_TRUE(Query(q, &qr, "s3cret").ok());
+  }
+  {
+    v1::ReconstructRequest r;
+    r.set_motion("t");
+    std::vector<v1::ReconstructChunk> chunks;
+    EXPECT_EQ(Reconstruct(r, &chunks).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_TRUE(chunks.empty());
+  }
+  bool serving = false;
+  st = HealthCheck(&serving);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(serving);
+}
+
+TEST_F(ServiceTest, StreamsBeyondTheLimitAreResourceExhausted) {
+  ServiceOptions options;
+  options.max_concurrent_streams = 1;
+  Start(options);
+  // Stream 1 sends its header and then waits, holding the only slot.
+  auto ctx1 = Context();
+  v1::IngestReply reply1;
+  auto writer1 = stub_->Ingest(ctx1.get(), &reply1);
+  v1::IngestRequest first;
+  first.mutable_header()->set_file_name("held.bvh");
+  *first.mutable_header()->mutable_fit() = FastFit();
+  ASSERT_TRUE(writer1->Write(first));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (service_->active_streams() < 1 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(service_->active_streams(), 1);
+
+  v1::IngestReply reply2;
+  grpc::Status st = UploadBvh("other.bvh", MakeBvh(1.0, 30.0, 60), &reply2);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), "concurrent streams");
+  // Unary calls are not streams.
+  auto ctx = Context();
+  v1::StatsReply stats;
+  EXPECT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+
+  v1::IngestRequest piece;
+  piece.set_chunk(MakeBvh(1.0, 30.0, 60));
+  ASSERT_TRUE(writer1->Write(piece));
+  writer1->WritesDone();
+  st = writer1->Finish();
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply1.motion().name(), "held");
+  EXPECT_EQ(service_->active_streams(), 0);
+  st = UploadBvh("other.bvh", MakeBvh(1.0, 30.0, 60), &reply2);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+}
+
+TEST_F(ServiceTest, ExpiredDeadlineIsDeadlineExceeded) {
+  Start();
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() - std::chrono::seconds(1));
+  v1::QueryRequest q;
+  q.mutable_clip()->set_file_name("late.bvh");
+  q.mutable_clip()->set_data(MakeBvh(1.0, 30.0, 60));
+  v1::QueryReply reply;
+  grpc::Status st = stub_->Query(&ctx, q, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+}
+
+TEST_F(ServiceTest, ConcurrentIngestsAllLand) {
+  ServiceOptions options;
+  options.fit_workers = 2;
+  Start(options);
+  constexpr int kStreams = 6;
+  std::vector<grpc::Status> results(kStreams);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kStreams; ++i) {
+    threads.emplace_back([this, i, &results] {
+      v1::IngestReply reply;
+      results[i] = UploadBvh("c" + std::to_string(i) + ".bvh",
+                             MakeBvh(0.8 + 0.2 * i, 20.0 + i, 90), &reply);
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int i = 0; i < kStreams; ++i) {
+    EXPECT_TRUE(results[i].ok()) << i << ": " << results[i].error_message();
+  }
+  auto ctx = Context();
+  v1::StatsReply stats;
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.motions(), kStreams);
+}
+
+// Real CMU data: two walks and a hop, streamed in 64 KiB chunks.
+TEST_F(ServiceTest, RealBvhRoundTrip) {
+  MOTIONDB_REQUIRE_DATA();
+  Start();
+  const std::vector<std::string> names = {"131_01", "131_02", "131_03"};
+  for (const std::string& name : names) {
+    std::string bytes;
+    ASSERT_TRUE(ReadFileBytes(testing_util::DataPath("cmu_bvh_bvh11_131/" + name + ".bvh"),
+                              &bytes).ok());
+    v1::IngestHeader header;
+    header.set_file_name(name + ".bvh");
+    header.set_total_bytes(static_cast<int64_t>(bytes.size()));
+    *header.mutable_fit() = FastFit();
+    v1::IngestReply reply;
+    grpc::Status st = Upload(header, bytes, 64 << 10, &reply);
+    ASSERT_TRUE(st.ok()) << name << ": " << st.error_message();
+    EXPECT_EQ(reply.motion().name(), name);
+    EXPECT_EQ(reply.motion().point_names_size(), 31);
+    EXPECT_GT(reply.fit_seconds(), 0.0);
+    if (name == "131_01") {
+      EXPECT_EQ(reply.motion().frames(), 994);
+      EXPECT_NEAR(reply.motion().fps(), 120.0, 0.01);
+      // Again: a skip.
+      st = Upload(header, bytes, 64 << 10, &reply);
+      ASSERT_TRUE(st.ok()) << st.error_message();
+      EXPECT_TRUE(reply.skipped());
+    }
+  }
+  v1::QueryRequest q;
+  q.set_motion("131_01");
+  v1::QueryReply qr;
+  grpc::Status st = Query(q, &qr);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(qr.hits_size(), 2);
+  for (const auto& hit : qr.hits()) EXPECT_NE(hit.motion(), "131_01");
+
+  StoredMotion stored;
+  ASSERT_TRUE(store_->GetMotion("131_01", &stored).ok());
+  Eigen::MatrixXd expected;
+  ASSERT_TRUE(ReconstructMotion(stored.model, &expected).ok());
+  v1::ReconstructRequest r;
+  r.set_motion("131_01");
+  std::vector<v1::ReconstructChunk> chunks;
+  st = Reconstruct(r, &chunks);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(chunks.size(), 4u);  // 994 frames / 256
+  Eigen::MatrixXd got = Assemble(chunks, 31, 0, 256);
+  ASSERT_EQ(got.rows(), 994);
+  EXPECT_TRUE((got.array() == expected.array()).all());
+}
+
+}  // namespace
+}  // namespace motiondb
