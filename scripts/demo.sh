@@ -75,7 +75,7 @@ mdb ingest "$TMP/corpus" --jobs 3 | tail -n 1
 step "list"
 mdb list
 
-QUERY=synth_walk_000
+QUERY=${MOTIONDB_DEMO_QUERY:-synth_walk_000}
 step "query: motions like $QUERY (all parts weight 1)"
 mdb query --motion "$QUERY" -k 5
 step "query: motions like $QUERY, arms weighted 3x"

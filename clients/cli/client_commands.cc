@@ -91,6 +91,14 @@ std::vector<std::string> PartOrder(
   return order;
 }
 
+// ListMotions entries carry counts but no segment or point lists.
+int SegmentCount(const v1::MotionInfo& m) {
+  return std::max(m.segment_count(), m.segments_size());
+}
+int PointCount(const v1::MotionInfo& m) {
+  return std::max(m.point_count(), m.point_names_size());
+}
+
 void WriteMotionSummaryJson(const v1::MotionInfo& m, bool detail,
                             JsonWriter* w) {
   w->BeginObject();
@@ -102,11 +110,11 @@ void WriteMotionSummaryJson(const v1::MotionInfo& m, bool detail,
   w->KeyDouble("fps", m.fps());
   w->KeyInt("frames", m.frames());
   w->KeyDouble("duration_s", m.fps() > 0 ? m.frames() / m.fps() : 0.0);
-  w->KeyInt("points", m.point_names_size());
+  w->KeyInt("points", PointCount(m));
   w->KeyString("basis", m.basis());
   w->KeyInt("oscillators", m.oscillators());
   w->KeyInt("satellites", m.satellites());
-  w->KeyInt("segments", m.segments_size());
+  w->KeyInt("segments", SegmentCount(m));
   w->KeyDouble("relative_error", m.relative_error());
   w->KeyDouble("mpjpe_mm", m.mpjpe_mm());
   w->KeyInt("created_unix", m.created_unix());
@@ -225,7 +233,7 @@ void IngestOne(const Client& client, const v1::IngestHeader& header_template,
                                   : IngestItem::Outcome::kIngested;
   item->motion = reply.motion().name();
   item->frames = reply.motion().frames();
-  item->segments = reply.motion().segments_size();
+  item->segments = SegmentCount(reply.motion());
   item->mpjpe_mm = reply.motion().mpjpe_mm();
   item->fit_seconds = reply.fit_seconds();
 }
@@ -432,7 +440,9 @@ int RunIngest(const Args& args) {
         w.KeyInt("frames", item.frames);
         w.KeyInt("segments", item.segments);
         w.KeyDouble("mpjpe_mm", item.mpjpe_mm);
-        w.KeyDouble("fit_seconds", item.fit_seconds);
+        if (item.outcome == IngestItem::Outcome::kIngested) {
+          w.KeyDouble("fit_seconds", item.fit_seconds);
+        }
       }
       w.EndObject();
     }
@@ -819,8 +829,8 @@ int RunList(const Args& args) {
     std::cout << Pad(m.name(), name_w)
               << Pad(m.label().empty() ? "-" : m.label(), label_w)
               << Pad(std::to_string(m.frames()), 8) << Pad(Fixed(m.fps(), 2), 9)
-              << Pad(std::to_string(m.point_names_size()), 7)
-              << Pad(std::to_string(m.segments_size()), 5)
+              << Pad(std::to_string(PointCount(m)), 7)
+              << Pad(std::to_string(SegmentCount(m)), 5)
               << Pad(Fixed(m.mpjpe_mm(), 2), 10) << m.source_file() << "\n";
   }
   std::cout << reply.motions_size()
@@ -860,7 +870,7 @@ int RunInfo(const Args& args) {
   std::cout << m.name() << " (" << (m.label().empty() ? "no label" : m.label())
             << "): " << m.source_file() << " [" << m.source_format() << "], "
             << m.frames() << " frames at " << Fixed(m.fps(), 3) << " fps, "
-            << m.point_names_size() << " points, hash " << m.content_hash()
+            << PointCount(m) << " points, hash " << m.content_hash()
             << "\n";
   std::cout << "fit: " << m.basis() << " basis, " << m.oscillators()
             << " oscillators, " << m.satellites() << " satellites; mpjpe "
