@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,9 @@ struct CatalogStats {
   int schema_version = 0;
 };
 
+// Thread-safe: every call holds an internal mutex (the SQLite connection is
+// also opened SQLITE_OPEN_FULLMUTEX), so calls from several threads are
+// serialised. Several processes may open the same file (WAL, busy timeout).
 class Catalog {
  public:
   // Opens (creating if needed) the database at `path` in WAL mode and
@@ -69,8 +73,16 @@ class Catalog {
 
   // Stores `motion` atomically and sets motion->id. AlreadyExists when the
   // name is taken or the content hash is already stored (message names it).
+  // An empty content_hash means "unknown" and never clashes. fps/frames of
+  // the motion and of its model must agree where both are non-zero (the
+  // stored value fills in the other). InvalidArgument unless there is one
+  // kFeatureDims-float vector per segment and point_parts is empty or has
+  // one entry per point name. created_unix == 0 is set to the current time.
   Status PutMotion(StoredMotion* motion);
-  // NotFound when no motion has that name.
+  // NotFound when no motion has that name. Restores every stored field
+  // exactly: blobs (weights, frequencies, features) bit for bit, REAL
+  // scalars too except that -0.0 reads back as 0.0 (NaN is kept).
+  // Corruption when a stored blob has the wrong size.
   Status GetMotion(const std::string& name, StoredMotion* motion);
   Status GetMotionById(int64_t id, StoredMotion* motion);
   // Sets *name to the motion holding `content_hash`, or NotFound.
@@ -78,13 +90,17 @@ class Catalog {
   Status ListMotions(std::vector<MotionSummary>* out);
   // Deletes the motion and its segments; NotFound if absent. Sets *id.
   Status DeleteMotion(const std::string& name, int64_t* id);
-  // Calls fn(motion_id, segment_index, features) for every stored segment.
+  // Calls fn(motion_id, segment_index, features) for every stored segment,
+  // ordered by motion id then segment. fn must not call this Catalog (the
+  // internal mutex is held). Corruption stops the walk part way.
   Status ForEachSegmentFeatures(
       const std::function<void(int64_t, int, const std::vector<float>&)>& fn);
+  // Counts, size (pages plus WAL), PRAGMA integrity_check and user_version.
   Status Stats(CatalogStats* stats);
 
  private:
   explicit Catalog(sqlite3* db, std::string path);
+  std::mutex mu_;  // held by every public call
   sqlite3* db_;
   std::string path_;
 };

@@ -47,7 +47,7 @@ class FeatureIndex {
   virtual Status RemoveMotion(int64_t motion_id) = 0;
   // The k nearest stored segments, ascending distance, ties broken by key.
   // InvalidArgument for a bad query size, NaN, negative or non-finite weight,
-  // k < 1.
+  // a weight above 1e100, k < 1.
   virtual Status Search(const std::vector<float>& query,
                         const SearchParams& params,
                         std::vector<SegmentHit>* hits) const = 0;
@@ -56,8 +56,12 @@ class FeatureIndex {
 
 // Linear scan; the reference every other index is tested against.
 std::unique_ptr<FeatureIndex> NewBruteForceIndex();
-// FLANN kd-tree with a part-weighted distance functor; exact (eps = 0).
+// FLANN kd-tree with a part-weighted distance functor; exact (eps = 0):
+// hits, order and distances equal NewBruteForceIndex's. Adds and removes
+// are incremental (see index/kdtree_index.cc); weights above 1e100 are
+// rejected so that no distance can overflow.
 // Not thread-safe by itself: MotionStore serialises writers against readers.
+// Concurrent Search calls (with any weights) are safe, for both indexes.
 std::unique_ptr<FeatureIndex> NewKdTreeIndex();
 
 }  // namespace motiondb

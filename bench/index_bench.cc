@@ -1,0 +1,312 @@
+// FeatureIndex benchmark: build, add, remove and k=10 query latency of the
+// kd-tree index under random part weights, on synthetic segment features
+// clustered like real ones, plus a brute-force reference and an exactness
+// check against it.
+//
+// Reproduce:  cmake --build build --target index_bench && build/index_bench
+//             build/index_bench --max 100000   (stop after N = 100k)
+#include <malloc.h>
+#include <time.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/features.h"
+#include "index/feature_index.h"
+
+namespace {
+
+using motiondb::FeatureIndex;
+using motiondb::kFeatureDims;
+using motiondb::kFeaturesPerPart;
+using motiondb::kNumBodyParts;
+using motiondb::SearchParams;
+using motiondb::SegmentHit;
+using motiondb::SegmentKey;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// CPU time of this thread: unaffected by other processes on a busy machine.
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+// Resident set size in bytes (VmRSS of /proc/self/status).
+int64_t RssBytes() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) {
+      return std::atoll(line.c_str() + 6) * 1024;
+    }
+  }
+  return 0;
+}
+
+// Synthetic features shaped like ComputeSegmentFeatures output: per part
+// two ascending log2 frequencies around an activity's rhythm and a log2
+// amplitude; activities form clusters, some parts are absent (zeros).
+class FeatureGen {
+ public:
+  explicit FeatureGen(uint32_t seed) : rng_(seed) {
+    std::uniform_real_distribution<float> base(-1.5f, 1.5f), amp(0.5f, 5.f);
+    for (auto& a : activities_) {
+      for (int p = 0; p < kNumBodyParts; ++p) {
+        const float f = base(rng_);
+        a[p * 3 + 0] = f;
+        a[p * 3 + 1] = f + 1.0f;  // second oscillator near the harmonic
+        a[p * 3 + 2] = amp(rng_);
+      }
+    }
+  }
+
+  std::vector<float> Next() {
+    std::uniform_int_distribution<int> pick(0, kActivities - 1);
+    std::normal_distribution<float> jitter(0.f, 0.2f), amp_jitter(0.f, 0.4f);
+    std::bernoulli_distribution absent(0.03);
+    const auto& a = activities_[pick(rng_)];
+    std::vector<float> v(kFeatureDims);
+    for (int p = 0; p < kNumBodyParts; ++p) {
+      if (absent(rng_)) continue;  // zeros
+      float f0 = a[p * 3] + jitter(rng_), f1 = a[p * 3 + 1] + jitter(rng_);
+      if (f1 < f0) std::swap(f0, f1);
+      v[p * 3 + 0] = f0;
+      v[p * 3 + 1] = f1;
+      v[p * 3 + 2] = std::max(0.f, a[p * 3 + 2] + amp_jitter(rng_));
+    }
+    return v;
+  }
+
+  std::array<double, kNumBodyParts> Weights() {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::array<double, kNumBodyParts> w{};
+    for (double& x : w) x = u(rng_) < 0.2 ? 0.0 : u(rng_);
+    if (std::all_of(w.begin(), w.end(), [](double x) { return x == 0; })) w[1] = 1;
+    return w;
+  }
+
+  std::mt19937& rng() { return rng_; }
+
+ private:
+  static constexpr int kActivities = 40;
+  std::mt19937 rng_;
+  std::array<std::array<float, kFeatureDims>, kActivities> activities_;
+};
+
+struct Latency {
+  double mean_us = 0, p50_us = 0, p99_us = 0, max_us = 0;
+};
+
+Latency Summarise(std::vector<double> seconds) {
+  Latency l;
+  if (seconds.empty()) return l;
+  std::sort(seconds.begin(), seconds.end());
+  double sum = 0;
+  for (double s : seconds) sum += s;
+  auto at = [&](double q) {
+    size_t i = static_cast<size_t>(q * (seconds.size() - 1) + 0.5);
+    return seconds[std::min(i, seconds.size() - 1)] * 1e6;
+  };
+  l.mean_us = sum / seconds.size() * 1e6;
+  l.p50_us = at(0.50);
+  l.p99_us = at(0.99);
+  l.max_us = seconds.back() * 1e6;
+  return l;
+}
+
+constexpr int kSegmentsPerMotion = 4;
+
+struct Row {
+  int64_t n = 0;
+  double build_s = 0, build_cpu_s = 0;
+  Latency add, remove, query, query_cpu, brute_query;
+  int64_t rss_delta = 0, rss_total = 0;
+  int exact_checked = 0, exact_ok = 0;
+};
+
+bool Fail(const motiondb::Status& st, const char* what) {
+  if (st.ok()) return false;
+  std::fprintf(stderr, "%s: %s\n", what, st.ToString().c_str());
+  return true;
+}
+
+bool RunOne(int64_t n, Row* row) {
+  row->n = n;
+  malloc_trim(0);
+  const int64_t rss0 = RssBytes();
+  FeatureGen gen(static_cast<uint32_t>(n));
+  std::unique_ptr<FeatureIndex> kd = motiondb::NewKdTreeIndex();
+  std::unique_ptr<FeatureIndex> brute = motiondb::NewBruteForceIndex();
+
+  // Build: n single adds, grouped into motions as MotionStore::Open does.
+  // The brute-force copy is built afterwards so RSS counts the kd-tree only.
+  int64_t next_id = 1;
+  const auto t0 = Clock::now();
+  const double c0 = ThreadCpuSeconds();
+  for (int64_t i = 0; i < n; ++i) {
+    const int64_t id = next_id + i / kSegmentsPerMotion;
+    const int seg = static_cast<int>(i % kSegmentsPerMotion);
+    if (Fail(kd->Add(SegmentKey{id, seg}, gen.Next()), "add")) return false;
+  }
+  row->build_s = Seconds(t0, Clock::now());
+  row->build_cpu_s = ThreadCpuSeconds() - c0;
+  next_id += (n + kSegmentsPerMotion - 1) / kSegmentsPerMotion;
+  malloc_trim(0);
+  row->rss_delta = RssBytes() - rss0;
+
+  // Single adds (one new motion, one segment each).
+  const int kOps = 2000;
+  std::vector<int64_t> added;
+  std::vector<double> t;
+  for (int i = 0; i < kOps; ++i) {
+    const std::vector<float> v = gen.Next();
+    const int64_t id = next_id++;
+    const auto a = Clock::now();
+    if (Fail(kd->Add(SegmentKey{id, 0}, v), "add")) return false;
+    t.push_back(Seconds(a, Clock::now()));
+    added.push_back(id);
+  }
+  row->add = Summarise(t);
+
+  // Removals of random motions (4 segments each, mostly deep in the trees).
+  std::uniform_int_distribution<int64_t> pick(1, next_id - 1 - kOps);
+  std::vector<int64_t> removed;
+  t.clear();
+  for (int i = 0; i < kOps; ++i) {
+    const int64_t id = pick(gen.rng());
+    const auto a = Clock::now();
+    if (Fail(kd->RemoveMotion(id), "remove")) return false;
+    t.push_back(Seconds(a, Clock::now()));
+    removed.push_back(id);
+  }
+  row->remove = Summarise(t);
+
+  // Queries: k = 10, random weights, the query's "own" motion excluded.
+  const int kQueries = 2000;
+  std::vector<std::vector<float>> queries;
+  std::vector<SearchParams> params;
+  for (int i = 0; i < kQueries; ++i) {
+    queries.push_back(gen.Next());
+    SearchParams p;
+    p.k = 10;
+    p.part_weights = gen.Weights();
+    p.exclude_motion_id = pick(gen.rng());
+    params.push_back(p);
+  }
+  std::vector<std::vector<SegmentHit>> kd_hits(kQueries);
+  t.clear();
+  std::vector<double> cpu;
+  for (int i = 0; i < kQueries; ++i) {
+    const auto a = Clock::now();
+    const double ca = ThreadCpuSeconds();
+    if (Fail(kd->Search(queries[i], params[i], &kd_hits[i]), "search")) return false;
+    cpu.push_back(ThreadCpuSeconds() - ca);
+    t.push_back(Seconds(a, Clock::now()));
+  }
+  row->query = Summarise(t);
+  row->query_cpu = Summarise(cpu);
+  row->rss_total = RssBytes();
+
+  // Brute-force reference over the same live rows (regenerated).
+  FeatureGen regen(static_cast<uint32_t>(n));
+  std::vector<char> gone(next_id + 1, 0);
+  for (int64_t id : removed) gone[id] = 1;
+  for (int64_t i = 0; i < n; ++i) {
+    const int64_t id = 1 + i / kSegmentsPerMotion;
+    const std::vector<float> v = regen.Next();
+    if (!gone[id]) brute->Add(SegmentKey{id, static_cast<int>(i % kSegmentsPerMotion)}, v);
+  }
+  for (int i = 0; i < kOps; ++i) {
+    const std::vector<float> v = regen.Next();
+    if (!gone[added[i]]) brute->Add(SegmentKey{added[i], 0}, v);
+  }
+  if (brute->size() != kd->size()) {
+    std::fprintf(stderr, "size mismatch: brute %lld kd %lld\n",
+                 static_cast<long long>(brute->size()),
+                 static_cast<long long>(kd->size()));
+    return false;
+  }
+  const int kChecks = n >= 1000000 ? 100 : 300;
+  t.clear();
+  for (int i = 0; i < kChecks; ++i) {
+    std::vector<SegmentHit> hits;
+    const auto a = Clock::now();
+    if (Fail(brute->Search(queries[i], params[i], &hits), "brute search")) return false;
+    t.push_back(Seconds(a, Clock::now()));
+    bool same = hits.size() == kd_hits[i].size();
+    for (size_t h = 0; same && h < hits.size(); ++h) {
+      same = hits[h].key == kd_hits[i][h].key &&
+             hits[h].distance == kd_hits[i][h].distance;
+    }
+    ++row->exact_checked;
+    row->exact_ok += same ? 1 : 0;
+  }
+  row->brute_query = Summarise(t);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int64_t max_n = 1000000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--max") == 0 && i + 1 < argc) {
+      max_n = std::atoll(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: %s [--max N]\n", argv[0]);
+      return 2;
+    }
+  }
+  std::printf("FeatureIndex (kd-tree, exact) on synthetic 18-dim segment features\n");
+  std::printf("(6 parts x 3, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
+              kSegmentsPerMotion);
+  std::printf("build: N single Add() calls. add/remove: 2000 single ops after the build.\n");
+  std::printf("query: 2000 searches, k=10, random part weights (20%% zero), one motion\n");
+  std::printf("excluded; wall and thread-CPU time (CPU ignores other load on the host).\n");
+  std::printf("brute: linear-scan reference, wall p50. exact: kd-tree hits == brute force.\n\n");
+  std::vector<Row> rows;
+  for (int64_t n : {int64_t{10000}, int64_t{100000}, int64_t{1000000}}) {
+    if (n > max_n) break;
+    std::fprintf(stderr, "running N = %lld ...\n", static_cast<long long>(n));
+    Row r;
+    if (!RunOne(n, &r)) return 1;
+    rows.push_back(r);
+  }
+  std::printf("%9s | %8s %8s | %8s %8s %9s | %8s %8s %9s | %8s %9s\n", "N",
+              "build s", "cpu s", "add us", "p99", "max", "rm us", "p99", "max",
+              "RSS+ MB", "B/segment");
+  for (const Row& r : rows) {
+    std::printf("%9lld | %8.2f %8.2f | %8.1f %8.1f %9.0f | %8.1f %8.1f %9.0f | %8.1f %9.0f\n",
+                static_cast<long long>(r.n), r.build_s, r.build_cpu_s,
+                r.add.mean_us, r.add.p99_us, r.add.max_us, r.remove.mean_us,
+                r.remove.p99_us, r.remove.max_us, r.rss_delta / 1048576.0,
+                static_cast<double>(r.rss_delta) / r.n);
+  }
+  std::printf("\n%9s | %9s %9s | %9s %9s %9s | %9s | %s\n", "N", "q p50 us",
+              "p99", "cpu p50", "cpu p99", "cpu mean", "brute p50", "exact");
+  bool all_exact = true;
+  for (const Row& r : rows) {
+    std::printf("%9lld | %9.1f %9.1f | %9.1f %9.1f %9.1f | %9.0f | %d/%d\n",
+                static_cast<long long>(r.n), r.query.p50_us, r.query.p99_us,
+                r.query_cpu.p50_us, r.query_cpu.p99_us, r.query_cpu.mean_us,
+                r.brute_query.p50_us, r.exact_ok, r.exact_checked);
+    all_exact = all_exact && r.exact_ok == r.exact_checked;
+  }
+  return all_exact ? 0 : 1;
+}

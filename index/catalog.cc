@@ -1,0 +1,1019 @@
+// Catalog over the SQLite3 C API.
+//
+// Durability: WAL journal with synchronous=FULL. Under WAL, NORMAL never
+// corrupts the database but may lose the last commits on power loss; FULL
+// syncs the WAL on every commit, so a PutMotion that returned OK survives
+// a power cut. One fsync per motion is negligible next to fitting it
+// (seconds), so we take the stronger guarantee.
+//
+// Encodings (all exact, independent of the host byte order):
+//   point_names  TEXT, a JSON array of strings (any byte survives: '"', '\'
+//                and control characters are escaped, other bytes are kept);
+//   point_parts  BLOB, int32 little-endian per point;
+//   frequencies  BLOB, float64 little-endian per oscillator;
+//   weights      BLOB, int32 rows, int32 cols, then rows*cols float64 in
+//                column-major (Eigen) order, all little-endian;
+//   features     BLOB, float32 little-endian per dimension.
+// REAL columns store NaN as NULL (SQLite has no NaN) and read NULL as NaN.
+#include "index/catalog.h"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "core/features.h"
+
+namespace motiondb {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Schema and migrations.
+
+constexpr int kSchemaVersion = 1;
+
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE motions (
+  id             INTEGER PRIMARY KEY,
+  name           TEXT NOT NULL UNIQUE,
+  label          TEXT NOT NULL DEFAULT '',
+  source_file    TEXT NOT NULL DEFAULT '',
+  source_format  TEXT NOT NULL DEFAULT '',
+  content_hash   TEXT UNIQUE,            -- NULL when unknown
+  fps            REAL,
+  frames         INTEGER NOT NULL,
+  points         INTEGER NOT NULL,
+  point_names    TEXT NOT NULL,          -- JSON array of strings
+  point_parts    BLOB NOT NULL,          -- int32 LE per point (or empty)
+  fit_settings   TEXT NOT NULL DEFAULT '',
+  relative_error REAL,
+  mpjpe_mm       REAL,
+  fit_seconds    REAL,
+  created        INTEGER NOT NULL        -- unix seconds
+);
+CREATE TABLE segments (
+  motion_id      INTEGER NOT NULL REFERENCES motions(id) ON DELETE CASCADE,
+  idx            INTEGER NOT NULL,
+  start          INTEGER NOT NULL,
+  "end"          INTEGER NOT NULL,
+  frequencies    BLOB NOT NULL,          -- float64 LE per oscillator
+  basis_kind     INTEGER NOT NULL,
+  oscillators    INTEGER NOT NULL,
+  per_axis       INTEGER NOT NULL,
+  sharpness      REAL,
+  weights        BLOB NOT NULL,          -- int32 rows, cols; float64 LE
+  features       BLOB NOT NULL,          -- float32 LE per dimension
+  relative_error REAL,
+  rmse_mm        REAL,
+  mpjpe_mm       REAL,
+  PRIMARY KEY (motion_id, idx)
+);
+)sql";
+
+// A forward step from version - 1 to `version`, run inside one transaction
+// together with the user_version bump. To add version 2: write
+// MigrateToV2(sqlite3*), append {2, MigrateToV2} and set kSchemaVersion = 2.
+struct Migration {
+  int version;
+  Status (*apply)(sqlite3* db);
+};
+
+Status Exec(sqlite3* db, const char* sql, const std::string& what);
+
+Status MigrateToV1(sqlite3* db) {
+  return Exec(db, kSchemaV1, "creating schema version 1");
+}
+
+constexpr Migration kMigrations[] = {
+    {1, MigrateToV1},
+};
+static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
+              "one migration per schema version");
+
+// ---------------------------------------------------------------------------
+// SQLite helpers.
+
+// Maps a SQLite result code onto a Status carrying `msg`.
+Status StatusFor(int rc, std::string msg) {
+  switch (rc & 0xff) {
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return Status::Corruption(std::move(msg));
+    case SQLITE_NOMEM:
+    case SQLITE_FULL:
+      return Status::ResourceExhausted(std::move(msg));
+    case SQLITE_CONSTRAINT:
+      if (rc == SQLITE_CONSTRAINT_UNIQUE || rc == SQLITE_CONSTRAINT_PRIMARYKEY)
+        return Status::AlreadyExists(std::move(msg));
+      return Status::InvalidArgument(std::move(msg));
+    default:
+      return Status::IOError(std::move(msg));
+  }
+}
+
+// "<what>: <SQLite's message>".
+Status FromSqlite(sqlite3* db, int rc, const std::string& what) {
+  return StatusFor(rc, what + ": " +
+                           (db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+}
+
+// Fixed SQL only (no values): schema, pragmas, transaction control.
+Status Exec(sqlite3* db, const char* sql, const std::string& what) {
+  char* err = nullptr;
+  int rc = sqlite3_exec(db, sql, nullptr, nullptr, &err);
+  if (rc == SQLITE_OK) return Status::OK();
+  std::string msg = what + ": " + (err != nullptr ? err : sqlite3_errstr(rc));
+  sqlite3_free(err);
+  return StatusFor(rc, std::move(msg));
+}
+
+// A prepared statement; values are always bound, never spliced into SQL.
+class Stmt {
+ public:
+  explicit Stmt(sqlite3* db) : db_(db) {}
+  ~Stmt() { sqlite3_finalize(stmt_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+
+  Status Prepare(const char* sql, const std::string& what) {
+    what_ = what;
+    int rc = sqlite3_prepare_v2(db_, sql, -1, &stmt_, nullptr);
+    if (rc != SQLITE_OK) return FromSqlite(db_, rc, what_);
+    return Status::OK();
+  }
+
+  Status BindText(int i, const std::string& v) {
+    return Check(sqlite3_bind_text(stmt_, i, v.data(),
+                                   static_cast<int>(v.size()),
+                                   SQLITE_TRANSIENT));
+  }
+  // Empty strings become NULL (for UNIQUE columns where "" means unknown).
+  Status BindTextOrNull(int i, const std::string& v) {
+    if (v.empty()) return Check(sqlite3_bind_null(stmt_, i));
+    return BindText(i, v);
+  }
+  Status BindBlob(int i, const std::string& bytes) {
+    // zeroblob-free: an empty blob is a zero-length non-NULL value.
+    return Check(sqlite3_bind_blob64(stmt_, i, bytes.data(), bytes.size(),
+                                     SQLITE_TRANSIENT));
+  }
+  Status BindInt(int i, int64_t v) {
+    return Check(sqlite3_bind_int64(stmt_, i, v));
+  }
+  // NaN is stored as NULL.
+  Status BindDouble(int i, double v) {
+    if (std::isnan(v)) return Check(sqlite3_bind_null(stmt_, i));
+    return Check(sqlite3_bind_double(stmt_, i, v));
+  }
+
+  // Sets *row to whether a row is available; errors name the statement.
+  Status Step(bool* row) {
+    int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) {
+      *row = true;
+      return Status::OK();
+    }
+    *row = false;
+    if (rc == SQLITE_DONE) return Status::OK();
+    return FromSqlite(db_, rc, what_);
+  }
+  // Makes the statement ready to be bound and run again.
+  Status Reset() {
+    sqlite3_reset(stmt_);  // reports the last step's error, already handled
+    return Check(sqlite3_clear_bindings(stmt_));
+  }
+  // For statements that return no rows.
+  Status Run() {
+    bool row = false;
+    return Step(&row);
+  }
+
+  int64_t Int(int col) const { return sqlite3_column_int64(stmt_, col); }
+  double Double(int col) const {
+    if (sqlite3_column_type(stmt_, col) == SQLITE_NULL)
+      return std::numeric_limits<double>::quiet_NaN();
+    return sqlite3_column_double(stmt_, col);
+  }
+  std::string Text(int col) const {
+    const unsigned char* p = sqlite3_column_text(stmt_, col);
+    int n = sqlite3_column_bytes(stmt_, col);
+    return p == nullptr ? std::string()
+                        : std::string(reinterpret_cast<const char*>(p),
+                                      static_cast<size_t>(n));
+  }
+  std::string Blob(int col) const {
+    const void* p = sqlite3_column_blob(stmt_, col);
+    int n = sqlite3_column_bytes(stmt_, col);
+    return p == nullptr ? std::string()
+                        : std::string(static_cast<const char*>(p),
+                                      static_cast<size_t>(n));
+  }
+  bool IsNull(int col) const {
+    return sqlite3_column_type(stmt_, col) == SQLITE_NULL;
+  }
+
+ private:
+  Status Check(int rc) {
+    if (rc == SQLITE_OK) return Status::OK();
+    return FromSqlite(db_, rc, what_ + " (binding a value)");
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+  std::string what_;
+};
+
+// BEGIN IMMEDIATE ... COMMIT; rolls back unless committed.
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db) : db_(db) {}
+  ~Transaction() {
+    if (active_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+  Status Begin(const std::string& what) {
+    MOTIONDB_RETURN_IF_ERROR(
+        Exec(db_, "BEGIN IMMEDIATE", what + ": starting a transaction"));
+    active_ = true;
+    return Status::OK();
+  }
+  Status Commit(const std::string& what) {
+    MOTIONDB_RETURN_IF_ERROR(Exec(db_, "COMMIT", what + ": committing"));
+    active_ = false;
+    return Status::OK();
+  }
+
+ private:
+  sqlite3* db_;
+  bool active_ = false;
+};
+
+// Runs fixed SQL returning one integer (a pragma or a count).
+Status QueryInt(sqlite3* db, const char* sql, int64_t* value) {
+  Stmt st(db);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(sql, std::string("reading ") + sql));
+  bool row = false;
+  MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+  if (!row) return Status::Internal(std::string(sql) + " returned no row");
+  *value = st.Int(0);
+  return Status::OK();
+}
+
+Status Migrate(sqlite3* db, const std::string& path) {
+  int64_t version = 0;
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA user_version", &version));
+  if (version > kSchemaVersion) {
+    return Status::Unimplemented(
+        path + " has schema version " + std::to_string(version) +
+        "; this build of MotionDB supports up to " +
+        std::to_string(kSchemaVersion));
+  }
+  for (const Migration& m : kMigrations) {
+    if (m.version <= version) continue;
+    const std::string what = "migrating " + path + " to schema version " +
+                             std::to_string(m.version);
+    Transaction txn(db);
+    MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
+    // Another process may have migrated while we waited for the lock.
+    int64_t now = 0;
+    MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA user_version", &now));
+    if (now >= m.version) {
+      version = now;
+      continue;  // rolls back the empty transaction
+    }
+    MOTIONDB_RETURN_IF_ERROR(m.apply(db));
+    // PRAGMA takes no bound parameters; the value is our own constant.
+    const std::string bump = "PRAGMA user_version = " + std::to_string(m.version);
+    MOTIONDB_RETURN_IF_ERROR(Exec(db, bump.c_str(), what));
+    MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
+    version = m.version;
+  }
+  return Status::OK();
+}
+
+// ---------------------------------------------------------------------------
+// Binary encodings (little-endian regardless of the host).
+
+void PutU32(uint32_t v, std::string* out) {
+  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+void PutU64(uint64_t v, std::string* out) {
+  for (int i = 0; i < 8; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+uint32_t GetU32(const char* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  return v;
+}
+uint64_t GetU64(const char* p) {
+  uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  return v;
+}
+void PutF64(double d, std::string* out) {
+  uint64_t bits;
+  std::memcpy(&bits, &d, sizeof(bits));
+  PutU64(bits, out);
+}
+double GetF64(const char* p) {
+  uint64_t bits = GetU64(p);
+  double d;
+  std::memcpy(&d, &bits, sizeof(d));
+  return d;
+}
+void PutF32(float f, std::string* out) {
+  uint32_t bits;
+  std::memcpy(&bits, &f, sizeof(bits));
+  PutU32(bits, out);
+}
+float GetF32(const char* p) {
+  uint32_t bits = GetU32(p);
+  float f;
+  std::memcpy(&f, &bits, sizeof(f));
+  return f;
+}
+
+std::string EncodeDoubles(const std::vector<double>& v) {
+  std::string out;
+  out.reserve(v.size() * 8);
+  for (double d : v) PutF64(d, &out);
+  return out;
+}
+std::string EncodeFloats(const std::vector<float>& v) {
+  std::string out;
+  out.reserve(v.size() * 4);
+  for (float f : v) PutF32(f, &out);
+  return out;
+}
+std::string EncodeInts(const std::vector<int>& v) {
+  std::string out;
+  out.reserve(v.size() * 4);
+  for (int i : v) PutU32(static_cast<uint32_t>(i), &out);
+  return out;
+}
+std::string EncodeMatrix(const Eigen::MatrixXd& m) {
+  std::string out;
+  out.reserve(8 + static_cast<size_t>(m.size()) * 8);
+  PutU32(static_cast<uint32_t>(m.rows()), &out);
+  PutU32(static_cast<uint32_t>(m.cols()), &out);
+  const double* data = m.data();  // column-major
+  for (Eigen::Index i = 0; i < m.size(); ++i) PutF64(data[i], &out);
+  return out;
+}
+
+Status DecodeDoubles(const std::string& b, const std::string& what,
+                     std::vector<double>* v) {
+  if (b.size() % 8 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 8");
+  v->resize(b.size() / 8);
+  for (size_t i = 0; i < v->size(); ++i) (*v)[i] = GetF64(&b[i * 8]);
+  return Status::OK();
+}
+Status DecodeFloats(const std::string& b, const std::string& what,
+                    std::vector<float>* v) {
+  if (b.size() % 4 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 4");
+  v->resize(b.size() / 4);
+  for (size_t i = 0; i < v->size(); ++i) (*v)[i] = GetF32(&b[i * 4]);
+  return Status::OK();
+}
+Status DecodeInts(const std::string& b, const std::string& what,
+                  std::vector<int>* v) {
+  if (b.size() % 4 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 4");
+  v->resize(b.size() / 4);
+  for (size_t i = 0; i < v->size(); ++i)
+    (*v)[i] = static_cast<int32_t>(GetU32(&b[i * 4]));
+  return Status::OK();
+}
+Status DecodeMatrix(const std::string& b, const std::string& what,
+                    Eigen::MatrixXd* m) {
+  if (b.size() < 8)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, shorter than its 8-byte header");
+  const int64_t rows = static_cast<int32_t>(GetU32(&b[0]));
+  const int64_t cols = static_cast<int32_t>(GetU32(&b[4]));
+  if (rows < 0 || cols < 0 ||
+      b.size() - 8 != static_cast<uint64_t>(rows) * static_cast<uint64_t>(cols) * 8) {
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, expected 8 + 8 * " +
+                              std::to_string(rows) + " * " +
+                              std::to_string(cols));
+  }
+  m->resize(rows, cols);
+  double* data = m->data();
+  for (int64_t i = 0; i < rows * cols; ++i) data[i] = GetF64(&b[8 + i * 8]);
+  return Status::OK();
+}
+
+// JSON array of strings. Bytes >= 0x80 pass through unchanged, so names in
+// any encoding (UTF-8 or not) round-trip exactly.
+std::string EncodeNames(const std::vector<std::string>& names) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out = "[";
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i) out += ',';
+    out += '"';
+    for (unsigned char c : names[i]) {
+      switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\r': out += "\\r"; break;
+        case '\t': out += "\\t"; break;
+        default:
+          if (c < 0x20 || c == 0x7f) {
+            out += "\\u00";
+            out += kHex[c >> 4];
+            out += kHex[c & 0xf];
+          } else {
+            out += static_cast<char>(c);
+          }
+      }
+    }
+    out += '"';
+  }
+  out += ']';
+  return out;
+}
+
+void AppendUtf8(uint32_t cp, std::string* out) {
+  if (cp < 0x80) {
+    out->push_back(static_cast<char>(cp));
+  } else if (cp < 0x800) {
+    out->push_back(static_cast<char>(0xc0 | (cp >> 6)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  } else if (cp < 0x10000) {
+    out->push_back(static_cast<char>(0xe0 | (cp >> 12)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  } else {
+    out->push_back(static_cast<char>(0xf0 | (cp >> 18)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 12) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  }
+}
+
+// Parses what EncodeNames writes (and any JSON array of strings).
+Status DecodeNames(const std::string& s, const std::string& what,
+                   std::vector<std::string>* names) {
+  names->clear();
+  size_t i = 0;
+  auto bad = [&](const std::string& why) {
+    return Status::Corruption(what + " is not a JSON array of strings (" +
+                              why + " at byte " + std::to_string(i) + ")");
+  };
+  auto skip_ws = [&] {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\n' || s[i] == '\r' || s[i] == '\t')) ++i;
+  };
+  auto hex4 = [&](uint32_t* v) {
+    if (i + 4 > s.size()) return false;
+    *v = 0;
+    for (int k = 0; k < 4; ++k) {
+      char c = s[i + k];
+      *v <<= 4;
+      if (c >= '0' && c <= '9') *v |= static_cast<uint32_t>(c - '0');
+      else if (c >= 'a' && c <= 'f') *v |= static_cast<uint32_t>(c - 'a' + 10);
+      else if (c >= 'A' && c <= 'F') *v |= static_cast<uint32_t>(c - 'A' + 10);
+      else return false;
+    }
+    i += 4;
+    return true;
+  };
+  skip_ws();
+  if (i >= s.size() || s[i] != '[') return bad("expected '['");
+  ++i;
+  skip_ws();
+  if (i < s.size() && s[i] == ']') {
+    ++i;
+  } else {
+    for (;;) {
+      skip_ws();
+      if (i >= s.size() || s[i] != '"') return bad("expected '\"'");
+      ++i;
+      std::string name;
+      for (;;) {
+        if (i >= s.size()) return bad("unterminated string");
+        char c = s[i++];
+        if (c == '"') break;
+        if (c != '\\') {
+          name.push_back(c);
+          continue;
+        }
+        if (i >= s.size()) return bad("unterminated escape");
+        char e = s[i++];
+        switch (e) {
+          case '"': name.push_back('"'); break;
+          case '\\': name.push_back('\\'); break;
+          case '/': name.push_back('/'); break;
+          case 'b': name.push_back('\b'); break;
+          case 'f': name.push_back('\f'); break;
+          case 'n': name.push_back('\n'); break;
+          case 'r': name.push_back('\r'); break;
+          case 't': name.push_back('\t'); break;
+          case 'u': {
+            uint32_t cp = 0;
+            if (!hex4(&cp)) return bad("bad \\u escape");
+            if (cp >= 0xd800 && cp < 0xdc00 && i + 6 <= s.size() &&
+                s[i] == '\\' && s[i + 1] == 'u') {
+              size_t save = i;
+              i += 2;
+              uint32_t lo = 0;
+              if (hex4(&lo) && lo >= 0xdc00 && lo < 0xe000) {
+                cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
+              } else {
+                i = save;
+              }
+            }
+            AppendUtf8(cp, &name);
+            break;
+          }
+          default:
+            return bad("bad escape");
+        }
+      }
+      names->push_back(std::move(name));
+      skip_ws();
+      if (i < s.size() && s[i] == ',') {
+        ++i;
+        continue;
+      }
+      if (i < s.size() && s[i] == ']') {
+        ++i;
+        break;
+      }
+      return bad("expected ',' or ']'");
+    }
+  }
+  skip_ws();
+  if (i != s.size()) return bad("trailing bytes");
+  return Status::OK();
+}
+
+// One of two values that must agree; 0 means "not set".
+template <typename T>
+Status Reconcile(T a, T b, const std::string& what, T* out) {
+  if (a != 0 && b != 0 && a != b) {
+    return Status::InvalidArgument(what + " differs: " + std::to_string(a) +
+                                   " in the motion, " + std::to_string(b) +
+                                   " in its model");
+  }
+  *out = a != 0 ? a : b;
+  return Status::OK();
+}
+
+constexpr const char* kMotionColumns =
+    "id, name, label, source_file, source_format, content_hash, fps, frames, "
+    "points, point_names, point_parts, fit_settings, relative_error, "
+    "mpjpe_mm, fit_seconds, created";
+
+Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
+  *m = StoredMotion();
+  m->id = st.Int(0);
+  m->name = st.Text(1);
+  m->label = st.Text(2);
+  m->source_file = st.Text(3);
+  m->source_format = st.Text(4);
+  m->content_hash = st.Text(5);
+  m->fps = st.Double(6);
+  m->frames = static_cast<int>(st.Int(7));
+  m->model.fps = m->fps;
+  m->model.frames = m->frames;
+  m->model.points = static_cast<int>(st.Int(8));
+  const std::string what = "motion '" + m->name + "'";
+  MOTIONDB_RETURN_IF_ERROR(
+      DecodeNames(st.Text(9), what + " point_names", &m->point_names));
+  MOTIONDB_RETURN_IF_ERROR(
+      DecodeInts(st.Blob(10), what + " point_parts", &m->point_parts));
+  if (!m->point_parts.empty() && m->point_parts.size() != m->point_names.size()) {
+    return Status::Corruption(what + " has " +
+                              std::to_string(m->point_parts.size()) +
+                              " point parts for " +
+                              std::to_string(m->point_names.size()) +
+                              " point names");
+  }
+  m->fit_settings_json = st.Text(11);
+  m->model.relative_error = st.Double(12);
+  m->model.mpjpe_mm = st.Double(13);
+  m->model.fit_seconds = st.Double(14);
+  m->created_unix = st.Int(15);
+  return Status::OK();
+}
+
+Status LoadSegments(sqlite3* db, StoredMotion* m) {
+  const std::string what = "motion '" + m->name + "'";
+  Stmt st(db);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT idx, start, \"end\", frequencies, basis_kind, oscillators, "
+      "per_axis, sharpness, weights, features, relative_error, rmse_mm, "
+      "mpjpe_mm FROM segments WHERE motion_id = ? ORDER BY idx",
+      "reading the segments of " + what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, m->id));
+  for (;;) {
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) break;
+    const int64_t idx = st.Int(0);
+    const std::string seg = what + " segment " + std::to_string(idx);
+    if (idx != static_cast<int64_t>(m->model.segments.size())) {
+      return Status::Corruption(what + " has segment " + std::to_string(idx) +
+                                " where segment " +
+                                std::to_string(m->model.segments.size()) +
+                                " was expected");
+    }
+    SegmentModel s;
+    s.start = static_cast<int>(st.Int(1));
+    s.end = static_cast<int>(st.Int(2));
+    MOTIONDB_RETURN_IF_ERROR(
+        DecodeDoubles(st.Blob(3), seg + " frequencies", &s.frequencies_hz));
+    const int64_t kind = st.Int(4);
+    if (kind < 0 || kind > static_cast<int>(BasisKind::kPolynomial)) {
+      return Status::Corruption(seg + " has unknown basis kind " +
+                                std::to_string(kind));
+    }
+    s.basis.kind = static_cast<BasisKind>(kind);
+    s.basis.oscillators = static_cast<int>(st.Int(5));
+    s.basis.per_axis = static_cast<int>(st.Int(6));
+    s.basis.sharpness = st.Double(7);
+    MOTIONDB_RETURN_IF_ERROR(DecodeMatrix(st.Blob(8), seg + " weights", &s.weights));
+    std::vector<float> features;
+    MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(9), seg + " features", &features));
+    if (features.size() != static_cast<size_t>(kFeatureDims)) {
+      return Status::Corruption(seg + " features blob has " +
+                                std::to_string(features.size() * 4) +
+                                " bytes, expected " +
+                                std::to_string(kFeatureDims * 4));
+    }
+    s.relative_error = st.Double(10);
+    s.rmse_mm = st.Double(11);
+    s.mpjpe_mm = st.Double(12);
+    m->model.segments.push_back(std::move(s));
+    m->segment_features.push_back(std::move(features));
+  }
+  return Status::OK();
+}
+
+// Loads the motion selected by `sql` (one bound parameter, `bind`).
+template <typename BindFn>
+Status LoadMotion(sqlite3* db, const std::string& sql, const std::string& what,
+                  BindFn bind, StoredMotion* m) {
+  Stmt st(db);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(sql.c_str(), "reading " + what));
+  MOTIONDB_RETURN_IF_ERROR(bind(&st));
+  bool row = false;
+  MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+  if (!row) return Status::NotFound(what + " not found");
+  MOTIONDB_RETURN_IF_ERROR(ReadMotionRow(st, m));
+  return LoadSegments(db, m);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+Catalog::Catalog(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+
+Catalog::~Catalog() { sqlite3_close_v2(db_); }
+
+Status Catalog::Open(const std::string& path, std::unique_ptr<Catalog>* out) {
+  sqlite3* db = nullptr;
+  // FULLMUTEX: the connection itself is safe to share; Catalog also holds
+  // mu_ around every call so multi-statement work is never interleaved.
+  int rc = sqlite3_open_v2(path.c_str(), &db,
+                           SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
+                               SQLITE_OPEN_FULLMUTEX,
+                           nullptr);
+  if (rc != SQLITE_OK) {
+    Status st = FromSqlite(db, rc, "opening catalog " + path);
+    sqlite3_close_v2(db);
+    return st;
+  }
+  std::unique_ptr<Catalog> catalog(new Catalog(db, path));
+  sqlite3_extended_result_codes(db, 1);
+  sqlite3_busy_timeout(db, 5000);  // other processes holding the write lock
+
+  // journal_mode answers with the mode in effect ("memory" for :memory:).
+  {
+    Stmt st(db);
+    MOTIONDB_RETURN_IF_ERROR(
+        st.Prepare("PRAGMA journal_mode = WAL", "enabling WAL on " + path));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    const std::string mode = row ? st.Text(0) : "";
+    if (mode != "wal" && mode != "memory") {
+      return Status::IOError("enabling WAL on " + path +
+                             ": journal_mode is '" + mode + "'");
+    }
+  }
+  MOTIONDB_RETURN_IF_ERROR(Exec(db, "PRAGMA synchronous = FULL",
+                                "setting synchronous=FULL on " + path));
+  MOTIONDB_RETURN_IF_ERROR(Exec(db, "PRAGMA foreign_keys = ON",
+                                "enabling foreign keys on " + path));
+  int64_t fk = 0;
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA foreign_keys", &fk));
+  if (fk != 1) {
+    return Status::Internal("SQLite was built without foreign key support");
+  }
+  MOTIONDB_RETURN_IF_ERROR(Migrate(db, path));
+  *out = std::move(catalog);
+  return Status::OK();
+}
+
+Status Catalog::PutMotion(StoredMotion* motion) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string what = "storing motion '" + motion->name + "'";
+  if (motion->name.empty()) {
+    return Status::InvalidArgument("storing a motion: the name is empty");
+  }
+  const MotionModel& model = motion->model;
+  if (!motion->point_parts.empty() &&
+      motion->point_parts.size() != motion->point_names.size()) {
+    return Status::InvalidArgument(
+        what + ": " + std::to_string(motion->point_parts.size()) +
+        " point parts for " + std::to_string(motion->point_names.size()) +
+        " point names");
+  }
+  if (motion->segment_features.size() != model.segments.size()) {
+    return Status::InvalidArgument(
+        what + ": " + std::to_string(motion->segment_features.size()) +
+        " feature vectors for " + std::to_string(model.segments.size()) +
+        " segments");
+  }
+  for (size_t i = 0; i < model.segments.size(); ++i) {
+    if (motion->segment_features[i].size() != static_cast<size_t>(kFeatureDims)) {
+      return Status::InvalidArgument(
+          what + ": segment " + std::to_string(i) + " has " +
+          std::to_string(motion->segment_features[i].size()) +
+          " features, expected " + std::to_string(kFeatureDims));
+    }
+    const Eigen::MatrixXd& w = model.segments[i].weights;
+    if (w.rows() > std::numeric_limits<int32_t>::max() ||
+        w.cols() > std::numeric_limits<int32_t>::max()) {
+      return Status::InvalidArgument(what + ": segment " + std::to_string(i) +
+                                     " weights are too large");
+    }
+  }
+  double fps = 0;
+  int frames = 0;
+  if (!(std::isnan(motion->fps) && std::isnan(model.fps))) {
+    MOTIONDB_RETURN_IF_ERROR(Reconcile(motion->fps, model.fps, what + ": fps", &fps));
+  } else {
+    fps = motion->fps;
+  }
+  MOTIONDB_RETURN_IF_ERROR(
+      Reconcile(motion->frames, model.frames, what + ": frame count", &frames));
+  const int points =
+      model.points != 0 ? model.points : static_cast<int>(motion->point_names.size());
+  const int64_t created =
+      motion->created_unix != 0 ? motion->created_unix
+                                : static_cast<int64_t>(std::time(nullptr));
+
+  Transaction txn(db_);
+  MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
+  {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(
+        st.Prepare("SELECT 1 FROM motions WHERE name = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (row) {
+      return Status::AlreadyExists("motion '" + motion->name +
+                                   "' already exists");
+    }
+  }
+  if (!motion->content_hash.empty()) {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(
+        st.Prepare("SELECT name FROM motions WHERE content_hash = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->content_hash));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (row) {
+      return Status::AlreadyExists("content already stored as motion '" +
+                                   st.Text(0) + "'");
+    }
+  }
+  int64_t id = 0;
+  {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+        "INSERT INTO motions (name, label, source_file, source_format, "
+        "content_hash, fps, frames, points, point_names, point_parts, "
+        "fit_settings, relative_error, mpjpe_mm, fit_seconds, created) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion->label));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(3, motion->source_file));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(4, motion->source_format));
+    MOTIONDB_RETURN_IF_ERROR(st.BindTextOrNull(5, motion->content_hash));
+    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(6, fps));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(7, frames));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(8, points));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(9, EncodeNames(motion->point_names)));
+    MOTIONDB_RETURN_IF_ERROR(st.BindBlob(10, EncodeInts(motion->point_parts)));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(11, motion->fit_settings_json));
+    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, model.relative_error));
+    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, model.mpjpe_mm));
+    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, model.fit_seconds));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, created));
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
+    id = sqlite3_last_insert_rowid(db_);
+  }
+  {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+        "INSERT INTO segments (motion_id, idx, start, \"end\", frequencies, "
+        "basis_kind, oscillators, per_axis, sharpness, weights, features, "
+        "relative_error, rmse_mm, mpjpe_mm) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        what + ": inserting segments"));
+    for (size_t i = 0; i < model.segments.size(); ++i) {
+      const SegmentModel& s = model.segments[i];
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, id));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, static_cast<int64_t>(i)));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(3, s.start));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(4, s.end));
+      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(5, EncodeDoubles(s.frequencies_hz)));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(6, static_cast<int>(s.basis.kind)));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(7, s.basis.oscillators));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(8, s.basis.per_axis));
+      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(9, s.basis.sharpness));
+      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(10, EncodeMatrix(s.weights)));
+      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(11, EncodeFloats(motion->segment_features[i])));
+      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, s.relative_error));
+      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, s.rmse_mm));
+      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, s.mpjpe_mm));
+      MOTIONDB_RETURN_IF_ERROR(st.Run());
+      MOTIONDB_RETURN_IF_ERROR(st.Reset());
+    }
+  }
+  MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
+  motion->id = id;
+  motion->created_unix = created;
+  return Status::OK();
+}
+
+Status Catalog::GetMotion(const std::string& name, StoredMotion* motion) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string sql =
+      std::string("SELECT ") + kMotionColumns + " FROM motions WHERE name = ?";
+  return LoadMotion(
+      db_, sql, "motion '" + name + "'",
+      [&](Stmt* st) { return st->BindText(1, name); }, motion);
+}
+
+Status Catalog::GetMotionById(int64_t id, StoredMotion* motion) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string sql =
+      std::string("SELECT ") + kMotionColumns + " FROM motions WHERE id = ?";
+  return LoadMotion(
+      db_, sql, "motion id " + std::to_string(id),
+      [&](Stmt* st) { return st->BindInt(1, id); }, motion);
+}
+
+Status Catalog::FindByHash(const std::string& content_hash, std::string* name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string what = "looking up content hash " + content_hash;
+  if (content_hash.empty()) return Status::NotFound("empty content hash");
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(
+      st.Prepare("SELECT name FROM motions WHERE content_hash = ?", what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, content_hash));
+  bool row = false;
+  MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+  if (!row) return Status::NotFound("no motion has content hash " + content_hash);
+  *name = st.Text(0);
+  return Status::OK();
+}
+
+Status Catalog::ListMotions(std::vector<MotionSummary>* out) {
+  std::lock_guard<std::mutex> lock(mu_);
+  out->clear();
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT m.id, m.name, m.label, m.source_file, m.fps, m.frames, m.points, "
+      "(SELECT COUNT(*) FROM segments s WHERE s.motion_id = m.id), "
+      "m.relative_error, m.mpjpe_mm, m.created FROM motions m ORDER BY m.name",
+      "listing motions in " + path_));
+  for (;;) {
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) break;
+    MotionSummary s;
+    s.id = st.Int(0);
+    s.name = st.Text(1);
+    s.label = st.Text(2);
+    s.source_file = st.Text(3);
+    s.fps = st.Double(4);
+    s.frames = static_cast<int>(st.Int(5));
+    s.points = static_cast<int>(st.Int(6));
+    s.segments = static_cast<int>(st.Int(7));
+    s.relative_error = st.Double(8);
+    s.mpjpe_mm = st.Double(9);
+    s.created_unix = st.Int(10);
+    out->push_back(std::move(s));
+  }
+  return Status::OK();
+}
+
+Status Catalog::DeleteMotion(const std::string& name, int64_t* id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string what = "deleting motion '" + name + "'";
+  Transaction txn(db_);
+  MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
+  int64_t found = 0;
+  {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(st.Prepare("SELECT id FROM motions WHERE name = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, name));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) return Status::NotFound("motion '" + name + "' not found");
+    found = st.Int(0);
+  }
+  {
+    // Segments go with it (ON DELETE CASCADE).
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(st.Prepare("DELETE FROM motions WHERE id = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, found));
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
+  }
+  MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
+  *id = found;
+  return Status::OK();
+}
+
+Status Catalog::ForEachSegmentFeatures(
+    const std::function<void(int64_t, int, const std::vector<float>&)>& fn) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT motion_id, idx, features FROM segments ORDER BY motion_id, idx",
+      "reading segment features from " + path_));
+  std::vector<float> features;
+  for (;;) {
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) break;
+    const int64_t motion_id = st.Int(0);
+    const int idx = static_cast<int>(st.Int(1));
+    const std::string what = "motion id " + std::to_string(motion_id) +
+                             " segment " + std::to_string(idx) + " features";
+    MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(2), what, &features));
+    if (features.size() != static_cast<size_t>(kFeatureDims)) {
+      return Status::Corruption(what + " blob has " +
+                                std::to_string(features.size() * 4) +
+                                " bytes, expected " +
+                                std::to_string(kFeatureDims * 4));
+    }
+    fn(motion_id, idx, features);
+  }
+  return Status::OK();
+}
+
+Status Catalog::Stats(CatalogStats* stats) {
+  std::lock_guard<std::mutex> lock(mu_);
+  *stats = CatalogStats();
+  MOTIONDB_RETURN_IF_ERROR(
+      QueryInt(db_, "SELECT COUNT(*) FROM motions", &stats->motions));
+  MOTIONDB_RETURN_IF_ERROR(
+      QueryInt(db_, "SELECT COUNT(*) FROM segments", &stats->segments));
+  int64_t page_count = 0, page_size = 0, version = 0;
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA page_count", &page_count));
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA page_size", &page_size));
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA user_version", &version));
+  stats->db_bytes = page_count * page_size;
+  if (path_ != ":memory:" && !path_.empty()) {
+    std::error_code ec;
+    const auto wal = std::filesystem::file_size(path_ + "-wal", ec);
+    if (!ec) stats->db_bytes += static_cast<int64_t>(wal);
+  }
+  stats->schema_version = static_cast<int>(version);
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(
+      st.Prepare("PRAGMA integrity_check", "checking integrity of " + path_));
+  for (;;) {
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) break;
+    if (!stats->integrity.empty()) stats->integrity += '\n';
+    stats->integrity += st.Text(0);
+  }
+  return Status::OK();
+}
+
+}  // namespace motiondb
