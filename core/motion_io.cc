@@ -1,7 +1,9 @@
 #include "core/motion_io.h"
 
+#include <dirent.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -14,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/asf_amc_reader.h"
 #include "core/bvh_reader.h"
 
 namespace motiondb {
@@ -47,7 +50,7 @@ std::string Extension(const std::string& base) {
                                               : ToLower(base.substr(dot + 1));
 }
 
-// Every format name the contract knows; only "bvh" is read so far.
+// Every format name the contract knows.
 bool IsKnownFormat(const std::string& format) {
   return format == "bvh" || format == "amc" || format == "c3d" ||
          format == "trc" || format == "csv";
@@ -60,13 +63,14 @@ Status ResolveFormat(const std::string& source_name, const std::string& option,
   std::string f = ToLower(option);
   if (f.empty() || f == "auto") {
     const std::string ext = Extension(BaseName(source_name));
-    f = ext == "asf" ? "amc" : ext;
+    f = ext == "asf" ? "amc" : ext == "tsv" ? "csv" : ext;
     if (!IsKnownFormat(f)) {
       return Status::InvalidArgument(
           source_name + ": cannot tell the motion format from the " +
           (ext.empty() ? std::string("missing extension")
                        : "extension '." + ext + "'") +
-          " (known: .bvh, .amc, .c3d, .trc, .csv); pass a format");
+          " (known: .bvh, .amc, .asf, .c3d, .trc, .csv, .tsv); pass a "
+          "format");
     }
   } else if (!IsKnownFormat(f)) {
     return Status::InvalidArgument(source_name + ": unknown format '" + option +
@@ -79,13 +83,34 @@ Status ResolveFormat(const std::string& source_name, const std::string& option,
 Status ParseResolved(const std::string& bytes, const std::string& source_name,
                      const std::string& format, const ReadOptions& options,
                      Motion* motion) {
+  if (!std::isfinite(options.fps) || options.fps < 0.0) {
+    return Status::InvalidArgument(source_name +
+                                   ": fps must be finite and >= 0");
+  }
   Motion m;
   if (format == "bvh") {
     MOTIONDB_RETURN_IF_ERROR(bvh::ReadBvh(bytes, source_name, options, &m));
+  } else if (format == "amc") {
+    if (asf::LooksLikeAsf(bytes)) {
+      MOTIONDB_RETURN_IF_ERROR(
+          asf::ReadAsfRestPose(bytes, source_name, options, &m));
+    } else if (options.asf_text.empty()) {
+      return Status::InvalidArgument(
+          source_name +
+          ": an AMC motion needs its ASF skeleton (ReadOptions::asf_text; "
+          "--asf or the subject's .asf next to the file)");
+    } else {
+      const std::string asf_name =
+          options.asf_path.empty() ? std::string("skeleton.asf")
+                                   : options.asf_path;
+      MOTIONDB_RETURN_IF_ERROR(asf::ReadAsfAmc(
+          bytes, source_name, options.asf_text, asf_name, options, &m));
+    }
   } else {
     return Status::InvalidArgument(source_name + ": format '" + format +
                                    "' is not supported yet");
   }
+  if (options.fps > 0.0) m.fps = options.fps;
   const std::string base = BaseName(source_name);
   m.name = Stem(base);
   m.source_file = base;
@@ -139,19 +164,63 @@ Status ErrnoError(const std::string& path, const char* what, int err) {
   return Status::IOError(path + ": " + what + ": " + std::strerror(err));
 }
 
+// The skeleton of `amc_path` (see ReadOptions::asf_path): in the AMC's
+// folder, the .asf whose stem is the longest prefix of the AMC's stem that
+// ends at a '_' (or is all of it); else the only .asf there.
+Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
+  const size_t slash = amc_path.find_last_of('/');
+  const std::string dir =
+      slash == std::string::npos ? std::string(".") : amc_path.substr(0, slash);
+  const std::string prefix =
+      slash == std::string::npos ? std::string() : dir + "/";
+  const std::string stem = ToLower(Stem(BaseName(amc_path)));
+  std::vector<std::string> asfs;
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return ErrnoError(dir, "cannot list", errno);
+  while (const dirent* e = readdir(d)) {
+    const std::string name = e->d_name;
+    if (Extension(name) == "asf") asfs.push_back(name);
+  }
+  closedir(d);
+  std::sort(asfs.begin(), asfs.end());
+  std::string best;
+  for (const std::string& name : asfs) {
+    const std::string s = ToLower(Stem(name));
+    const bool matches =
+        s == stem || (stem.size() > s.size() &&
+                      stem.compare(0, s.size(), s) == 0 && stem[s.size()] == '_');
+    if (matches && s.size() > Stem(best).size()) best = name;
+  }
+  if (best.empty() && asfs.size() == 1) best = asfs[0];
+  if (best.empty()) {
+    return Status::InvalidArgument(
+        amc_path + ": no ASF skeleton found for this AMC (" +
+        (asfs.empty() ? std::string("no .asf in ") + dir
+                      : std::to_string(asfs.size()) + " .asf files in " + dir +
+                            ", none named after the AMC's subject") +
+        "); name one with --asf");
+  }
+  *asf_path = prefix + best;
+  return Status::OK();
+}
+
 }  // namespace
 
 Status ReadMotionFile(const std::string& path, const ReadOptions& options,
                       Motion* motion) {
   std::string format;
   MOTIONDB_RETURN_IF_ERROR(ResolveFormat(path, options.format, &format));
-  if (format != "bvh") {
-    // Not read at all until its reader lands.
-    return Status::InvalidArgument(path + ": format '" + format +
-                                   "' is not supported yet");
-  }
   std::string bytes;
   MOTIONDB_RETURN_IF_ERROR(ReadFileBytes(path, &bytes));
+  if (format == "amc" && options.asf_text.empty() &&
+      !asf::LooksLikeAsf(bytes)) {
+    ReadOptions with_asf = options;
+    if (with_asf.asf_path.empty()) {
+      MOTIONDB_RETURN_IF_ERROR(FindAsfFor(path, &with_asf.asf_path));
+    }
+    MOTIONDB_RETURN_IF_ERROR(ReadFileBytes(with_asf.asf_path, &with_asf.asf_text));
+    return ParseResolved(bytes, path, format, with_asf, motion);
+  }
   return ParseResolved(bytes, path, format, options, motion);
 }
 

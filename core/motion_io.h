@@ -12,11 +12,24 @@
 namespace motiondb {
 
 struct ReadOptions {
-  // "auto" (by extension), "bvh"; more formats as readers land.
+  // "auto" (by extension: .bvh, .amc/.asf, .c3d, .trc, .csv/.tsv), "bvh",
+  // "amc", "c3d", "trc", "csv" (CSV and TSV marker tables).
   std::string format = "auto";
   // Millimetres per file length unit; <= 0 infers it (BVH: CMU cgspeed
   // files use 1/0.45 inch, files whose skeleton is metre-sized use metres).
   double unit_scale_mm = 0.0;
+  // ASF/AMC: the skeleton an .amc needs. ReadMotionFile reads `asf_path`
+  // when set; otherwise it uses the subject's .asf in the AMC's folder (the
+  // .asf whose name is the longest prefix of the AMC's name followed by
+  // '_': CMU 10_01.amc -> 10.asf, HDM_dg_06-03_03_120.amc -> HDM_dg.asf),
+  // else the only .asf there. ParseMotion never opens files: it needs the
+  // ASF bytes in `asf_text` (asf_path then only names it in messages).
+  // Non-empty `asf_text` wins over `asf_path` in both.
+  std::string asf_path;
+  std::string asf_text;
+  // Frames per second; > 0 replaces the rate the file states (or, for AMC,
+  // which states none, the CMU default of 120).
+  double fps = 0.0;
 };
 
 // Reads `path`; motion->name is the file name without extension.

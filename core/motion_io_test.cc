@@ -140,9 +140,11 @@ TEST(ReadMotionFileTest, ReadsFileAndNamesPathInErrors) {
   EXPECT_EQ(s.code(), Status::Code::kIOError);
   EXPECT_NE(s.message().find(dir + "/missing.bvh"), std::string::npos);
 
+  // Every format reads the file first: a missing one is an IOError.
   s = ReadMotionFile(dir + "/take.c3d", ReadOptions(), &m);
-  EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
-  EXPECT_EQ(s.message(), dir + "/take.c3d: format 'c3d' is not supported yet");
+  EXPECT_EQ(s.code(), Status::Code::kIOError);
+  EXPECT_NE(s.message().find(dir + "/take.c3d: cannot open"), std::string::npos)
+      << s.message();
 }
 
 TEST(ReadFileBytesTest, ReadsBinaryAndReportsErrors) {

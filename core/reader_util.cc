@@ -1,0 +1,146 @@
+#include "core/reader_util.h"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+namespace motiondb {
+namespace reader_util {
+
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' ||
+         c == '\v';
+}
+
+char AsciiLower(char c) {
+  return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c;
+}
+
+std::string ToLower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = AsciiLower(c);
+  return out;
+}
+
+bool EqualsIgnoreCase(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (AsciiLower(a[i]) != AsciiLower(b[i])) return false;
+  }
+  return true;
+}
+
+bool StartsWithIgnoreCase(std::string_view s, std::string_view prefix) {
+  return s.size() >= prefix.size() &&
+         EqualsIgnoreCase(s.substr(0, prefix.size()), prefix);
+}
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && IsSpace(s.front())) s.remove_prefix(1);
+  while (!s.empty() && IsSpace(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+bool ParseFiniteDouble(std::string_view token, double* value) {
+  const char* p = token.data();
+  const char* end = p + token.size();
+  if (p != end && *p == '+') {
+    ++p;
+    if (p != end && (*p == '-' || *p == '+')) return false;
+  }
+  if (p == end) return false;
+  double v = 0.0;
+  auto [ptr, ec] = std::from_chars(p, end, v);
+  if (ec != std::errc() || ptr != end || !std::isfinite(v)) return false;
+  *value = v;
+  return true;
+}
+
+bool ParseDoubleOrNan(std::string_view token, double* value) {
+  if (ParseFiniteDouble(token, value)) return true;
+  std::string_view t = token;
+  if (!t.empty() && (t[0] == '-' || t[0] == '+')) t.remove_prefix(1);
+  if (EqualsIgnoreCase(t, "nan") || EqualsIgnoreCase(t, "1.#qnan") ||
+      EqualsIgnoreCase(t, "-1.#ind")) {
+    *value = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+  return false;
+}
+
+bool ParseInt64(std::string_view token, int64_t* value) {
+  const char* p = token.data();
+  const char* end = p + token.size();
+  if (p != end && *p == '+') ++p;
+  if (p == end) return false;
+  int64_t v = 0;
+  auto [ptr, ec] = std::from_chars(p, end, v);
+  if (ec != std::errc() || ptr != end) return false;
+  *value = v;
+  return true;
+}
+
+std::vector<std::string_view> SplitWhitespace(std::string_view line) {
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && IsSpace(line[i])) ++i;
+    const size_t start = i;
+    while (i < line.size() && !IsSpace(line[i])) ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
+std::string Quote(std::string_view s) {
+  constexpr size_t kMax = 40;
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out = "'";
+  for (size_t i = 0; i < s.size() && i < kMax; ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out.push_back(static_cast<char>(c));
+    } else {
+      out.append("\\x");
+      out.push_back(kHex[c >> 4]);
+      out.push_back(kHex[c & 0xf]);
+    }
+  }
+  if (s.size() > kMax) out.append("...");
+  out.push_back('\'');
+  return out;
+}
+
+LineReader::LineReader(std::string_view text) : text_(text) {}
+
+bool LineReader::Next(std::string_view* line) {
+  if (pos_ >= text_.size()) return false;
+  size_t end = pos_;
+  while (end < text_.size() && text_[end] != '\n' && text_[end] != '\r') {
+    ++end;
+  }
+  *line = text_.substr(pos_, end - pos_);
+  if (end < text_.size()) {
+    if (text_[end] == '\r' && end + 1 < text_.size() && text_[end + 1] == '\n') {
+      ++end;
+    }
+    ++end;
+  }
+  pos_ = end;
+  ++line_;
+  return true;
+}
+
+std::string_view StripBom(std::string_view text) {
+  if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") {
+    text.remove_prefix(3);
+  }
+  return text;
+}
+
+}  // namespace reader_util
+}  // namespace motiondb

@@ -1,0 +1,66 @@
+// Small text helpers shared by the motion readers (ASF/AMC, C3D, TRC,
+// CSV). Internal to core.
+#ifndef MOTIONDB_CORE_READER_UTIL_H_
+#define MOTIONDB_CORE_READER_UTIL_H_
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace motiondb {
+namespace reader_util {
+
+bool IsSpace(char c);
+char AsciiLower(char c);
+std::string ToLower(std::string_view s);
+bool EqualsIgnoreCase(std::string_view a, std::string_view b);
+bool StartsWithIgnoreCase(std::string_view s, std::string_view prefix);
+
+// `s` without leading/trailing whitespace (space, tab, CR, LF, FF, VT).
+std::string_view Trim(std::string_view s);
+
+// Parses a whole token as a finite double ("+1", ".5", "1e3", "-0").
+// Returns false on anything else, including "nan", "inf" and "".
+bool ParseFiniteDouble(std::string_view token, double* value);
+
+// Like ParseFiniteDouble, but also accepts "nan"/"NaN"/"-nan" (stored as
+// NaN). Infinities are still rejected.
+bool ParseDoubleOrNan(std::string_view token, double* value);
+
+// Parses a whole token as a base-10 integer.
+bool ParseInt64(std::string_view token, int64_t* value);
+
+// Splits on runs of whitespace; no empty tokens.
+std::vector<std::string_view> SplitWhitespace(std::string_view line);
+
+// 'token' for messages: at most 40 bytes, non-printable bytes as \xNN.
+std::string Quote(std::string_view s);
+
+// Iterates the lines of a text ('\n', '\r\n' or a lone '\r' end a line);
+// the line terminator is not part of the line. Lines are 1-based.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view text);
+
+  LineReader(const LineReader&) = delete;
+  LineReader& operator=(const LineReader&) = delete;
+
+  // Returns false at the end of the text.
+  bool Next(std::string_view* line);
+  // Line number of the line last returned by Next (0 before the first).
+  int line() const { return line_; }
+
+ private:
+  std::string_view text_;
+  size_t pos_ = 0;
+  int line_ = 0;
+};
+
+// Drops a leading UTF-8 byte order mark.
+std::string_view StripBom(std::string_view text);
+
+}  // namespace reader_util
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CORE_READER_UTIL_H_
