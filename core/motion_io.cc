@@ -18,6 +18,7 @@
 
 #include "core/asf_amc_reader.h"
 #include "core/bvh_reader.h"
+#include "core/c3d_reader.h"
 
 namespace motiondb {
 
@@ -106,6 +107,8 @@ Status ParseResolved(const std::string& bytes, const std::string& source_name,
       MOTIONDB_RETURN_IF_ERROR(asf::ReadAsfAmc(
           bytes, source_name, options.asf_text, asf_name, options, &m));
     }
+  } else if (format == "c3d") {
+    MOTIONDB_RETURN_IF_ERROR(c3d::ReadC3d(bytes, source_name, options, &m));
   } else {
     return Status::InvalidArgument(source_name + ": format '" + format +
                                    "' is not supported yet");

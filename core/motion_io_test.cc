@@ -84,7 +84,8 @@ TEST(ParseMotionTest, FormatErrors) {
   Motion m;
   Status s = ParseMotion("x", "a.c3d", ReadOptions(), &m);
   EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
-  EXPECT_EQ(s.message(), "a.c3d: format 'c3d' is not supported yet");
+  EXPECT_EQ(s.message(),
+            "a.c3d: not a C3D file: 1 bytes, shorter than the 512-byte header");
 
   s = ParseMotion("x", "a.xyz", ReadOptions(), &m);
   EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
