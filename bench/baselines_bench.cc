@@ -1,0 +1,162 @@
+// Baselines for the centralized network at the same parameter count per
+// coordinate, on the same clips and segments:
+//  - rhythmic DMP (Ijspeert et al. 2013, Neural Comput. 25:328), the whole
+//    segment imitated as one cycle of the canonical system, as pydmps does;
+//    weights by locally weighted regression (the paper's method) and, to be
+//    fair to DMPs, by global least squares;
+//  - truncated DCT-II (the first K coefficients of each coordinate).
+// Usage: baselines_bench [--basis-functions N] [FILE...]; default files are
+// the CMU 131 clips from $MOTIONDB_DATA. Prints a table of mpjpe_mm.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "core/fit.h"
+#include "core/motion_io.h"
+
+using namespace motiondb;
+
+namespace {
+
+double Mpjpe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
+  double sum = 0;
+  const int points = static_cast<int>(x.cols() / 3);
+  for (int r = 0; r < x.rows(); ++r)
+    for (int k = 0; k < points; ++k)
+      sum += (x.block(r, 3 * k, 1, 3) - y.block(r, 3 * k, 1, 3)).norm();
+  return sum / (x.rows() * points);
+}
+
+// Rhythmic DMP of one coordinate; returns the rollout.
+Eigen::VectorXd RhythmicDmp(const Eigen::VectorXd& y, double dt, int n_bfs,
+                            bool least_squares) {
+  const int n = static_cast<int>(y.size());
+  const double alpha = 25.0, beta = alpha / 4.0;
+  const double period = n * dt;
+  const double tau = period / (2 * M_PI);  // phase advances 1/tau rad/s
+  const double goal = 0.5 * (y.maxCoeff() + y.minCoeff());
+  Eigen::VectorXd yd(n), ydd(n);
+  for (int i = 0; i < n; ++i) {
+    const int a = std::max(i - 1, 0), b = std::min(i + 1, n - 1);
+    yd(i) = (y(b) - y(a)) / ((b - a) * dt);
+  }
+  for (int i = 0; i < n; ++i) {
+    const int a = std::max(i - 1, 0), b = std::min(i + 1, n - 1);
+    ydd(i) = (yd(b) - yd(a)) / ((b - a) * dt);
+  }
+  std::vector<double> centers(n_bfs);
+  for (int j = 0; j < n_bfs; ++j) centers[j] = 2 * M_PI * j / n_bfs;
+  const double h = n_bfs;
+  auto psi = [&](double phi, int j) { return std::exp(h * (std::cos(phi - centers[j]) - 1)); };
+  Eigen::VectorXd f_target(n);
+  Eigen::MatrixXd feat(n, n_bfs);
+  for (int i = 0; i < n; ++i) {
+    const double phi = i * dt / tau;
+    f_target(i) = tau * tau * ydd(i) - alpha * (beta * (goal - y(i)) - tau * yd(i));
+    double s = 0;
+    for (int j = 0; j < n_bfs; ++j) s += (feat(i, j) = psi(phi, j));
+    feat.row(i) /= s;
+  }
+  Eigen::VectorXd w(n_bfs);
+  if (least_squares) {
+    Eigen::MatrixXd g = feat.transpose() * feat;
+    g.diagonal().array() += 1e-8 * g.diagonal().mean();
+    w = g.llt().solve(feat.transpose() * f_target);
+  } else {
+    for (int j = 0; j < n_bfs; ++j) {
+      double num = 0, den = 0;
+      for (int i = 0; i < n; ++i) {
+        const double p = psi(i * dt / tau, j);
+        num += p * f_target(i);
+        den += p;
+      }
+      w(j) = den > 0 ? num / den : 0;
+    }
+  }
+  // Roll out with substeps (the transformation system is stiff at dt).
+  Eigen::VectorXd out(n);
+  double yy = y(0), z = tau * yd(0);
+  const int sub = 10;
+  const double h_dt = dt / sub;
+  for (int i = 0; i < n; ++i) {
+    out(i) = yy;
+    for (int s = 0; s < sub; ++s) {
+      const double phi = (i * dt + s * h_dt) / tau;
+      double num = 0, den = 0;
+      for (int j = 0; j < n_bfs; ++j) {
+        const double p = psi(phi, j);
+        num += p * w(j);
+        den += p;
+      }
+      const double f = num / den;
+      const double dz = (alpha * (beta * (goal - yy) - z) + f) / tau;
+      const double dy = z / tau;
+      z += dz * h_dt;
+      yy += dy * h_dt;
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd TruncatedDct(const Eigen::MatrixXd& x, int k) {
+  const int n = static_cast<int>(x.rows());
+  k = std::min(k, n);
+  Eigen::MatrixXd basis(n, k);
+  for (int j = 0; j < k; ++j) {
+    const double scale = j == 0 ? std::sqrt(1.0 / n) : std::sqrt(2.0 / n);
+    for (int i = 0; i < n; ++i) basis(i, j) = scale * std::cos(M_PI / n * (i + 0.5) * j);
+  }
+  return basis * (basis.transpose() * x);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int n_bfs = 100;
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--basis-functions" && i + 1 < argc) n_bfs = std::atoi(argv[++i]);
+    else files.push_back(a);
+  }
+  if (files.empty()) {
+    const char* env = std::getenv("MOTIONDB_DATA");
+    std::string data = env ? env : "../shared/data";
+    files = {data + "/cmu_bvh_bvh11_131/131_01.bvh", data + "/cmu_bvh_bvh11_131/131_03.bvh"};
+  }
+  std::printf("Whole clip as one segment, all joints; %d parameters per coordinate\n"
+              "(network: 2 oscillators x %d satellites + constant).\n\n",
+              n_bfs + 1, n_bfs);
+  std::printf("%-10s %16s %16s %16s %12s %14s\n", "motion", "network torus", "network paper",
+              "DMP (LWR)", "DMP (LS)", "DCT-II");
+  for (const std::string& f : files) {
+    Motion m;
+    Status st = ReadMotionFile(f, ReadOptions(), &m);
+    if (!st.ok()) {
+      std::fprintf(stderr, "%s\n", st.ToString().c_str());
+      return 1;
+    }
+    FitOptions o;
+    o.satellites = n_bfs;
+    MotionModel torus, paper;
+    if (!FitMotion(m, o, &torus).ok()) return 1;
+    o.basis = BasisKind::kPaperRbf;
+    if (!FitMotion(m, o, &paper).ok()) return 1;
+    const double dt = 1.0 / m.fps;
+    Eigen::MatrixXd lwr(m.frames(), m.positions.cols()), ls(lwr.rows(), lwr.cols());
+    for (int c = 0; c < m.positions.cols(); ++c) {
+      lwr.col(c) = RhythmicDmp(m.positions.col(c), dt, n_bfs, false);
+      ls.col(c) = RhythmicDmp(m.positions.col(c), dt, n_bfs, true);
+    }
+    const Eigen::MatrixXd dct = TruncatedDct(m.positions, n_bfs + 1);
+    std::printf("%-10s %13.3f mm %13.3f mm %13.3f mm %9.3f mm %11.3f mm\n", m.name.c_str(),
+                torus.mpjpe_mm, paper.mpjpe_mm, Mpjpe(m.positions, lwr),
+                Mpjpe(m.positions, ls), Mpjpe(m.positions, dct));
+  }
+  return 0;
+}
