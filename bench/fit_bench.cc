@@ -1,7 +1,13 @@
 // Fit accuracy and speed on real clips, as a table.
-// Usage: fit_bench [--satellites N] [--oscillators N] [--basis B] FILE...
+// Usage: fit_bench [--satellites N] [--oscillators N] [--basis B]
+//                  [--frequency-markers A,B,...] FILE|DIR...
 // Default files: the CMU 131 walk and hop clips from $MOTIONDB_DATA.
+// Directories are scanned for .bvh/.amc files. With --frequency-markers the
+// table also shows the error of fitting every joint with frequencies
+// searched on those markers only (the paper's frequency transfer).
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -21,8 +27,30 @@ int main(int argc, char** argv) {
     else if (a == "--oscillators") options.oscillators = std::atoi(next().c_str());
     else if (a == "--basis") {
       if (!ParseBasisKind(next(), &options.basis)) { std::fprintf(stderr, "bad --basis\n"); return 2; }
-    } else files.push_back(a);
+    } else if (a == "--frequency-markers") {
+      std::string list = next();
+      size_t pos = 0;
+      while (pos <= list.size()) {
+        size_t comma = list.find(',', pos);
+        if (comma == std::string::npos) comma = list.size();
+        if (comma > pos) options.frequency_markers.push_back(list.substr(pos, comma - pos));
+        pos = comma + 1;
+      }
+    } else if (std::filesystem::is_directory(a)) {
+      std::vector<std::string> found;
+      for (const auto& e : std::filesystem::directory_iterator(a)) {
+        const std::string ext = e.path().extension().string();
+        if (ext == ".bvh" || ext == ".amc") found.push_back(e.path().string());
+      }
+      std::sort(found.begin(), found.end());
+      files.insert(files.end(), found.begin(), found.end());
+    } else {
+      files.push_back(a);
+    }
   }
+  FitOptions own = options;
+  own.frequency_markers.clear();
+  const bool transfer = !options.frequency_markers.empty();
   if (files.empty()) {
     const char* env = std::getenv("MOTIONDB_DATA");
     std::string data = env ? env : "../shared/data";
@@ -30,21 +58,38 @@ int main(int argc, char** argv) {
   }
   std::printf("basis=%s oscillators=%d satellites=%d\n", BasisKindName(options.basis),
               options.oscillators, options.satellites);
-  std::printf("%-12s %6s %7s %8s %8s %9s %9s  %s\n", "motion", "frames", "dur_s", "fit_s",
-              "x_real", "mpjpe_mm", "rel_err", "frequencies_hz");
+  std::printf("%-12s %6s %7s %8s %8s %9s %9s %s %s\n", "motion", "frames", "dur_s", "fit_s",
+              "x_real", "mpjpe_mm", "rel_err", transfer ? "transfer_mm transfer_rel" : "",
+              "frequencies_hz");
+  double total_duration = 0, total_fit = 0, sum_mpjpe = 0;
+  int fitted = 0;
   for (const std::string& f : files) {
     Motion m;
     Status st = ReadMotionFile(f, ReadOptions(), &m);
     if (!st.ok()) { std::fprintf(stderr, "%s\n", st.ToString().c_str()); return 1; }
-    MotionModel model;
-    st = FitMotion(m, options, &model);
-    if (!st.ok()) { std::fprintf(stderr, "%s\n", st.ToString().c_str()); return 1; }
+    MotionModel model, moved;
+    st = FitMotion(m, own, &model);
+    if (st.ok() && transfer) st = FitMotion(m, options, &moved);
+    if (!st.ok()) { std::fprintf(stderr, "%s: %s\n", f.c_str(), st.ToString().c_str()); continue; }
+    total_duration += m.duration_s();
+    total_fit += model.fit_seconds;
+    sum_mpjpe += model.mpjpe_mm;
+    ++fitted;
     std::string freqs;
     for (const SegmentModel& s : model.segments)
       for (double hz : s.frequencies_hz) freqs += std::to_string(hz).substr(0, 6) + " ";
-    std::printf("%-12s %6d %7.2f %8.3f %8.1f %9.3f %9.5f  %s\n", m.name.c_str(), m.frames(),
+    char moved_cols[64] = "";
+    if (transfer)
+      std::snprintf(moved_cols, sizeof(moved_cols), "%11.3f %12.5f", moved.mpjpe_mm,
+                    moved.relative_error);
+    std::printf("%-12s %6d %7.2f %8.3f %8.1f %9.3f %9.5f %s  %s\n", m.name.c_str(), m.frames(),
                 m.duration_s(), model.fit_seconds, m.duration_s() / model.fit_seconds,
-                model.mpjpe_mm, model.relative_error, freqs.c_str());
+                model.mpjpe_mm, model.relative_error, moved_cols, freqs.c_str());
   }
+  if (fitted > 0)
+    std::printf("\n%d motions: %.1f s of motion fitted in %.2f s (%.1fx real time), "
+                "mean mpjpe %.3f mm\n",
+                fitted, total_duration, total_fit, total_duration / total_fit,
+                sum_mpjpe / fitted);
   return 0;
 }
