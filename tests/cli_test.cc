@@ -621,6 +621,24 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
   EXPECT_TRUE(r.code == 0 || r.code == 2) << r.err;
 }
 
+TEST_F(CliTest, InspectAmcFindsOrTakesItsSkeleton) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string amc = testing_util::DataPath("cmu_asfamc_terryum/10_01.amc");
+  RunResult r = Run({"inspect", amc, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  JsonValue v = Json(r);
+  EXPECT_EQ(Str(v, "format"), "amc");
+  EXPECT_EQ(Num(v, "frames"), 801);
+  r = Run({"inspect", amc, "--asf",
+           testing_util::DataPath("cmu_asfamc_terryum/10.asf"), "--fps", "60",
+           "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "fps"), 60);
+  r = Run({"inspect", amc, "--asf", tmp_ + "/none.asf"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("none.asf"), std::string::npos) << r.err;
+}
+
 // --- CLI library units ------------------------------------------------------
 
 TEST(CliJsonTest, EscapesAndRoundTrips) {

@@ -33,9 +33,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Extensions `ingest` picks up when walking a directory. A file named
-// explicitly on the command line is sent whatever its extension.
-const char* const kMotionExtensions[] = {"bvh"};
+// Extensions `ingest` picks up when walking a directory: formats the server
+// parses from the uploaded bytes alone (AMC also needs its ASF, which the
+// upload cannot carry). A file named explicitly on the command line is sent
+// whatever its extension.
+const char* const kMotionExtensions[] = {"bvh", "c3d"};
 
 constexpr size_t kChunkBytes = 64 * 1024;
 
@@ -288,9 +290,9 @@ int RunIngest(const Args& args) {
       "[--segments none|F1,...]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Uploads motion files (directories are walked recursively for .bvh "
-      "files);\nthe server fits and stores each one. Re-sending unchanged "
-      "content is a skip.\nA failing file is reported on stderr and the "
-      "others continue; exit 1 if any failed.");
+      "and .c3d\nfiles); the server fits and stores each one. Re-sending "
+      "unchanged content\nis a skip. A failing file is reported on stderr and the "
+      "others\ncontinue; exit 1 if any failed.");
   flags.AllowPositional("PATH...", "motion files or directories");
   flags.AddValue("--jobs", "N", "files uploaded in parallel (default 2)");
   flags.AddValue("--label", "TEXT", "label stored with every motion");

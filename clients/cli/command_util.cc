@@ -33,7 +33,11 @@ int ReportStatus(const std::string& command, const Status& status) {
 void AddReadFlags(FlagParser* flags) {
   flags->AddValue("--format", "auto|bvh|amc|c3d|trc|csv",
                   "input format (default: from the file extension)");
-  flags->AddValue("--asf", "SKELETON.asf", "skeleton file for AMC input");
+  flags->AddValue("--asf", "SKELETON.asf",
+                  "skeleton of an AMC file (default: the subject's .asf "
+                  "beside it)");
+  flags->AddValue("--fps", "F",
+                  "override the frame rate the file states (AMC default 120)");
 }
 
 bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
@@ -50,8 +54,15 @@ bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
   }
   options->format = format;
   if (flags.Has("--asf")) {
-    // core::ReadOptions has no skeleton path yet; AMC needs one.
-    *error = "--asf: ASF/AMC input is not supported yet";
+    options->asf_path = flags.Get("--asf");
+    if (options->asf_path.empty()) {
+      *error = "--asf: a skeleton file is required";
+      return false;
+    }
+  }
+  if (flags.Has("--fps") &&
+      !ParseDoubleFlag("--fps", flags.Get("--fps"), 0.001, 100000.0,
+                       &options->fps, error)) {
     return false;
   }
   return true;

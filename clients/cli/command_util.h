@@ -19,12 +19,12 @@ int ExitCodeFor(const Status& status);
 // Prints "motiondb <command>: <message>" and returns ExitCodeFor(status).
 int ReportStatus(const std::string& command, const Status& status);
 
-// Reads --format (auto|bvh|amc|c3d|trc|csv) and --asf into *options.
+// Reads --format (auto|bvh|amc|c3d|trc|csv), --asf and --fps into *options.
 // Returns false with a message naming the flag on a bad value.
 bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
                           std::string* error);
 
-// Adds the --format and --asf flags shared by commands that read files.
+// Adds the --format, --asf and --fps flags of commands that read files.
 void AddReadFlags(FlagParser* flags);
 
 // Lower-case file extension without the dot ("bvh"), "" if none.
