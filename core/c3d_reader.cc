@@ -228,22 +228,6 @@ std::vector<std::string> Strings(const Parameter& p) {
   return out;
 }
 
-// Millimetres per unit for a POINT:UNITS string; 0 when unknown.
-double UnitsToMm(std::string units) {
-  units = reader_util::ToLower(reader_util::Trim(units));
-  if (units.empty()) return 0.0;
-  if (units == "mm" || units.rfind("millim", 0) == 0) return 1.0;
-  if (units == "cm" || units.rfind("centim", 0) == 0) return 10.0;
-  if (units == "dm") return 100.0;
-  if (units == "in" || units == "inch" || units == "inches") return 25.4;
-  // "m", "meter(s)", "metre(s)" and truncations ("mete", "met").
-  if (units == "m" || (units.size() >= 3 && (std::string("meters").rfind(units, 0) == 0 ||
-                                              std::string("metres").rfind(units, 0) == 0))) {
-    return 1000.0;
-  }
-  return 0.0;
-}
-
 struct Layout {
   size_t data_offset;
   int64_t frames;
@@ -567,20 +551,12 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   }
 
   // --- units ---
-  out.unit_scale_mm = UnitsToMm(out.units);
+  out.unit_scale_mm = reader_util::LengthUnitToMm(out.units);
   if (out.unit_scale_mm == 0.0) {
     // Missing or unknown: metres when the whole capture fits in a 20-unit
     // box (a person in metres), else millimetres (the C3D default).
-    double lo = std::numeric_limits<double>::infinity();
-    double hi = -lo;
-    for (Eigen::Index i = 0; i < out.positions.size(); ++i) {
-      const double v = out.positions.data()[i];
-      if (std::isfinite(v)) {
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-    }
-    out.unit_scale_mm = hi >= lo && hi - lo < 20.0 ? 1000.0 : 1.0;
+    out.unit_scale_mm = reader_util::InferMarkerUnitMm(
+        out.positions.data(), static_cast<size_t>(out.positions.size()));
   }
   *c3d = std::move(out);
   return Status::OK();

@@ -19,6 +19,8 @@
 #include "core/asf_amc_reader.h"
 #include "core/bvh_reader.h"
 #include "core/c3d_reader.h"
+#include "core/csv_reader.h"
+#include "core/trc_reader.h"
 
 namespace motiondb {
 
@@ -109,9 +111,10 @@ Status ParseResolved(const std::string& bytes, const std::string& source_name,
     }
   } else if (format == "c3d") {
     MOTIONDB_RETURN_IF_ERROR(c3d::ReadC3d(bytes, source_name, options, &m));
-  } else {
-    return Status::InvalidArgument(source_name + ": format '" + format +
-                                   "' is not supported yet");
+  } else if (format == "trc") {
+    MOTIONDB_RETURN_IF_ERROR(trc::ReadTrc(bytes, source_name, options, &m));
+  } else {  // "csv" (CSV and TSV tables)
+    MOTIONDB_RETURN_IF_ERROR(csv::ReadCsv(bytes, source_name, options, &m));
   }
   if (options.fps > 0.0) m.fps = options.fps;
   const std::string base = BaseName(source_name);
@@ -285,6 +288,29 @@ Status WritePositionsCsv(const std::string& path,
     }
   }
   if (!flush()) return ErrnoError(path, "write failed", errno);
+  if (file.Close() != 0) return ErrnoError(path, "close failed", errno);
+  return Status::OK();
+}
+
+Status WritePositionsTrc(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions) {
+  const Eigen::Index points = static_cast<Eigen::Index>(point_names.size());
+  if (positions.cols() != 3 * points) {
+    return Status::InvalidArgument(
+        path + ": positions have " + std::to_string(positions.cols()) +
+        " columns, expected 3 x " + std::to_string(points) + " points");
+  }
+  if (!(fps > 0.0) || !std::isfinite(fps)) {
+    return Status::InvalidArgument(path + ": fps must be > 0");
+  }
+  const std::string text =
+      trc::FormatTrc(BaseName(path), point_names, fps, positions);
+  File file(std::fopen(path.c_str(), "wb"));
+  if (file.get() == nullptr) return ErrnoError(path, "cannot create", errno);
+  if (std::fwrite(text.data(), 1, text.size(), file.get()) != text.size()) {
+    return ErrnoError(path, "write failed", errno);
+  }
   if (file.Close() != 0) return ErrnoError(path, "close failed", errno);
   return Status::OK();
 }

@@ -3,6 +3,7 @@
 #define MOTIONDB_CORE_MOTION_IO_H_
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -46,6 +47,13 @@ Status ParseMotion(const std::string& bytes, const std::string& source_name,
 // Writes the CONTRACT position CSV: frame,time_s,NAME_x,NAME_y,NAME_z,...
 // `positions` is frames x (3 * names); NaN cells are written empty.
 Status WritePositionsCsv(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions);
+
+// Writes a TRC file (tab separated, Units mm, DataRate = fps, frames
+// numbered from 1, Time = frame / fps) that ReadMotionFile reads back.
+// `positions` is frames x (3 * names); NaN cells are written empty.
+Status WritePositionsTrc(const std::string& path,
                          const std::vector<std::string>& point_names,
                          double fps, const Eigen::MatrixXd& positions);
 

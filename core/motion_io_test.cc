@@ -108,7 +108,9 @@ TEST(ParseMotionTest, FormatErrors) {
   ReadOptions trc;
   trc.format = "trc";
   s = ParseMotion(kTinyBvh, "a.bvh", trc, &m);
-  EXPECT_EQ(s.message(), "a.bvh: format 'trc' is not supported yet");
+  EXPECT_EQ(s.message(),
+            "a.bvh:1: not a TRC file: expected 'PathFileType', got "
+            "'HIERARCHY'");
 }
 
 TEST(ParseMotionTest, FailureLeavesMotionUntouched) {

@@ -142,5 +142,80 @@ std::string_view StripBom(std::string_view text) {
   return text;
 }
 
+std::vector<std::string> SplitDelimited(std::string_view line, char delimiter,
+                                        bool quotes) {
+  std::vector<std::string> cells;
+  std::string cur;
+  bool in_quotes = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in_quotes) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          cur.push_back('"');
+          ++i;
+        } else {
+          in_quotes = false;
+        }
+      } else {
+        cur.push_back(c);
+      }
+    } else if (c == delimiter) {
+      cells.push_back(std::move(cur));
+      cur.clear();
+    } else if (quotes && c == '"' && Trim(cur).empty()) {
+      cur.clear();
+      in_quotes = true;
+    } else {
+      cur.push_back(c);
+    }
+  }
+  cells.push_back(std::move(cur));
+  return cells;
+}
+
+bool IsBlankRow(std::string_view line, char delimiter) {
+  for (char c : line) {
+    if (c != delimiter && !IsSpace(c)) return false;
+  }
+  return true;
+}
+
+double LengthUnitToMm(std::string_view raw) {
+  const std::string units = ToLower(Trim(raw));
+  if (units.empty()) return 0.0;
+  auto prefix_of = [&](const char* word) {
+    return units.size() >= 3 && std::string_view(word).substr(0, units.size()) == units;
+  };
+  if (units == "mm" || prefix_of("millimeters") || prefix_of("millimetres")) {
+    return 1.0;
+  }
+  if (units == "cm" || prefix_of("centimeters") || prefix_of("centimetres")) {
+    return 10.0;
+  }
+  if (units == "dm") return 100.0;
+  if (units == "m" || prefix_of("meters") || prefix_of("metres")) return 1000.0;
+  if (units == "in" || units == "inch" || units == "inches") return 25.4;
+  return 0.0;
+}
+
+double InferMarkerUnitMm(const double* values, size_t count) {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -lo;
+  for (size_t i = 0; i < count; ++i) {
+    const double v = values[i];
+    if (std::isfinite(v)) {
+      if (v < lo) lo = v;
+      if (v > hi) hi = v;
+    }
+  }
+  return hi >= lo && hi - lo < 20.0 ? 1000.0 : 1.0;
+}
+
+double SnapRate(double fps) {
+  const double rounded = std::round(fps);
+  return std::fabs(fps - rounded) < 0.01 ? rounded : fps;
+}
+
 }  // namespace reader_util
 }  // namespace motiondb

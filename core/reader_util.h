@@ -60,6 +60,27 @@ class LineReader {
 // Drops a leading UTF-8 byte order mark.
 std::string_view StripBom(std::string_view text);
 
+// Splits one line of a delimited table. With `quotes`, cells may be
+// RFC 4180 quoted ("a,b" and "" for a quote). Cells are not trimmed.
+std::vector<std::string> SplitDelimited(std::string_view line, char delimiter,
+                                        bool quotes);
+
+// True when every cell of the line is empty or whitespace.
+bool IsBlankRow(std::string_view line, char delimiter);
+
+// Millimetres per unit for a length-unit name ("mm", "millimeters", "cm",
+// "m", "meters", "metres", truncations like "mete", "in", "inch"), or 0
+// when the name is empty or unknown.
+double LengthUnitToMm(std::string_view units);
+
+// Unit rule for marker data without a stated unit: metres when the
+// bounding box of every finite coordinate is under 20 units wide (a person
+// or a room in metres), else millimetres. Returns 1000 or 1.
+double InferMarkerUnitMm(const double* values, size_t count);
+
+// Rounds rates within 0.01 of an integer ("59.9999" -> 60).
+double SnapRate(double fps);
+
 }  // namespace reader_util
 }  // namespace motiondb
 
