@@ -654,9 +654,9 @@ void FeetOf(const Pose& pose, const Eigen::Matrix3d& root_rot,
 }
 
 // Smooth minimum of y over the contact points of both feet (cm): within
-// ~1 cm of the true minimum, differentiable everywhere.
+// 0.6 cm below the true minimum, differentiable everywhere.
 double FloorContact(const FootPoints& f) {
-  constexpr double kSoft = 0.8;
+  constexpr double kSoft = 0.3;
   const double m = std::min({f.heel[0].y(), f.ball[0].y(), f.tip[0].y(),
                              f.heel[1].y(), f.ball[1].y(), f.tip[1].y()});
   double sum = 0;
