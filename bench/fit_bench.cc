@@ -7,6 +7,7 @@
 // searched on those markers only (the paper's frequency transfer).
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <cstdlib>
 #include <string>
@@ -16,6 +17,13 @@
 #include "core/motion_io.h"
 
 using namespace motiondb;
+
+// CPU time of this thread: the fair measure on a machine shared with others.
+static double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
 
 int main(int argc, char** argv) {
   FitOptions options;
@@ -61,14 +69,17 @@ int main(int argc, char** argv) {
   std::printf("%-12s %6s %7s %8s %8s %9s %9s %s %s\n", "motion", "frames", "dur_s", "fit_s",
               "x_real", "mpjpe_mm", "rel_err", transfer ? "transfer_mm transfer_rel" : "",
               "frequencies_hz");
-  double total_duration = 0, total_fit = 0, sum_mpjpe = 0;
+  double total_duration = 0, total_fit = 0, total_cpu = 0, sum_mpjpe = 0;
   int fitted = 0;
   for (const std::string& f : files) {
     Motion m;
     Status st = ReadMotionFile(f, ReadOptions(), &m);
     if (!st.ok()) { std::fprintf(stderr, "%s\n", st.ToString().c_str()); return 1; }
     MotionModel model, moved;
+    const double cpu0 = ThreadCpuSeconds();
     st = FitMotion(m, own, &model);
+    const double cpu = ThreadCpuSeconds() - cpu0;
+    total_cpu += cpu;
     if (st.ok() && transfer) st = FitMotion(m, options, &moved);
     if (!st.ok()) { std::fprintf(stderr, "%s: %s\n", f.c_str(), st.ToString().c_str()); continue; }
     total_duration += m.duration_s();
@@ -87,9 +98,9 @@ int main(int argc, char** argv) {
                 model.mpjpe_mm, model.relative_error, moved_cols, freqs.c_str());
   }
   if (fitted > 0)
-    std::printf("\n%d motions: %.1f s of motion fitted in %.2f s (%.1fx real time), "
-                "mean mpjpe %.3f mm\n",
-                fitted, total_duration, total_fit, total_duration / total_fit,
-                sum_mpjpe / fitted);
+    std::printf("\n%d motions: %.1f s of motion fitted in %.2f s wall (%.1fx real time), "
+                "%.2f s CPU (%.1fx real time per core), mean mpjpe %.3f mm\n",
+                fitted, total_duration, total_fit, total_duration / total_fit, total_cpu,
+                total_duration / total_cpu, sum_mpjpe / fitted);
   return 0;
 }

@@ -218,8 +218,8 @@ SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
   const std::vector<double> sharp = SharpnessCandidates(plan.spec);
   plan.spec.sharpness = sharp[sharp.size() / 2];
   const int p = plan.spec.satellites() + 1;
-  const int target = std::max(kSearchFramesFloor, 3 * p);
-  plan.stride = std::max(1, frames / target);
+  const int target = std::max(kSearchFramesFloor, 2 * p);
+  plan.stride = std::max(1, static_cast<int>(std::lround(static_cast<double>(frames) / target)));
   const double duration = frames / fps;
   plan.lo_hz = options.min_hz > 0 ? options.min_hz : 0.5 / duration;
   // Stay well under the Nyquist rate of the subsampled frames.
@@ -332,12 +332,12 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   std::vector<Candidate> finalists;
   const int refine = std::min<int>(4, static_cast<int>(starts.size()));
   for (int s = 0; s < refine; ++s) {
-    Candidate c = Refine(coarse, starts[s], df, 3, lo, hi);
+    Candidate c = Refine(coarse, starts[s], df, 2, lo, hi);
     c.error = full(c.freqs);
     finalists.push_back(std::move(c));
   }
   std::sort(finalists.begin(), finalists.end(), ByError);
-  Candidate best = Refine(full, finalists.front(), df / 4, 2, lo, hi);
+  Candidate best = Refine(full, finalists.front(), df / 4, 1, lo, hi);
 
   // Octave check: a network at f/2 can replay anything one at f does, so
   // the search may land on a subharmonic. Prefer the highest frequency
