@@ -46,8 +46,8 @@ namespace {
 
 constexpr int kMinSegmentFrames = 8;
 
-// The paper's eq. (26) per point, then the mean over points with data.
-// x and fit are frames x (3 * points).
+}  // namespace
+
 double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
   const int points = static_cast<int>(x.cols() / 3);
   double total = 0.0;
@@ -82,6 +82,8 @@ double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
   }
   return counted > 0 ? total / counted : 0.0;
 }
+
+namespace {
 
 struct AbsoluteErrors {
   double rmse_mm = 0.0;

@@ -91,6 +91,13 @@ Status EvaluateSegment(const SegmentModel& segment, double fps,
 // Evaluates every segment and returns frames x (3 * points).
 Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions);
 
+// The paper's integral relative accuracy, eq. (26): per point
+// sqrt(mean over x, y, z of sum_t (X - x)^2 / sum_t X^2), then the mean over
+// points with data. `recorded` and `fitted` are frames x (3 * points);
+// NaN samples of `recorded` are left out of both sums.
+double RelativeError(const Eigen::MatrixXd& recorded,
+                     const Eigen::MatrixXd& fitted);
+
 // Frequency search only: the best `options.oscillators` frequencies for the
 // coordinates `coords` (frames x C, no NaN handling beyond skipping NaN
 // columns) sampled at `fps`. Used for per-body-part features.

@@ -77,6 +77,48 @@ TEST(FitTest, RecoversTwoFrequencies) {
   EXPECT_LT(model.segments[0].relative_error, 2e-3);
 }
 
+TEST(FitTest, RecoversThreeFrequencies) {
+  // Random search (n > 2), as in the paper.
+  Motion m = SignalMotion(
+      60, 1200,
+      [](double t) {
+        return 200 * std::sin(TwoPi() * 0.17 * t) +
+               60 * std::sin(TwoPi() * 0.9 * t);
+      },
+      [](double t) { return 500 + 50 * std::cos(TwoPi() * 2.3 * t); },
+      [](double t) {
+        return 80 * std::sin(TwoPi() * 0.9 * t + 0.5) +
+               30 * std::sin(TwoPi() * 2.3 * t + 1.0);
+      });
+  FitOptions o;
+  o.oscillators = 3;
+  o.satellites = 27;  // 3 x 3 x 3
+  MotionModel model;
+  ASSERT_TRUE(FitMotion(m, o, &model).ok());
+  const std::vector<double>& f = model.segments[0].frequencies_hz;
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_NEAR(f[0], 0.17, 0.17 * 0.03);
+  EXPECT_NEAR(f[1], 0.9, 0.9 * 0.03);
+  EXPECT_NEAR(f[2], 2.3, 2.3 * 0.03);
+}
+
+TEST(FitTest, RelativeErrorMatchesHandComputation) {
+  // Two points, two frames. Point 0: X = (3, 4), fitted (3, 5): axis x has
+  // err 1 / norm 25; y and z are exact with norms 1 and 4.
+  // eps_0 = sqrt((1/25 + 0 + 0) / 3). Point 1: every axis off by 10%:
+  // eps_1 = sqrt(3 * 0.01 / 3) = 0.1.
+  Eigen::MatrixXd x(2, 6), fit(2, 6);
+  x << 3, 1, 2, 10, 20, 30,
+       4, 0, 0, 10, 20, 30;
+  fit << 3, 1, 2, 11, 22, 33,
+         5, 0, 0, 11, 22, 33;
+  const double eps0 = std::sqrt((1.0 / 25) / 3);
+  EXPECT_NEAR(RelativeError(x, fit), (eps0 + 0.1) / 2, 1e-15);
+  // A missing sample leaves both sums.
+  x(1, 0) = std::nan("");
+  EXPECT_NEAR(RelativeError(x, fit), (0.0 + 0.1) / 2, 1e-15);
+}
+
 TEST(FitTest, ReconstructionReproducesReportedErrors) {
   Motion m = SignalMotion(
       120, 600, [](double t) { return 10 * t + 5 * std::sin(TwoPi() * t); },
