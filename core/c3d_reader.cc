@@ -479,6 +479,7 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
     labels.insert(labels.end(), more.begin(), more.end());
   }
   labels.resize(static_cast<size_t>(out.points));
+  const std::vector<std::string> raw_labels = labels;
   std::map<std::string, int> seen;
   for (int i = 0; i < out.points; ++i) {
     std::string& l = labels[static_cast<size_t>(i)];
@@ -501,6 +502,17 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   // --- decode ---
   const int np = out.points;
   const size_t frame_bytes = static_cast<size_t>(chosen->frame_bytes());
+  // A residual word < 0 marks an invalid sample. Float files store the
+  // 16-bit word as a float, some as its unsigned value (65535 for -1), so
+  // bit 15 of the word is what counts.
+  auto invalid_residual = [&](double r) {
+    if (!(r >= 0.0)) return true;  // negative or NaN
+    if (!out.float_storage || r >= 65536.0) return false;
+    return (static_cast<uint32_t>(r) & 0x8000u) != 0;
+  };
+  // |coordinate| >= 1e8 units is a gap sentinel (SIMI writes -1e9), never
+  // a position.
+  constexpr double kSentinel = 1e8;
   auto decode = [&](bool honor_residuals) {
     out.positions.resize(out.frames, 3 * np);
     int64_t valid = 0;
@@ -522,8 +534,13 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
           z = DecodeInt16(q + 4, pr) * out.scale;
           r = DecodeInt16(q + 6, pr);
         }
-        const bool ok = (!honor_residuals || !(r < 0.0)) && std::isfinite(x) &&
-                        std::isfinite(y) && std::isfinite(z);
+        bool ok = std::fabs(x) < kSentinel && std::fabs(y) < kSentinel &&
+                  std::fabs(z) < kSentinel;  // also false for NaN
+        if (honor_residuals) {
+          ok = ok && !invalid_residual(r);
+        } else {
+          ok = ok && !(x == 0.0 && y == 0.0 && z == 0.0);
+        }
         const double nan = std::numeric_limits<double>::quiet_NaN();
         out.positions(f, 3 * p + 0) = ok ? x : nan;
         out.positions(f, 3 * p + 1) = ok ? y : nan;
@@ -534,18 +551,63 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
     return valid;
   };
   if (decode(true) == 0) {
-    // Every sample flagged invalid: if coordinates are there anyway, the
-    // writer misused the residual word (SIMI); keep the coordinates.
+    // Every sample flagged invalid: if non-zero coordinates are there
+    // anyway, the writer misused the residual word (SIMI); keep them, with
+    // exact (0,0,0) as the gap marker.
     if (decode(false) > 0) {
-      bool any_nonzero = false;
-      for (Eigen::Index i = 0; i < out.positions.size() && !any_nonzero; ++i) {
-        const double v = out.positions.data()[i];
-        any_nonzero = std::isfinite(v) && v != 0.0;
+      out.residuals_ignored = true;
+    } else {
+      return error("no valid 3D samples: every point of every frame is "
+                   "flagged invalid (residual < 0) or all zero");
+    }
+  }
+
+  // --- model outputs ---
+  // Vicon files also store PlugInGait angles, forces, moments and powers as
+  // "points" (listed in POINT:ANGLES, ... and POINT:TYPE_GROUPS): they are
+  // not positions and are dropped.
+  {
+    std::vector<std::string> kinds = {"ANGLES",  "FORCES",  "MOMENTS",
+                                      "POWERS",  "SCALARS", "REACTIONS"};
+    if (const Parameter* tg = out.Find("POINT", "TYPE_GROUPS")) {
+      const std::vector<std::string> t = Strings(*tg);
+      for (size_t i = 0; i < t.size(); i += 2) kinds.push_back(Upper(t[i]));
+    }
+    std::vector<std::string> outputs;
+    for (const std::string& k : kinds) {
+      if (k == "LABELS" || k.rfind("LABELS", 0) == 0) continue;
+      if (const Parameter* p = out.Find("POINT", k)) {
+        const std::vector<std::string> names = Strings(*p);
+        outputs.insert(outputs.end(), names.begin(), names.end());
       }
-      if (any_nonzero) {
-        out.residuals_ignored = true;
-      } else {
-        decode(true);
+    }
+    if (!outputs.empty()) {
+      std::sort(outputs.begin(), outputs.end());
+      std::vector<int> keep;
+      for (int p = 0; p < np; ++p) {
+        if (!std::binary_search(outputs.begin(), outputs.end(),
+                                raw_labels[static_cast<size_t>(p)])) {
+          keep.push_back(p);
+        }
+      }
+      if (keep.empty()) {
+        return error("no marker points: all " + std::to_string(np) +
+                     " points are model outputs (POINT:ANGLES, FORCES, ...)");
+      }
+      if (static_cast<int>(keep.size()) < np) {
+        out.model_outputs_dropped = np - static_cast<int>(keep.size());
+        Eigen::MatrixXd kept(out.frames, 3 * static_cast<Eigen::Index>(keep.size()));
+        std::vector<std::string> kept_labels;
+        for (size_t i = 0; i < keep.size(); ++i) {
+          kept.middleCols(3 * static_cast<Eigen::Index>(i), 3) =
+              out.positions.middleCols(3 * keep[i], 3);
+          kept_labels.push_back(out.labels[static_cast<size_t>(keep[i])]);
+        }
+        out.positions = std::move(kept);
+        out.labels = std::move(kept_labels);
+        if (!out.positions.array().isFinite().any()) {
+          return error("no valid 3D samples among the marker points");
+        }
       }
     }
   }

@@ -23,9 +23,15 @@
 //  * units: POINT:UNITS (mm, cm, m and truncations such as "mete", in);
 //    when missing or unknown, metres if the bounding box of every valid
 //    coordinate of the capture is under 20 units wide, else millimetres.
-//  * a residual word < 0 marks a missing sample (NaN). When every sample
-//    of a file is so marked but coordinates are present (SIMI exports), the
-//    residuals are ignored.
+//  * a residual word < 0 (bit 15 set; float files may store it as 65535)
+//    marks a missing sample (NaN), and so does a coordinate of magnitude
+//    >= 1e8 (a gap sentinel). When every sample of a file is so marked but
+//    non-zero coordinates are present (SIMI exports), the residuals are
+//    ignored and exact (0,0,0) marks a gap; when nothing is left at all,
+//    the file is an error.
+//  * points listed in POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS/REACTIONS
+//    (or a group named in POINT:TYPE_GROUPS) are PlugInGait model outputs,
+//    not positions, and are dropped.
 //  * a parameter section that ends in a broken record (a name or data that
 //    runs past the file, or a link that points backwards) keeps the
 //    parameters read before it; no parameter section at all (PhaseSpace)
@@ -89,6 +95,7 @@ struct C3dData {
   std::string units;                // POINT:UNITS as written, trimmed
   double unit_scale_mm = 1.0;       // from units, or inferred
   bool residuals_ignored = false;   // every sample was flagged invalid
+  int model_outputs_dropped = 0;    // angle/force/moment/power "points"
 
   // frames x (3 * points), file units (not yet millimetres); NaN = missing.
   Eigen::MatrixXd positions;

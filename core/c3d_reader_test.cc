@@ -373,6 +373,41 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 840);
   EXPECT_EQ(c.analog_per_frame, 112);
+
+  // Vicon PlugInGait outputs (angles, forces, moments, powers) are not
+  // positions: 89 points, 34 of them model outputs.
+  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
+                                "c3d_org_samples/sample_23/Vicon_analysis.c3d"),
+                            &bytes)
+                  .ok());
+  s = ParseC3d(bytes, "Vicon_analysis.c3d", &c);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(c.model_outputs_dropped, 34);
+  EXPECT_EQ(c.labels.size(), 55u);
+  EXPECT_EQ(c.positions.cols(), 3 * 55);
+
+  // SIMI giant.c3d marks gaps with -1e9 (and residual -1 everywhere).
+  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
+                                "c3d_org_samples/sample_16/giant.c3d"),
+                            &bytes)
+                  .ok());
+  s = ParseC3d(bytes, "giant.c3d", &c);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_TRUE(c.residuals_ignored);
+  EXPECT_LT(c.positions.array().isNaN().select(0.0, c.positions.array()).abs().maxCoeff(),
+            100.0);
+
+  // Float residual 65535.0 is the word 0xFFFF = -1: invalid. In
+  // 16bitanalog.c3d every point is so flagged (and zero): an error.
+  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
+                                "c3d_org_samples/sample_07/16bitanalog.c3d"),
+                            &bytes)
+                  .ok());
+  s = ParseC3d(bytes, "16bitanalog.c3d", &c);
+  EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(s.message().find("16bitanalog.c3d: no valid 3D samples"),
+            std::string::npos)
+      << s.message();
 }
 
 TEST(C3dDataTest, CmuMarkersHaveBodyParts) {
