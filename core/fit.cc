@@ -124,12 +124,15 @@ AbsoluteErrors ComputeAbsoluteErrors(const Eigen::MatrixXd& x,
   return e;
 }
 
-// Frame times (s) of `rows` frames starting at 0, every `stride` frames.
-Eigen::VectorXd FrameTimes(int rows, int stride, double fps) {
+// Frame times (s) of `rows` frames starting `offset` frames after t = 0.
+Eigen::VectorXd FrameTimes(int rows, int offset, double fps) {
   Eigen::VectorXd t(rows);
-  for (int i = 0; i < rows; ++i) t(i) = static_cast<double>(i) * stride / fps;
+  for (int i = 0; i < rows; ++i) t(i) = static_cast<double>(i + offset) / fps;
   return t;
 }
+
+// Seconds of cross-fade on each side of a segment boundary.
+constexpr double kBlendSeconds = 0.2;
 
 // Columns of the points named in `names` (all points when empty).
 Status SearchColumns(const Motion& motion,
@@ -216,11 +219,18 @@ Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
   return Status::OK();
 }
 
-Status EvaluateSegment(const SegmentModel& segment, double fps,
-                       Eigen::MatrixXd* positions) {
+namespace {
+
+// The segment's network at frames [first, first + count).
+Status EvaluateSegmentRange(const SegmentModel& segment, double fps, int first,
+                            int count, Eigen::MatrixXd* positions) {
   if (!(fps > 0)) return Status::InvalidArgument("fps must be positive");
   if (segment.end <= segment.start)
     return Status::InvalidArgument("segment has no frames");
+  if (segment.origin > segment.start)
+    return Status::Corruption("segment origin " + std::to_string(segment.origin) +
+                              " is after its start " +
+                              std::to_string(segment.start));
   if (static_cast<int>(segment.frequencies_hz.size()) !=
       segment.basis.oscillators)
     return Status::Corruption("segment has " +
@@ -233,20 +243,30 @@ Status EvaluateSegment(const SegmentModel& segment, double fps,
                               std::to_string(segment.weights.rows()) +
                               " rows, basis needs " +
                               std::to_string(segment.basis.satellites() + 1));
-  Eigen::VectorXd t = FrameTimes(segment.frames(), 1, fps);
+  Eigen::VectorXd t = FrameTimes(count, first - segment.origin, fps);
   Eigen::MatrixXd phi;
   EvaluateBasis(segment.basis, segment.frequencies_hz, t, &phi);
   positions->noalias() = phi * segment.weights;
   return Status::OK();
 }
 
+}  // namespace
+
+Status EvaluateSegment(const SegmentModel& segment, double fps,
+                       Eigen::MatrixXd* positions) {
+  return EvaluateSegmentRange(segment, fps, segment.start, segment.frames(),
+                              positions);
+}
+
 namespace {
 
+// Fits the network of segment [start, end) on the frames [fit_start,
+// fit_end) around it (the blend zones), with t = 0 at fit_start.
 Status FitSegment(const Motion& motion, const FitOptions& options, int start,
-                  int end, SegmentModel* seg) {
-  const int frames = end - start;
+                  int end, int fit_start, int fit_end, SegmentModel* seg) {
+  const int frames = fit_end - fit_start;
   const double fps = motion.fps;
-  Eigen::MatrixXd x = motion.positions.middleRows(start, frames);
+  Eigen::MatrixXd x = motion.positions.middleRows(fit_start, frames);
 
   // 1. Frequencies from the search coordinates.
   std::vector<int> cols;
@@ -263,7 +283,7 @@ Status FitSegment(const Motion& motion, const FitOptions& options, int start,
   // coordinates only; one Gram matrix per sharpness serves every ridge).
   const SearchPlan plan = PlanSearch(options, frames, fps);
   BasisSpec spec = plan.spec;
-  Eigen::VectorXd t_all = FrameTimes(frames, 1, fps);
+  Eigen::VectorXd t_all = FrameTimes(frames, 0, fps);
   double best_lambda = 1e-6;
   const std::vector<int> cols_ok = CompleteColumnIndices(x);
   const int q = std::max(2, plan.stride);
@@ -314,13 +334,15 @@ Status FitSegment(const Motion& motion, const FitOptions& options, int start,
   EvaluateBasis(spec, freqs, t_all, &phi);
   seg->start = start;
   seg->end = end;
+  seg->origin = fit_start;
   seg->frequencies_hz = freqs;
   seg->basis = spec;
   seg->weights = SolveWeights(phi, x, best_lambda);
   Eigen::MatrixXd fit;
   MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, fps, &fit));
-  seg->relative_error = RelativeError(x, fit);
-  AbsoluteErrors e = ComputeAbsoluteErrors(x, fit);
+  const Eigen::MatrixXd own = motion.positions.middleRows(start, end - start);
+  seg->relative_error = RelativeError(own, fit);
+  AbsoluteErrors e = ComputeAbsoluteErrors(own, fit);
   seg->rmse_mm = e.rmse_mm;
   seg->mpjpe_mm = e.mpjpe_mm;
   return Status::OK();
@@ -340,24 +362,30 @@ Status FitMotion(const Motion& motion, const FitOptions& options,
   bounds.push_back(0);
   for (int c : options.cuts) bounds.push_back(c);
   bounds.push_back(motion.frames());
-  double rel_weighted = 0.0;
-  double dist_sum = 0.0;
-  int64_t dist_count = 0;
+  // Blend zones: kBlendSeconds each side of a cut, at most a quarter of the
+  // shortest segment so zones never overlap.
+  if (bounds.size() > 2) {
+    int shortest = motion.frames();
+    for (size_t i = 0; i + 1 < bounds.size(); ++i)
+      shortest = std::min(shortest, bounds[i + 1] - bounds[i]);
+    out.blend_frames = std::max(
+        1, std::min(static_cast<int>(std::lround(kBlendSeconds * motion.fps)),
+                    shortest / 4));
+  }
+  const int w = out.blend_frames;
   for (size_t i = 0; i + 1 < bounds.size(); ++i) {
     SegmentModel seg;
-    MOTIONDB_RETURN_IF_ERROR(
-        FitSegment(motion, options, bounds[i], bounds[i + 1], &seg));
-    rel_weighted += seg.relative_error * seg.frames();
-    Eigen::MatrixXd fit;
-    MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(seg, motion.fps, &fit));
-    AbsoluteErrors e = ComputeAbsoluteErrors(
-        motion.positions.middleRows(seg.start, seg.frames()), fit);
-    dist_sum += e.dist_sum;
-    dist_count += e.point_count;
+    const int fit_start = std::max(0, bounds[i] - w);
+    const int fit_end = std::min(motion.frames(), bounds[i + 1] + w);
+    MOTIONDB_RETURN_IF_ERROR(FitSegment(motion, options, bounds[i],
+                                        bounds[i + 1], fit_start, fit_end,
+                                        &seg));
     out.segments.push_back(std::move(seg));
   }
-  out.relative_error = rel_weighted / motion.frames();
-  out.mpjpe_mm = dist_count > 0 ? dist_sum / dist_count : 0.0;
+  Eigen::MatrixXd recon;
+  MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(out, &recon));
+  out.relative_error = RelativeError(motion.positions, recon);
+  out.mpjpe_mm = ComputeAbsoluteErrors(motion.positions, recon).mpjpe_mm;
   out.fit_seconds = std::chrono::duration<double>(
                         std::chrono::steady_clock::now() - t0)
                         .count();
@@ -368,16 +396,41 @@ Status FitMotion(const Motion& motion, const FitOptions& options,
 Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions) {
   if (model.segments.empty())
     return Status::InvalidArgument("model has no segments");
+  const int w = model.blend_frames;
+  if (w < 0) return Status::Corruption("negative blend width");
   Eigen::MatrixXd out(model.frames, 3 * model.points);
-  for (const SegmentModel& seg : model.segments) {
+  const int n = static_cast<int>(model.segments.size());
+  for (int i = 0; i < n; ++i) {
+    const SegmentModel& seg = model.segments[i];
     if (seg.start < 0 || seg.end > model.frames ||
-        seg.weights.cols() != 3 * model.points)
+        seg.weights.cols() != 3 * model.points ||
+        (i > 0 && seg.start != model.segments[i - 1].end) ||
+        (i > 0 && seg.start - w < model.segments[i - 1].start) ||
+        (i == 0 && seg.start != 0) || (i == n - 1 && seg.end != model.frames))
       return Status::Corruption("segment [" + std::to_string(seg.start) + ", " +
                                 std::to_string(seg.end) +
                                 ") does not fit the model");
     Eigen::MatrixXd part;
     MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(seg, model.fps, &part));
     out.middleRows(seg.start, seg.frames()) = part;
+  }
+  // Cross-fade each cut: frames [cut - w, cut + w) mix the segment that
+  // ends at the cut with the one that starts there (smoothstep weights).
+  for (int i = 0; i + 1 < n && w > 0; ++i) {
+    const SegmentModel& a = model.segments[i];
+    const SegmentModel& b = model.segments[i + 1];
+    const int lo = a.end - w, count = 2 * w;
+    if (b.origin > lo)
+      return Status::Corruption("segment " + std::to_string(i + 1) +
+                                " was not fitted across its blend zone");
+    Eigen::MatrixXd pa, pb;
+    MOTIONDB_RETURN_IF_ERROR(EvaluateSegmentRange(a, model.fps, lo, count, &pa));
+    MOTIONDB_RETURN_IF_ERROR(EvaluateSegmentRange(b, model.fps, lo, count, &pb));
+    for (int k = 0; k < count; ++k) {
+      const double u = (k + 0.5) / count;
+      const double s = u * u * (3 - 2 * u);
+      out.row(lo + k) = (1 - s) * pa.row(k) + s * pb.row(k);
+    }
   }
   *positions = std::move(out);
   return Status::OK();

@@ -39,6 +39,10 @@ struct BasisSpec {
 struct SegmentModel {
   int start = 0;  // first frame, inclusive
   int end = 0;    // last frame, exclusive
+  // Frame at which the network's time t is 0 (<= start). The network was
+  // fitted on [origin, end + blend) so it is valid across the blend zones
+  // around both of its boundaries.
+  int origin = 0;
   std::vector<double> frequencies_hz;  // ascending, one per oscillator
   BasisSpec basis;
   // (1 + satellites) x (3 * points); row 0 multiplies the constant term.
@@ -53,9 +57,13 @@ struct MotionModel {
   double fps = 0.0;
   int frames = 0;
   int points = 0;
+  // Half-width (frames) of the cross-fade between adjacent segments: the
+  // reconstruction blends the two networks over [cut - blend, cut + blend)
+  // so segments join without a jump. 0 for one segment.
+  int blend_frames = 0;
   std::vector<SegmentModel> segments;
-  double relative_error = 0.0;  // frame-weighted mean over segments
-  double mpjpe_mm = 0.0;        // over all frames
+  double relative_error = 0.0;  // eq. (26) of the blended reconstruction
+  double mpjpe_mm = 0.0;        // of the blended reconstruction
   double fit_seconds = 0.0;     // wall time of search + least squares
 };
 
@@ -82,13 +90,15 @@ Status ValidateFitOptions(const FitOptions& options, const Motion& motion);
 Status FitMotion(const Motion& motion, const FitOptions& options,
                  MotionModel* model);
 
-// Evaluates the network of one segment at its own frames:
+// Evaluates the network of one segment alone at its own frames:
 // (end - start) x (3 * points), millimetres. Deterministic: exactly the
-// positions FitMotion used to compute the segment's errors.
+// positions FitMotion used to compute the segment's own errors.
 Status EvaluateSegment(const SegmentModel& segment, double fps,
                        Eigen::MatrixXd* positions);
 
-// Evaluates every segment and returns frames x (3 * points).
+// Evaluates every segment, cross-fading adjacent ones over the blend zones,
+// and returns frames x (3 * points): exactly the positions FitMotion used
+// for the motion's relative_error and mpjpe_mm.
 Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions);
 
 // The paper's integral relative accuracy, eq. (26): per point

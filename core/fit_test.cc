@@ -137,10 +137,52 @@ TEST(FitTest, ReconstructionReproducesReportedErrors) {
   for (int f = 0; f < 600; ++f)
     dist += (rec.row(f) - m.positions.row(f)).norm();
   EXPECT_DOUBLE_EQ(model.mpjpe_mm, dist / 600);
-  // Evaluating a segment alone gives exactly the same numbers.
+  // Outside the blend zone a segment alone gives exactly the same numbers.
+  const int w = model.blend_frames;
+  ASSERT_GT(w, 0);
   Eigen::MatrixXd seg1;
   ASSERT_TRUE(EvaluateSegment(model.segments[1], 120, &seg1).ok());
-  EXPECT_TRUE((seg1.array() == rec.middleRows(250, 350).array()).all());
+  EXPECT_TRUE((seg1.bottomRows(350 - w).array() ==
+               rec.middleRows(250 + w, 350 - w).array())
+                  .all());
+  // Reconstructing again from the model alone is bit-for-bit identical.
+  Eigen::MatrixXd again;
+  ASSERT_TRUE(ReconstructMotion(model, &again).ok());
+  EXPECT_TRUE((again.array() == rec.array()).all());
+}
+
+TEST(FitTest, SegmentsJoinWithoutAJump) {
+  // Small networks fit each segment only roughly, so two segments fitted
+  // on their own would disagree at the cut; the blend hides that.
+  Motion m = SignalMotion(
+      60, 600,
+      [](double t) { return 300 * std::sin(TwoPi() * 0.37 * t) * std::cos(0.4 * t); },
+      [](double t) { return 100 * std::sin(TwoPi() * 1.3 * t + 0.2 * t * t); },
+      [](double t) { return 50 * t + 20 * std::sin(TwoPi() * 2.1 * t); });
+  FitOptions o;
+  o.oscillators = 1;
+  o.satellites = 6;
+  o.cuts = {200, 410};
+  MotionModel model;
+  ASSERT_TRUE(FitMotion(m, o, &model).ok());
+  Eigen::MatrixXd rec;
+  ASSERT_TRUE(ReconstructMotion(model, &rec).ok());
+  double max_step_inside = 0;
+  for (int f = 1; f < 600; ++f) {
+    if (f == 200 || f == 410) continue;
+    max_step_inside = std::max(max_step_inside, (rec.row(f) - rec.row(f - 1)).norm());
+  }
+  for (int cut : {200, 410}) {
+    const double step = (rec.row(cut) - rec.row(cut - 1)).norm();
+    EXPECT_LE(step, max_step_inside) << "cut at " << cut;
+    // Unblended, the two networks disagree at the cut by much more.
+    Eigen::MatrixXd left, right;
+    const int i = cut == 200 ? 0 : 1;
+    ASSERT_TRUE(EvaluateSegment(model.segments[i], 60, &left).ok());
+    ASSERT_TRUE(EvaluateSegment(model.segments[i + 1], 60, &right).ok());
+    const double raw = (right.row(0) - left.row(left.rows() - 1)).norm();
+    EXPECT_GT(raw, step) << "cut at " << cut;
+  }
 }
 
 TEST(FitTest, RejectsBadOptionsNamingTheField) {

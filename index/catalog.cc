@@ -37,7 +37,7 @@ namespace {
 // ---------------------------------------------------------------------------
 // Schema and migrations.
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -91,8 +91,20 @@ Status MigrateToV1(sqlite3* db) {
   return Exec(db, kSchemaV1, "creating schema version 1");
 }
 
+// Version 2: segments joined by a cross-fade (core/fit.h). A segment's
+// network has its own time origin (NULL in version-1 rows: its start), and
+// a motion records the blend half-width (0: no blending, as in version 1).
+Status MigrateToV2(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE segments ADD COLUMN origin INTEGER;"
+              "ALTER TABLE motions ADD COLUMN blend_frames INTEGER NOT NULL "
+              "DEFAULT 0;",
+              "migrating to schema version 2");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
+    {2, MigrateToV2},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");
@@ -577,7 +589,7 @@ Status Reconcile(T a, T b, const std::string& what, T* out) {
 constexpr const char* kMotionColumns =
     "id, name, label, source_file, source_format, content_hash, fps, frames, "
     "points, point_names, point_parts, fit_settings, relative_error, "
-    "mpjpe_mm, fit_seconds, created";
+    "mpjpe_mm, fit_seconds, created, blend_frames";
 
 Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
   *m = StoredMotion();
@@ -609,6 +621,7 @@ Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
   m->model.mpjpe_mm = st.Double(13);
   m->model.fit_seconds = st.Double(14);
   m->created_unix = st.Int(15);
+  m->model.blend_frames = static_cast<int>(st.Int(16));
   return Status::OK();
 }
 
@@ -618,7 +631,8 @@ Status LoadSegments(sqlite3* db, StoredMotion* m) {
   MOTIONDB_RETURN_IF_ERROR(st.Prepare(
       "SELECT idx, start, \"end\", frequencies, basis_kind, oscillators, "
       "per_axis, sharpness, weights, features, relative_error, rmse_mm, "
-      "mpjpe_mm FROM segments WHERE motion_id = ? ORDER BY idx",
+      "mpjpe_mm, COALESCE(origin, start) FROM segments WHERE motion_id = ? "
+      "ORDER BY idx",
       "reading the segments of " + what));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, m->id));
   for (;;) {
@@ -636,6 +650,7 @@ Status LoadSegments(sqlite3* db, StoredMotion* m) {
     SegmentModel s;
     s.start = static_cast<int>(st.Int(1));
     s.end = static_cast<int>(st.Int(2));
+    s.origin = static_cast<int>(st.Int(13));
     MOTIONDB_RETURN_IF_ERROR(
         DecodeDoubles(st.Blob(3), seg + " frequencies", &s.frequencies_hz));
     const int64_t kind = st.Int(4);
@@ -812,8 +827,9 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     MOTIONDB_RETURN_IF_ERROR(st.Prepare(
         "INSERT INTO motions (name, label, source_file, source_format, "
         "content_hash, fps, frames, points, point_names, point_parts, "
-        "fit_settings, relative_error, mpjpe_mm, fit_seconds, created) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "fit_settings, relative_error, mpjpe_mm, fit_seconds, created, "
+        "blend_frames) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         what));
     MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
     MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion->label));
@@ -830,6 +846,7 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, model.mpjpe_mm));
     MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, model.fit_seconds));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, created));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, model.blend_frames));
     MOTIONDB_RETURN_IF_ERROR(st.Run());
     id = sqlite3_last_insert_rowid(db_);
   }
@@ -838,8 +855,8 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     MOTIONDB_RETURN_IF_ERROR(st.Prepare(
         "INSERT INTO segments (motion_id, idx, start, \"end\", frequencies, "
         "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-        "relative_error, rmse_mm, mpjpe_mm) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "relative_error, rmse_mm, mpjpe_mm, origin) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         what + ": inserting segments"));
     for (size_t i = 0; i < model.segments.size(); ++i) {
       const SegmentModel& s = model.segments[i];
@@ -857,6 +874,7 @@ Status Catalog::PutMotion(StoredMotion* motion) {
       MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, s.relative_error));
       MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, s.rmse_mm));
       MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, s.mpjpe_mm));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, s.origin));
       MOTIONDB_RETURN_IF_ERROR(st.Run());
       MOTIONDB_RETURN_IF_ERROR(st.Reset());
     }

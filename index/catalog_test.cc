@@ -62,6 +62,7 @@ StoredMotion MakeMotion(const std::string& name, const std::string& hash,
   m.model.relative_error = 0.0123456789;
   m.model.mpjpe_mm = 12.5 + seed;
   m.model.fit_seconds = 3.25;
+  m.model.blend_frames = segments > 1 ? 7 : 0;
   for (int s = 0; s < segments; ++s) {
     SegmentModel seg;
     seg.start = 50 * s;
@@ -78,6 +79,7 @@ StoredMotion MakeMotion(const std::string& name, const std::string& hash,
     seg.relative_error = 0.01 * (s + 1);
     seg.rmse_mm = 3.0 + s;
     seg.mpjpe_mm = 4.0 / 3.0 + s;
+    seg.origin = std::max(0, seg.start - 7);
     m.model.segments.push_back(seg);
     std::vector<float> f(kFeatureDims);
     for (int d = 0; d < kFeatureDims; ++d) f[d] = static_cast<float>(n(rng));
@@ -106,11 +108,13 @@ void ExpectSameMotion(const StoredMotion& a, const StoredMotion& b) {
   EXPECT_TRUE(SameBits(a.model.relative_error, b.model.relative_error));
   EXPECT_TRUE(SameBits(a.model.mpjpe_mm, b.model.mpjpe_mm));
   EXPECT_TRUE(SameBits(a.model.fit_seconds, b.model.fit_seconds));
+  EXPECT_EQ(a.model.blend_frames, b.model.blend_frames);
   ASSERT_EQ(a.model.segments.size(), b.model.segments.size());
   for (size_t s = 0; s < a.model.segments.size(); ++s) {
     const SegmentModel& x = a.model.segments[s];
     const SegmentModel& y = b.model.segments[s];
     EXPECT_EQ(x.start, y.start);
+    EXPECT_EQ(x.origin, y.origin);
     EXPECT_EQ(x.end, y.end);
     ASSERT_EQ(x.frequencies_hz.size(), y.frequencies_hz.size());
     for (size_t i = 0; i < x.frequencies_hz.size(); ++i)
@@ -221,7 +225,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 1);
+  EXPECT_EQ(stats.schema_version, 2);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -367,9 +371,49 @@ TEST(CatalogTest, ReopenFindsEverything) {
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 1);
+  EXPECT_EQ(stats.schema_version, 2);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
+}
+
+TEST(CatalogTest, MigratesVersionOneDatabase) {
+  // A version-1 file: the current schema minus what version 2 added.
+  const std::string dir = testing_util::MakeTempDir("catalog-v1");
+  const std::string path = dir + "/motions.db";
+  StoredMotion m = MakeMotion("old", "h-old", 3, 5);
+  {
+    auto c = OpenOrDie(path);
+    ASSERT_TRUE(c->PutMotion(&m).ok());
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(db,
+                           "ALTER TABLE segments DROP COLUMN origin;"
+                           "ALTER TABLE motions DROP COLUMN blend_frames;"
+                           "PRAGMA user_version = 1;",
+                           nullptr, nullptr, &err),
+              SQLITE_OK)
+        << (err ? err : "");
+    sqlite3_close(db);
+  }
+  auto c = OpenOrDie(path);
+  CatalogStats stats;
+  ASSERT_TRUE(c->Stats(&stats).ok());
+  EXPECT_EQ(stats.schema_version, 2);
+  EXPECT_EQ(stats.integrity, "ok");
+  StoredMotion got;
+  ASSERT_TRUE(c->GetMotion("old", &got).ok());
+  // Version-1 rows: each network's origin is its start, no blending.
+  EXPECT_EQ(got.model.blend_frames, 0);
+  ASSERT_EQ(got.model.segments.size(), 3u);
+  for (const SegmentModel& s : got.model.segments) EXPECT_EQ(s.origin, s.start);
+  const Eigen::MatrixXd& w = got.model.segments[1].weights;
+  ASSERT_EQ(w.size(), m.model.segments[1].weights.size());
+  EXPECT_EQ(std::memcmp(w.data(), m.model.segments[1].weights.data(),
+                        sizeof(double) * w.size()),
+            0);
 }
 
 TEST(CatalogTest, WrongSizedBlobIsCorruption) {

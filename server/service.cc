@@ -378,8 +378,12 @@ grpc::Status MotionDbService::ReconstructImpl(
                      " is out of range: motion '" + stored.name + "' has " +
                      std::to_string(nseg) + " segment(s)");
     }
+    // The segment's frames of the whole reconstruction, blend zones
+    // included, so a segment played alone matches the motion.
     const SegmentModel& seg = model.segments[request->segment()];
-    st = EvaluateSegment(seg, model.fps, &positions);
+    Eigen::MatrixXd whole;
+    st = ReconstructMotion(model, &whole);
+    if (st.ok()) positions = whole.middleRows(seg.start, seg.frames());
     first_frame = seg.start;
   } else {
     st = ReconstructMotion(model, &positions);

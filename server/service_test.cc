@@ -585,9 +585,13 @@ TEST_F(ServiceTest, ReconstructMatchesTheStoredModelExactly) {
   EXPECT_TRUE((got.array() == expected.array()).all()) << "max diff "
       << (got - expected).cwiseAbs().maxCoeff();
 
-  // One segment: its own frames, numbered from its start.
-  Eigen::MatrixXd seg_expected;
-  ASSERT_TRUE(EvaluateSegment(stored.model.segments[1], stored.model.fps, &seg_expected).ok());
+  // One segment: its frames of the whole reconstruction, numbered from its
+  // start; outside the blend zone that is the segment's network alone.
+  Eigen::MatrixXd seg_alone;
+  ASSERT_TRUE(EvaluateSegment(stored.model.segments[1], stored.model.fps, &seg_alone).ok());
+  const int blend = stored.model.blend_frames;
+  ASSERT_GT(blend, 0);
+  Eigen::MatrixXd seg_expected = expected.bottomRows(90);
   req.set_has_segment(true);
   req.set_segment(1);
   req.set_frames_per_chunk(0);  // default 256: one chunk
@@ -599,8 +603,9 @@ TEST_F(ServiceTest, ReconstructMatchesTheStoredModelExactly) {
   got = Assemble(chunks, kJoints, 70, 256);
   ASSERT_EQ(got.rows(), seg_expected.rows());
   EXPECT_TRUE((got.array() == seg_expected.array()).all());
-  // The segment is the tail of the whole reconstruction.
-  EXPECT_TRUE((got.array() == expected.bottomRows(90).array()).all());
+  EXPECT_TRUE((got.bottomRows(90 - blend).array() ==
+               seg_alone.bottomRows(90 - blend).array())
+                  .all());
 
   // Bad requests.
   req.set_segment(2);
