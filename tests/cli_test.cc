@@ -574,7 +574,10 @@ TEST_F(CliTest, OfflineCommandsOnSynthetic) {
   const std::string trc = tmp_ + "/walk.trc";
   r = Run({"convert", file, "--out", trc});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(static_cast<int>(ReadLines(trc).size()), frames + 6);
+  r = Run({"inspect", trc, "--json"});  // TRC reads back
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "frames"), frames);
+  EXPECT_EQ(Json(r).Find("markers")->array.size(), points);
   r = Run({"fit", file, "--segments", "40", "--out", tmp_ + "/fit.csv"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("mpjpe"), std::string::npos) << r.out;
@@ -616,9 +619,18 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
   ASSERT_TRUE(s.Find("frequencies_hz") != nullptr);
   EXPECT_EQ(s.Find("frequencies_hz")->array.size(), 2u);
   EXPECT_EQ(ReadLines(csv).size(), 995u);
-  // --segments auto is not in core yet: a clean usage error.
-  r = Run({"fit", file, "--segments", "auto"});
-  EXPECT_TRUE(r.code == 0 || r.code == 2) << r.err;
+  // --segments auto: AICc-chosen cuts tile the motion.
+  r = Run({"fit", file, "--segments", "auto", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  segs = v.Find("segments");
+  ASSERT_TRUE(segs != nullptr && segs->is_array() && !segs->array.empty());
+  EXPECT_EQ(Num(segs->array.front(), "start"), 0);
+  EXPECT_EQ(Num(segs->array.back(), "end"), 994);
+  for (size_t i = 1; i < segs->array.size(); ++i) {
+    EXPECT_EQ(Num(segs->array[i], "start"), Num(segs->array[i - 1], "end"));
+  }
+  EXPECT_TRUE(std::isfinite(Num(v, "mpjpe_mm")));
 }
 
 TEST_F(CliTest, InspectAmcFindsOrTakesItsSkeleton) {

@@ -37,7 +37,9 @@ namespace fs = std::filesystem;
 // parses from the uploaded bytes alone (AMC also needs its ASF, which the
 // upload cannot carry). A file named explicitly on the command line is sent
 // whatever its extension.
-const char* const kMotionExtensions[] = {"bvh", "c3d"};
+// CSV/TSV are left out: directories hold other tables (labels.csv,
+// reconstructions).
+const char* const kMotionExtensions[] = {"bvh", "c3d", "trc"};
 
 constexpr size_t kChunkBytes = 64 * 1024;
 
@@ -269,7 +271,7 @@ bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
   }
   const std::string segments = flags.Get("--segments", "none");
   if (segments == "auto") {
-    *error = "--segments auto is not supported yet";
+    *error = "--segments auto is not supported by ingest yet (use fit)";
     return false;
   }
   if (segments != "none") {
@@ -289,8 +291,8 @@ int RunIngest(const Args& args) {
       "           [--oscillators N] [--satellites M] [--basis KIND] "
       "[--segments none|F1,...]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
-      "Uploads motion files (directories are walked recursively for .bvh "
-      "and .c3d\nfiles); the server fits and stores each one. Re-sending "
+      "Uploads motion files (directories are walked recursively for .bvh, "
+      ".c3d and\n.trc files); the server fits and stores each one. Re-sending "
       "unchanged content\nis a skip. A failing file is reported on stderr and the "
       "others\ncontinue; exit 1 if any failed.");
   flags.AllowPositional("PATH...", "motion files or directories");

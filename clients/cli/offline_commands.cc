@@ -12,6 +12,7 @@
 #include "clients/cli/json.h"
 #include "clients/cli/position_output.h"
 #include "core/fit.h"
+#include "core/model_selection.h"
 #include "core/motion.h"
 #include "core/motion_io.h"
 
@@ -163,7 +164,8 @@ int RunFit(const Args& args) {
   flags.AddValue("--basis", "KIND",
                  "paper|torus|harmonic|polynomial (default torus)");
   flags.AddValue("--segments", "none|auto|F1,...",
-                 "interior cut frames (default none: one segment)");
+                 "interior cut frames, or auto (AICc-optimal cuts); default "
+                 "none: one segment");
   flags.AddValue("--frequency-markers", "NAME,...",
                  "points driving the frequency search (default automatic)");
   flags.AddValue("--min-hz", "HZ", "lowest frequency searched");
@@ -197,10 +199,8 @@ int RunFit(const Args& args) {
                                  "polynomial)");
   }
   const std::string segments = flags.Get("--segments", "none");
-  if (segments == "auto") {
-    return UsageError("fit", "--segments auto is not supported yet");
-  }
-  if (segments != "none" &&
+  const bool auto_segments = segments == "auto";
+  if (segments != "none" && !auto_segments &&
       !ParseIntListFlag("--segments", segments, &options.cuts, &error)) {
     return UsageError("fit", error);
   }
@@ -236,8 +236,24 @@ int RunFit(const Args& args) {
   if (rc >= 0) return rc;
   Status st = ValidateFitOptions(options, motion);
   if (!st.ok()) return ReportStatus("fit", st);
+  // --segments auto: cuts minimising the summed AICc (core/model_selection);
+  // the search counts towards fit_seconds.
+  double segmentation_seconds = 0.0;
+  if (auto_segments) {
+    const auto t0 = std::chrono::steady_clock::now();
+    st = AutoSegment(motion, options, SegmentationOptions(), &options.cuts);
+    segmentation_seconds = std::chrono::duration<double>(
+                               std::chrono::steady_clock::now() - t0)
+                               .count();
+    if (!st.ok()) {
+      std::cerr << "motiondb fit: --segments auto: " << st.message() << "\n";
+      return st.code() == Status::Code::kInvalidArgument ? kExitUsage
+                                                         : kExitRuntime;
+    }
+  }
   MotionModel model;
   st = FitMotion(motion, options, &model);
+  model.fit_seconds += segmentation_seconds;
   if (!st.ok()) {
     std::cerr << "motiondb fit: " << st.message() << "\n";
     return st.code() == Status::Code::kInvalidArgument ? kExitUsage

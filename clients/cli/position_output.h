@@ -1,5 +1,5 @@
 // Writing reconstructed/converted positions to the file types the CONTRACT
-// allows for --out: the position CSV (core WritePositionsCsv) or TRC.
+// allows for --out: the position CSV or TRC (both written by core).
 #ifndef MOTIONDB_CLIENTS_CLI_POSITION_OUTPUT_H_
 #define MOTIONDB_CLIENTS_CLI_POSITION_OUTPUT_H_
 
@@ -22,12 +22,6 @@ Status CheckPositionsPath(const std::string& flag, const std::string& path);
 Status WritePositionsFile(const std::string& path,
                           const std::vector<std::string>& point_names,
                           double fps, const Eigen::MatrixXd& positions);
-
-// The OpenSim/Vicon TRC text format (PathFileType 4, units mm, 1-based
-// frame numbers).
-Status WritePositionsTrc(const std::string& path,
-                         const std::vector<std::string>& point_names,
-                         double fps, const Eigen::MatrixXd& positions);
 
 }  // namespace cli
 }  // namespace motiondb
