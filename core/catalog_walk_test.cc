@@ -181,7 +181,16 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
         const double v = m.positions.data()[i];
         if (std::isfinite(v)) { lo = std::min(lo, v); hi = std::max(hi, v); }
       }
-      std::printf("EXTENT %10.0f %s %d pts\n", hi - lo, r.path.c_str(), m.points());
+      std::string unknown;
+      int n_unknown = 0;
+      for (int p = 0; p < m.points(); ++p) {
+        if (m.point_parts[p] < 0) {
+          ++n_unknown;
+          unknown += " " + m.point_names[p];
+        }
+      }
+      std::printf("EXTENT %10.0f %s %d pts, %d unknown:%s\n", hi - lo,
+                  r.path.c_str(), m.points(), n_unknown, unknown.c_str());
     }
 
     const int want_frames =

@@ -246,7 +246,10 @@ bool ParseBodyPart(std::string_view name, int* part) {
   return false;
 }
 
-int GuessBodyPart(std::string_view point_name) {
+namespace {
+
+// The main rules: known names, then words.
+int PrimaryGuess(std::string_view point_name) {
   // "Subject:LFHD" (Vicon/C3D label prefixes) and "mixamorig:Hips".
   const size_t colon = point_name.rfind(':');
   if (colon != std::string_view::npos) {
@@ -291,6 +294,90 @@ int GuessBodyPart(std::string_view point_name) {
   // Spine1, root, Hip_FL pelvis markers).
   if (ContainsAny(body, kTrunkWords)) return kTrunk;
   return -1;
+}
+
+// Marker-set codes the word rules miss, tried only when they say nothing.
+// A side letter, 2-4 letters, at most 2 digits: RFT1 (foot), LSK2 (shank),
+// RTH3 (thigh), RAR1 (upper arm), LFA2 (forearm), RSHA, RWRI, LFEO/RTIP/
+// LFOA/RTOL (PlugInGait femur/tibia/foot/toe axes), RCLA, LTRO ...
+// Prefixes are matched in the order listed.
+constexpr const char* kHeadCodes[] = {"hea", "hd"};
+constexpr const char* kTrunkCodes[] = {"asi", "psi", "csi", "cla", "pv",
+                                       "pel", "sac", "bak", "bac", "sc"};
+constexpr const char* kArmCodes[] = {"sho", "upa", "elb", "frm", "wr",  "fin",
+                                     "han", "hnd", "elm", "uar", "lar", "hum",
+                                     "rad", "uln", "fa",  "ar"};
+constexpr const char* kLegCodes[] = {
+    "thi", "th",  "kne", "kn",  "kax", "kd",  "tib", "tb",  "tub", "tt",
+    "sha", "shn", "sk",  "ank", "mal", "mma", "lma", "mak", "hee", "cal",
+    "toe", "tro", "to",  "mt",  "ft",  "fe",  "ti",  "fo",  "grt", "lfc",
+    "mfc", "pm",  "dft", "met", "fib", "pat", "an"};
+// Anatomical words (substrings) the main lists lack; limbs need a side.
+constexpr const char* kMoreHeadWords[] = {"auricul"};
+constexpr const char* kMoreTrunkWords[] = {"spinal", "ischial", "sacral",
+                                           "xiphoid", "jugular"};
+constexpr const char* kMoreArmWords[] = {"styloid", "olecran", "radial",
+                                         "ulnar", "epicond", "acrom"};
+constexpr const char* kMoreLegWords[] = {"troch", "tubtib", "suppat", "knjnt",
+                                         "mall",  "calcan", "fibul", "patel",
+                                         "tuberos", "metatar"};
+constexpr const char* kTrunkCodeTokens[] = {"asi", "psi", "csi"};
+
+template <size_t N>
+bool CodeStartsWith(std::string_view code, const char* const (&prefixes)[N]) {
+  return StartsWithAny(code, prefixes);
+}
+
+int FallbackGuess(std::string_view point_name) {
+  const size_t colon = point_name.rfind(':');
+  if (colon != std::string_view::npos) point_name = point_name.substr(colon + 1);
+  std::string lower;
+  for (char c : point_name) {
+    if (IsAlnum(c)) lower.push_back(Lower(c));
+  }
+  if (lower.empty()) return -1;
+  // Codes: [lr] + 2-4 letters + 0-2 digits.
+  if (lower.size() >= 3 && (lower[0] == 'l' || lower[0] == 'r')) {
+    size_t i = 1;
+    while (i < lower.size() && std::isalpha(static_cast<unsigned char>(lower[i]))) ++i;
+    const size_t letters = i - 1;
+    size_t digits = 0;
+    while (i < lower.size() && IsDigit(lower[i])) {
+      ++i;
+      ++digits;
+    }
+    if (i == lower.size() && letters >= 2 && letters <= 4 && digits <= 2) {
+      const std::string_view code = std::string_view(lower).substr(1, letters);
+      const bool left = lower[0] == 'l';
+      if (CodeStartsWith(code, kHeadCodes)) return kHead;
+      if (CodeStartsWith(code, kTrunkCodes)) return kTrunk;
+      if (CodeStartsWith(code, kArmCodes)) return left ? kLeftArm : kRightArm;
+      if (CodeStartsWith(code, kLegCodes)) return left ? kLeftLeg : kRightLeg;
+    }
+  }
+  // Unsided pelvis codes (PELO, PV1, VSAC).
+  if (lower.size() <= 6 &&
+      (lower.rfind("pel", 0) == 0 || lower.rfind("pv", 0) == 0 ||
+       lower.rfind("vsac", 0) == 0)) {
+    return kTrunk;
+  }
+  const std::vector<std::string> words = Words(point_name);
+  if (ContainsAny(lower, kMoreHeadWords)) return kHead;
+  if (ContainsAny(lower, kMoreTrunkWords) || AnyTokenIn(words, kTrunkCodeTokens)) {
+    return kTrunk;
+  }
+  const int side = GuessSide(lower, words);
+  if (side < 0) return -1;
+  if (ContainsAny(lower, kMoreArmWords)) return side == 0 ? kLeftArm : kRightArm;
+  if (ContainsAny(lower, kMoreLegWords)) return side == 0 ? kLeftLeg : kRightLeg;
+  return -1;
+}
+
+}  // namespace
+
+int GuessBodyPart(std::string_view point_name) {
+  const int part = PrimaryGuess(point_name);
+  return part >= 0 ? part : FallbackGuess(point_name);
 }
 
 void AssignBodyParts(Motion* motion) {

@@ -247,6 +247,44 @@ TEST(GuessBodyPartTest, GenericHeuristic) {
   });
 }
 
+TEST(GuessBodyPartTest, MarkerSetCodes) {
+  ExpectParts({
+      // AMASS/ADTech and Vicon 370 clusters.
+      {"RFT1", RL},
+      {"LSK3", LL},
+      {"RTH2", RL},
+      {"RAR1", RA},
+      {"LFA2", LA},
+      {"PV1", T},
+      {"pv4", T},
+      // Motion Analysis.
+      {"RSHA", RL},
+      {"LWRI", LA},
+      {"VSAC", T},
+      {"RHEA", H},
+      {"RKNE_2", RL},
+      // PlugInGait segment axes and extras.
+      {"LFEO", LL},
+      {"A22:RTIP", RL},
+      {"Matt:LFOA", LL},
+      {"RTOL", RL},
+      {"PELO", T},
+      {"RCLA", T},
+      {"LTRO", LL},
+      // Qualisys, Xsens, BTS.
+      {"r_suppat", RL},
+      {"l_tubtib", LL},
+      {"R_TROCH", RL},
+      {"pRightASI", T},
+      {"pLeftIschialTub", T},
+      {"pRightRadialStyloid", RA},
+      {"pLeftOlecranon", LA},
+      {"pRightGreaterTrochanter", RL},
+      {"pRightAuricularis", H},
+      {"r mall", RL},
+  });
+}
+
 TEST(GuessBodyPartTest, UnknownNamesGiveMinusOne) {
   ExpectParts({
       {"", -1},
