@@ -11,6 +11,9 @@ JOBS=${MOTIONDB_JOBS:-$(nproc 2>/dev/null || echo 2)}
 launcher=()
 if command -v ccache >/dev/null 2>&1; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # Paths relative to the checkout, so clones in other folders (CI's fresh
+  # clone) reuse each other's cache.
+  export CCACHE_BASEDIR="$PWD"
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
