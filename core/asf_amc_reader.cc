@@ -656,6 +656,15 @@ Status ParseAmc(std::string_view text, std::string_view source_name,
         return error(line, "more than " + std::to_string(kMaxFrames) +
                                " frames");
       }
+      // Bones missing from a frame keep their values, so frames can be
+      // short; but a file of bare frame numbers must not explode.
+      if ((static_cast<double>(out.frames) + 1.0) * (nch + 3.0 * (nb + 1)) >
+          16.0 * static_cast<double>(text.size()) + (1 << 20)) {
+        return error(line, "too many frames for the file size (" +
+                               std::to_string(out.frames + 1) + " frames of " +
+                               std::to_string(nch) + " values from " +
+                               std::to_string(text.size()) + " bytes)");
+      }
       ++out.frames;
       in_frame = true;
       last_number = number;

@@ -236,6 +236,24 @@ TEST(AsfAmcTest, AmcErrorsNameTheLine) {
             "two.amc:1: no frames (expected a frame number line)");
 }
 
+// Review finding: bones missing from a frame carry over, so an AMC of bare
+// frame numbers against a big skeleton used to allocate frames x all dofs.
+TEST(AsfAmcTest, BareFrameNumbersAgainstABigSkeletonAreAnError) {
+  std::string asf = ":root\n:bonedata\n";
+  std::string hierarchy = ":hierarchy\nbegin\n";
+  for (int i = 0; i < 2000; ++i) {
+    const std::string n = "b" + std::to_string(i);
+    asf += "begin\nname " + n + "\ndirection 1 0 0\nlength 1\ndof rx ry rz\nend\n";
+    hierarchy += "root " + n + "\n";
+  }
+  asf += hierarchy + "end\n";
+  std::string amc;
+  for (int f = 1; f <= 3000; ++f) amc += std::to_string(f) + "\n";
+  const std::string message = ErrorOf(amc, asf);
+  EXPECT_NE(message.find("too many frames for the file size"), std::string::npos)
+      << message;
+}
+
 TEST(AsfAmcTest, ParseMotionNeedsTheSkeletonBytes) {
   Motion m;
   Status s = ParseMotion(kTwoBoneAmc, "up/two.amc", ReadOptions(), &m);

@@ -242,9 +242,18 @@ struct Layout {
   }
 };
 
-void AddUnique(std::vector<int64_t>* v, int64_t x) {
+// Adds x once. Counts beyond `limit` cannot describe a real file (and
+// would overflow the size arithmetic of Layout): they are skipped.
+void AddUnique(std::vector<int64_t>* v, int64_t x, int64_t limit) {
+  if (x < 0 || x > limit) return;
   if (std::find(v->begin(), v->end(), x) == v->end()) v->push_back(x);
 }
+
+// Bounds on layout candidates: with these, Layout::needed() stays far
+// below 2^64 (1e6 points, 1e8 analog samples, 2^31 frames: < 1e18 bytes).
+constexpr int64_t kMaxPoints = 1000000;
+constexpr int64_t kMaxAnalog = 100000000;
+constexpr int64_t kMaxFrames = 2000000000;
 
 }  // namespace
 
@@ -359,7 +368,7 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   if (h.points > 0) point_counts.push_back(h.points);
   int64_t used = 0;
   if (CountParam(out, "POINT", "USED", &used) && used > 0) {
-    AddUnique(&point_counts, used);
+    AddUnique(&point_counts, used, kMaxPoints);
   }
   if (point_counts.empty()) {
     return error("no 3D points (the header and POINT:USED say 0); "
@@ -381,11 +390,13 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
       const double ratio = analog_rate / rate;
       if (std::fabs(ratio - std::round(ratio)) < 1e-3 && ratio < 1e6) {
         AddUnique(&analog_counts,
-                  analog_used * static_cast<int64_t>(std::llround(ratio)));
+                  analog_used * static_cast<int64_t>(std::llround(ratio)),
+                  kMaxAnalog);
       }
     }
     if (h.analog_samples_per_frame > 0) {
-      AddUnique(&analog_counts, analog_used * h.analog_samples_per_frame);
+      AddUnique(&analog_counts, analog_used * h.analog_samples_per_frame,
+                kMaxAnalog);
     }
   }
   std::vector<int64_t> frame_counts;
@@ -393,7 +404,7 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
       h.last_frame >= h.first_frame ? h.last_frame - h.first_frame + 1 : 0;
   int64_t param_frames = 0;
   if (CountParam(out, "POINT", "FRAMES", &param_frames) &&
-      param_frames > header_frames) {
+      param_frames > header_frames && param_frames <= kMaxFrames) {
     frame_counts.push_back(param_frames);
   }
   if (header_frames > 0) frame_counts.push_back(header_frames);
@@ -408,7 +419,7 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   int64_t param_start = 0;
   if (CountParam(out, "POINT", "DATA_START", &param_start) &&
       param_start >= min_start) {
-    AddUnique(&starts, param_start);
+    AddUnique(&starts, param_start, 65535);
   }
   if (starts.empty()) {
     return error(16, "no data start (header word 9 is " +

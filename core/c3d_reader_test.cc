@@ -211,6 +211,27 @@ TEST(C3dTest, UnitsBecomeMillimetres) {
   ExpectTwoPoints(m, 1.0);
 }
 
+// Review finding: float POINT:USED / POINT:FRAMES of 1e12 overflowed the
+// 64-bit layout size (wrapping to a "fitting" size); such counts are now
+// ignored and the header's reading is used.
+TEST(C3dTest, AbsurdParameterCountsAreIgnored) {
+  C3dBuilder b(Processor::kIntel);
+  b.Group(1, "POINT");
+  b.Group(2, "ANALOG");
+  b.Param(1, "USED", 4, {}, b.Floats({1e12f}));
+  b.Param(1, "FRAMES", 4, {}, b.Floats({4e12f}));
+  b.Param(2, "USED", 4, {}, b.Floats({1e12f}));
+  b.Param(2, "RATE", 4, {}, b.Floats({1e17f}), /*last=*/true);
+  std::string data;
+  for (float v : {1.0f, 2.0f, 3.0f, 0.0f}) b.Float(&data, v);
+  const std::string file = b.Build(1, 0, 1, -1.0f, 10.0f, data);
+  Motion m;
+  const Status s = ReadC3d(file, "x.c3d", ReadOptions(), &m);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(m.frames(), 1);
+  EXPECT_EQ(m.points(), 1);
+}
+
 TEST(C3dTest, DecFloats) {
   // 1.0 in VAX F: exponent 129, mantissa 0 -> bytes 80 40 00 00.
   const unsigned char one[4] = {0x80, 0x40, 0x00, 0x00};

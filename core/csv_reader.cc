@@ -107,7 +107,7 @@ struct Column {
 class Parser {
  public:
   Parser(std::string_view text, std::string_view source)
-      : lines_(text), source_(source) {}
+      : lines_(text), source_(source), text_size_(text.size()) {}
 
   Parser(const Parser&) = delete;
   Parser& operator=(const Parser&) = delete;
@@ -290,6 +290,14 @@ class Parser {
       const std::string_view t = Trim(raw);
       if (t[0] == '#') continue;
       const std::vector<std::string> cells = Split(raw, out->delimiter);
+      // A wide header over many short rows must not become a huge matrix.
+      if (static_cast<double>(values.size() + 3 * nm) >
+          16.0 * static_cast<double>(text_size_) + (1 << 20)) {
+        return Error(line, "table too sparse to hold in memory: " +
+                               std::to_string(rows + 1) + " rows x " +
+                               std::to_string(nm) + " markers from " +
+                               std::to_string(text_size_) + " bytes");
+      }
       values.resize(values.size() + 3 * nm, kNaN);
       double* row = values.data() + rows * 3 * nm;
       for (const Column& col : columns) {
@@ -344,6 +352,7 @@ class Parser {
 
   reader_util::LineReader lines_;
   std::string_view source_;
+  size_t text_size_;
   std::string_view pending_;
   bool has_pending_ = false;
 };

@@ -120,6 +120,22 @@ TEST(CsvTest, ClearErrors) {
   EXPECT_EQ(ErrorOf("time,A_x,A_y,A_z\n"), "t.csv:1: no data rows after the header");
 }
 
+// Review finding: a wide header over many one-cell rows must not allocate
+// rows x header width (gigabytes from a few hundred kilobytes).
+TEST(CsvTest, SparseWideTableIsAnErrorNotAnAllocation) {
+  std::string text = "time";
+  for (int i = 0; i < 20000; ++i) {
+    const std::string n = "m" + std::to_string(i);
+    text += "," + n + "_x," + n + "_y," + n + "_z";
+  }
+  text += "\n";
+  for (int i = 0; i < 100000; ++i) text += "1\n";
+  const std::string message = ErrorOf(text);
+  EXPECT_NE(message.find("table too sparse to hold in memory"),
+            std::string::npos)
+      << message;
+}
+
 TEST(CsvTest, ContractCsvRoundTrips) {
   const std::string dir = testing_util::MakeTempDir("csv_test");
   const std::string path = dir + "/out.csv";

@@ -160,6 +160,16 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
     return error(std::max(5, lines.line()), "no data rows after the header");
   }
   if (markers == 0) return error(4, "no markers (line 4 names none)");
+  // Rows may be ragged (short rows are missing samples), but a few wide
+  // rows must not turn a small file into a huge matrix.
+  const double cells = static_cast<double>(rows.size()) * 3.0 *
+                       static_cast<double>(markers);
+  if (cells > 16.0 * static_cast<double>(text.size()) + (1 << 20)) {
+    return error(5, "table too sparse to hold in memory: " +
+                        std::to_string(rows.size()) + " rows x " +
+                        std::to_string(markers) + " markers from " +
+                        std::to_string(text.size()) + " bytes");
+  }
   names.resize(markers);
   std::map<std::string, int> seen;
   for (size_t i = 0; i < markers; ++i) {

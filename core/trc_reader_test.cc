@@ -117,6 +117,20 @@ TEST(TrcTest, ErrorsNameLineAndColumn) {
             "walk.trc:6: no data rows after the header");
 }
 
+// Review finding: one very wide row over many short rows used to size the
+// matrix rows x widest-row, gigabytes from a few hundred kilobytes.
+TEST(TrcTest, SparseWideTableIsAnErrorNotAnAllocation) {
+  std::string text = kTrc;
+  text += "4\t0.06";
+  for (int i = 0; i < 90000; ++i) text += "\t1";
+  text += "\n";
+  for (int i = 0; i < 100000; ++i) text += "5\t0\n";
+  const std::string message = ErrorOf(text);
+  EXPECT_NE(message.find("walk.trc:5: table too sparse to hold in memory"),
+            std::string::npos)
+      << message;
+}
+
 TEST(TrcTest, WriterRoundTrips) {
   const std::string dir = testing_util::MakeTempDir("trc_test");
   const std::string path = dir + "/out.trc";
