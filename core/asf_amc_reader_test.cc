@@ -374,6 +374,68 @@ TEST(AsfAmcDataTest, Hdm05FindsItsSkeleton) {
   EXPECT_TRUE(m.positions.allFinite());
 }
 
+// Path length of point `p` over the motion (frames with NaN skipped).
+double PathLength(const Motion& m, int p) {
+  double length = 0.0;
+  Eigen::Vector3d prev;
+  bool have = false;
+  for (int f = 0; f < m.frames(); ++f) {
+    const Eigen::Vector3d x = m.positions.block<1, 3>(f, 3 * p).transpose();
+    if (!x.allFinite()) continue;
+    if (have) length += (x - prev).norm();
+    prev = x;
+    have = true;
+  }
+  return length;
+}
+
+int IndexOf(const Motion& m, const std::string& name) {
+  for (int p = 0; p < m.points(); ++p) {
+    if (m.point_names[p] == name) return p;
+  }
+  ADD_FAILURE() << "no point " << name;
+  return 0;
+}
+
+// HDM05 ships the same take as AMC and as C3D markers. Path lengths do not
+// depend on the two files' different axes, so they check the whole ASF/AMC
+// chain (units 25.4/0.45 mm, root translation, limb rotations) against
+// measured markers: bone ends travel as far as the markers beside them.
+TEST(AsfAmcDataTest, Hdm05SkeletonTracksItsOwnMarkers) {
+  MOTIONDB_REQUIRE_DATA();
+  Motion amc, c3d;
+  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath(
+                                 "hdm05_parser_sample/HDM_dg_06-03_03_120.amc"),
+                             ReadOptions(), &amc)
+                  .ok());
+  const Status s = ReadMotionFile(
+      testing_util::DataPath("hdm05_parser_sample/HDM_dg_06-03_03_120.c3d"),
+      ReadOptions(), &c3d);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_EQ(amc.frames(), c3d.frames());
+  // Pelvis: the root against the centroid of the four waist markers.
+  Motion pelvis;
+  pelvis.point_names = {"pelvis"};
+  pelvis.positions = Eigen::MatrixXd::Zero(c3d.frames(), 3);
+  for (const char* name : {"LFWT", "RFWT", "LBWT", "RBWT"}) {
+    const int p = IndexOf(c3d, std::string("Daniel:") + name);
+    pelvis.positions += c3d.positions.middleCols(3 * p, 3) / 4.0;
+  }
+  const double root = PathLength(amc, IndexOf(amc, "root"));
+  EXPECT_GT(root, 4000.0);  // about 4.3 m walked
+  EXPECT_NEAR(root / PathLength(pelvis, 0), 1.0, 0.02);
+  const std::pair<const char*, const char*> pairs[] = {
+      {"ltibia", "LANK"}, {"rtibia", "RANK"}, {"lfemur", "LKNE"},
+      {"thorax", "C7"},   {"head", "LFHD"},   {"lradius", "LWRA"}};
+  for (const auto& [bone, marker] : pairs) {
+    SCOPED_TRACE(bone);
+    const double a = PathLength(amc, IndexOf(amc, bone));
+    const double b =
+        PathLength(c3d, IndexOf(c3d, std::string("Daniel:") + marker));
+    EXPECT_NEAR(a / b, 1.0, 0.04);
+  }
+}
+
 }  // namespace
 }  // namespace asf
 }  // namespace motiondb
