@@ -190,6 +190,28 @@ TEST(CsvDataTest, SharedTables) {
   }
 }
 
+// pyomeca's markers.csv is Vicon Nexus's CSV export of the capture in
+// ezc3d's Vicon.c3d: same names, same gaps, same positions to the CSV's
+// rounding.
+TEST(CsvDataTest, ViconCsvMatchesItsC3d) {
+  MOTIONDB_REQUIRE_DATA();
+  Motion from_csv, from_c3d;
+  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath("pyomeca/markers.csv"),
+                             ReadOptions(), &from_csv)
+                  .ok());
+  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath("ezc3d_testfiles/Vicon.c3d"),
+                             ReadOptions(), &from_c3d)
+                  .ok());
+  ASSERT_EQ(from_csv.point_names, from_c3d.point_names);
+  ASSERT_EQ(from_csv.frames(), from_c3d.frames());
+  EXPECT_EQ(from_csv.fps, from_c3d.fps);
+  const Eigen::ArrayXXd a = from_csv.positions.array();
+  const Eigen::ArrayXXd b = from_c3d.positions.array();
+  EXPECT_TRUE((a.isNaN() == b.isNaN()).all());
+  EXPECT_LT((a.isNaN()).select(0.0, a - b).abs().maxCoeff(), 0.01);
+  EXPECT_GT(a.isFinite().count(), 80000);
+}
+
 }  // namespace
 }  // namespace csv
 }  // namespace motiondb
