@@ -175,10 +175,11 @@ Status ErrnoError(const std::string& path, const char* what, int err) {
 // ends at a '_' (or is all of it); else the only .asf there.
 Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
   const size_t slash = amc_path.find_last_of('/');
-  const std::string dir =
-      slash == std::string::npos ? std::string(".") : amc_path.substr(0, slash);
+  const std::string dir = slash == std::string::npos ? std::string(".")
+                          : slash == 0                ? std::string("/")
+                                                      : amc_path.substr(0, slash);
   const std::string prefix =
-      slash == std::string::npos ? std::string() : dir + "/";
+      slash == std::string::npos ? std::string() : amc_path.substr(0, slash + 1);
   const std::string stem = ToLower(Stem(BaseName(amc_path)));
   std::vector<std::string> asfs;
   DIR* d = opendir(dir.c_str());
