@@ -80,8 +80,9 @@ int main(int argc, char** argv) {
   }
   const std::string data = DataDir();
   if (data.empty()) {
-    std::fprintf(stderr,
-                 "motion_read_bench: data folder not found; set MOTIONDB_DATA\n");
+    std::fprintf(
+        stderr,
+        "motion_read_bench: data folder not found; set MOTIONDB_DATA\n");
     return 2;
   }
   const Input inputs[] = {
@@ -120,7 +121,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "motion_read_bench: %s\n", s.ToString().c_str());
         return 1;
       }
-      wall.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      wall.push_back(
+          std::chrono::duration<double, std::milli>(t1 - t0).count());
     }
     const double median = Median(wall);
     std::printf("%-48s %9zu %7d %6d %9.2f %8.2f %8.2f %7.1f\n", in.file,

@@ -32,7 +32,9 @@ constexpr double kCmuRate = 120.0;  // CMU AMC files: 120 Hz, not stated
 // times ten): protects the server from a tiny file of frame numbers.
 constexpr int64_t kMaxFrames = 2000000;
 
-bool IsRotation(Dof d) { return d == Dof::kRx || d == Dof::kRy || d == Dof::kRz; }
+bool IsRotation(Dof d) {
+  return d == Dof::kRx || d == Dof::kRy || d == Dof::kRz;
+}
 bool IsTranslation(Dof d) {
   return d == Dof::kTx || d == Dof::kTy || d == Dof::kTz;
 }
@@ -118,7 +120,12 @@ class AsfParser {
   Status Parse(Skeleton* out) {
     std::string_view raw;
     enum class Section {
-      kNone, kUnits, kRoot, kBonedata, kHierarchy, kOther
+      kNone,
+      kUnits,
+      kRoot,
+      kBonedata,
+      kHierarchy,
+      kOther
     } section = Section::kNone;
     bool in_bone = false;
     bool in_hierarchy_block = false;
@@ -141,7 +148,8 @@ class AsfParser {
         if (in_bone) {
           return Error(line, "section " + Quote(tok[0]) +
                                  " inside the bone that begins on line " +
-                                 std::to_string(bone.line) + " (missing 'end')");
+                                 std::to_string(bone.line) +
+                                 " (missing 'end')");
         }
         in_limits = false;
         const std::string_view key = tok[0];
@@ -167,8 +175,10 @@ class AsfParser {
       }
       switch (section) {
         case Section::kNone:
-          return Error(line, "expected an ASF keyword such as ':version' or "
-                             "':root', got " + Quote(tok[0]));
+          return Error(line,
+                       "expected an ASF keyword such as ':version' or "
+                       "':root', got " +
+                           Quote(tok[0]));
         case Section::kOther:
           break;
         case Section::kUnits:
@@ -180,8 +190,8 @@ class AsfParser {
         case Section::kBonedata: {
           if (!in_bone) {
             if (!EqualsIgnoreCase(tok[0], "begin")) {
-              return Error(line, "expected 'begin' in :bonedata, got " +
-                                     Quote(tok[0]));
+              return Error(
+                  line, "expected 'begin' in :bonedata, got " + Quote(tok[0]));
             }
             in_bone = true;
             bone = Bone();
@@ -215,8 +225,8 @@ class AsfParser {
         case Section::kHierarchy: {
           if (!in_hierarchy_block) {
             if (!EqualsIgnoreCase(tok[0], "begin")) {
-              return Error(line, "expected 'begin' in :hierarchy, got " +
-                                     Quote(tok[0]));
+              return Error(
+                  line, "expected 'begin' in :hierarchy, got " + Quote(tok[0]));
             }
             in_hierarchy_block = true;
             break;
@@ -280,7 +290,8 @@ class AsfParser {
       const std::string_view key = tok[i];
       const std::string_view value = tok[i + 1];
       if (EqualsIgnoreCase(key, "angle")) {
-        if (EqualsIgnoreCase(value, "deg") || EqualsIgnoreCase(value, "degree") ||
+        if (EqualsIgnoreCase(value, "deg") ||
+            EqualsIgnoreCase(value, "degree") ||
             EqualsIgnoreCase(value, "degrees")) {
           out->degrees = true;
         } else if (EqualsIgnoreCase(value, "rad") ||
@@ -288,8 +299,8 @@ class AsfParser {
                    EqualsIgnoreCase(value, "radians")) {
           out->degrees = false;
         } else {
-          return Error(line, "angle unit must be deg or rad, got " +
-                                 Quote(value));
+          return Error(line,
+                       "angle unit must be deg or rad, got " + Quote(value));
         }
       } else if (EqualsIgnoreCase(key, "length") ||
                  EqualsIgnoreCase(key, "mass")) {
@@ -329,8 +340,9 @@ class AsfParser {
       *order_set = true;
     } else if (EqualsIgnoreCase(key, "axis")) {
       if (tok.size() < 2 || !ParseAxisOrder(tok[1], &out->root_axis)) {
-        return Error(line, "expected a rotation order such as XYZ after "
-                           "'axis'");
+        return Error(line,
+                     "expected a rotation order such as XYZ after "
+                     "'axis'");
       }
     } else if (EqualsIgnoreCase(key, "position")) {
       double v[3];
@@ -339,8 +351,7 @@ class AsfParser {
     } else if (EqualsIgnoreCase(key, "orientation")) {
       double v[3];
       MOTIONDB_RETURN_IF_ERROR(Numbers(tok, 3, line, v));
-      out->root_orientation =
-          Eigen::Vector3d(v[0], v[1], v[2]) * angle_scale();
+      out->root_orientation = Eigen::Vector3d(v[0], v[1], v[2]) * angle_scale();
     }
     // Unknown root keys are ignored.
     return Status::OK();
@@ -357,7 +368,8 @@ class AsfParser {
       }
       bone->id = static_cast<int>(id);
     } else if (EqualsIgnoreCase(key, "name")) {
-      if (tok.size() < 2) return Error(line, "expected a bone name after 'name'");
+      if (tok.size() < 2)
+        return Error(line, "expected a bone name after 'name'");
       bone->name = std::string(tok[1]);
     } else if (EqualsIgnoreCase(key, "direction")) {
       double v[3];
@@ -473,18 +485,18 @@ class AsfParser {
       } else {
         auto it = by_name_.find(names[0]);
         if (it == by_name_.end()) {
-          return Error(line, "unknown bone " + Quote(names[0]) +
-                                 " in :hierarchy");
+          return Error(line,
+                       "unknown bone " + Quote(names[0]) + " in :hierarchy");
         }
         parent = it->second;
       }
       for (size_t k = 1; k < names.size(); ++k) {
         auto it = by_name_.find(names[k]);
         if (it == by_name_.end()) {
-          return Error(line, EqualsIgnoreCase(names[k], "root")
-                                 ? std::string("'root' listed as a child")
-                                 : "unknown bone " + Quote(names[k]) +
-                                       " in :hierarchy");
+          return Error(
+              line, EqualsIgnoreCase(names[k], "root")
+                        ? std::string("'root' listed as a child")
+                        : "unknown bone " + Quote(names[k]) + " in :hierarchy");
         }
         const int child = it->second;
         if (linked[child]) {
@@ -618,7 +630,9 @@ Status ParseAmc(std::string_view text, std::string_view source_name,
   reader_util::LineReader lines(text);
   std::string_view raw;
   std::vector<double> row(nch, 0.0);
-  auto flush = [&]() { out.values.insert(out.values.end(), row.begin(), row.end()); };
+  auto flush = [&]() {
+    out.values.insert(out.values.end(), row.begin(), row.end());
+  };
   while (lines.Next(&raw)) {
     const int line = lines.line();
     const std::string_view t = Trim(raw);
@@ -653,8 +667,8 @@ Status ParseAmc(std::string_view text, std::string_view source_name,
                                 std::numeric_limits<int>::max()));
       }
       if (out.frames >= kMaxFrames) {
-        return error(line, "more than " + std::to_string(kMaxFrames) +
-                               " frames");
+        return error(line,
+                     "more than " + std::to_string(kMaxFrames) + " frames");
       }
       // Bones missing from a frame keep their values, so frames can be
       // short; but a file of bare frame numbers must not explode.
@@ -724,7 +738,8 @@ std::vector<Eigen::Vector3d> RestPoints(const Skeleton& s) {
   pts[0] = s.root_position;
   for (int b : s.fk_order) {
     const Bone& bone = s.bones[b];
-    const Eigen::Vector3d& start = bone.parent < 0 ? pts[0] : pts[bone.parent + 1];
+    const Eigen::Vector3d& start =
+        bone.parent < 0 ? pts[0] : pts[bone.parent + 1];
     pts[b + 1] = start + bone.length * bone.direction;
   }
   return pts;
@@ -775,13 +790,13 @@ void ComputePositions(const Skeleton& s, const AmcData& amc,
     first_col[b] = col;
     col += static_cast<int>(bone.dofs.size());
   }
-  const Eigen::Matrix3d root_c =
-      EulerRotation(s.root_orientation, s.root_axis);
+  const Eigen::Matrix3d root_c = EulerRotation(s.root_orientation, s.root_axis);
   const Eigen::Matrix3d root_c_inv = root_c.transpose();
   // Root rotation order: the order its rotation channels are listed in.
   std::string root_rot_order;
   for (Dof d : s.root_order) {
-    if (IsRotation(d)) root_rot_order.push_back(static_cast<char>('X' + AxisOf(d)));
+    if (IsRotation(d))
+      root_rot_order.push_back(static_cast<char>('X' + AxisOf(d)));
   }
 
   positions->resize(amc.frames, 3 * (nb + 1));
@@ -819,8 +834,10 @@ void ComputePositions(const Skeleton& s, const AmcData& amc,
           stretch += v;
         }
       }
-      const Eigen::Matrix3d& parent_w = bone.parent < 0 ? root_w : world[bone.parent];
-      const Eigen::Vector3d& start = bone.parent < 0 ? root_pos : end[bone.parent];
+      const Eigen::Matrix3d& parent_w =
+          bone.parent < 0 ? root_w : world[bone.parent];
+      const Eigen::Vector3d& start =
+          bone.parent < 0 ? root_pos : end[bone.parent];
       world[b] = parent_w * k.c * mb * k.c_inv;
       Eigen::Vector3d local = k.offset;
       if (stretch != 0.0) local += stretch * bone.direction;
@@ -829,7 +846,8 @@ void ComputePositions(const Skeleton& s, const AmcData& amc,
     }
     positions->block<1, 3>(f, 0) = root_pos.transpose() * unit_scale_mm;
     for (int b = 0; b < nb; ++b) {
-      positions->block<1, 3>(f, 3 * (b + 1)) = end[b].transpose() * unit_scale_mm;
+      positions->block<1, 3>(f, 3 * (b + 1)) =
+          end[b].transpose() * unit_scale_mm;
     }
   }
 }
@@ -892,12 +910,11 @@ Status ReadAsfRestPose(std::string_view asf_text, std::string_view asf_source,
   amc.values.assign(static_cast<size_t>(amc.num_channels), 0.0);
   // The rest pose keeps the ASF root position: no translation channels.
   Skeleton rest = skeleton;
-  rest.root_order.erase(
-      std::remove_if(rest.root_order.begin(), rest.root_order.end(),
-                     IsTranslation),
-      rest.root_order.end());
-  amc.num_channels -= static_cast<int>(skeleton.root_order.size() -
-                                       rest.root_order.size());
+  rest.root_order.erase(std::remove_if(rest.root_order.begin(),
+                                       rest.root_order.end(), IsTranslation),
+                        rest.root_order.end());
+  amc.num_channels -=
+      static_cast<int>(skeleton.root_order.size() - rest.root_order.size());
   amc.values.resize(static_cast<size_t>(amc.num_channels));
   return Finish(asf_source, rest, amc, options, motion);
 }

@@ -48,8 +48,8 @@ struct Bone {
 struct Skeleton {
   std::string name;
   double mass = 1.0;
-  double length_unit = 1.0;  // `:units length`
-  bool degrees = true;       // `:units angle`
+  double length_unit = 1.0;     // `:units length`
+  bool degrees = true;          // `:units angle`
   std::vector<Dof> root_order;  // AMC root value order (TX TY TZ RX RY RZ)
   std::string root_axis = "XYZ";
   Eigen::Vector3d root_position = Eigen::Vector3d::Zero();     // file units

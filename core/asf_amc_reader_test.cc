@@ -122,7 +122,8 @@ TEST(AsfAmcTest, TwoBoneChainForwardKinematics) {
   EXPECT_EQ(m.source_format, "amc");
   EXPECT_EQ(m.fps, 120.0);
   ASSERT_EQ(m.frames(), 3);
-  ASSERT_EQ(m.point_names, (std::vector<std::string>{"root", "upper", "lower"}));
+  ASSERT_EQ(m.point_names,
+            (std::vector<std::string>{"root", "upper", "lower"}));
   ExpectPoint(m, 0, 0, 0, 0, 0);
   ExpectPoint(m, 0, 1, 0, 2, 0);
   ExpectPoint(m, 0, 2, 0, 2, -1);
@@ -144,7 +145,8 @@ TEST(AsfAmcTest, UnitScaleAndRadians) {
   std::string amc = Replace(kTwoBoneAmc, ":DEGREES", ":RADIANS");
   amc = Replace(amc, "upper 0 90", "upper 0 1.5707963267948966");
   amc = Replace(amc, "lower 90", "lower 1.5707963267948966");
-  amc = Replace(amc, "root 10 0 0 0 0 90", "root 10 0 0 0 0 1.5707963267948966");
+  amc =
+      Replace(amc, "root 10 0 0 0 0 90", "root 10 0 0 0 0 1.5707963267948966");
   amc = Replace(amc, "upper 90 90",
                 "upper 1.5707963267948966 1.5707963267948966");
   Motion r;
@@ -163,8 +165,8 @@ TEST(AsfAmcTest, CmuLengthUnitByDefault) {
   asf = Replace(asf, "length 1\n", "length 10\n");
   Motion m;
   ReadOptions options;
-  const Status s = ReadAsfAmc(kTwoBoneAmc, "two.amc", asf, "two.asf",
-                              options, &m);
+  const Status s =
+      ReadAsfAmc(kTwoBoneAmc, "two.amc", asf, "two.asf", options, &m);
   ASSERT_TRUE(s.ok()) << s.ToString();
   const double unit = 25.4 / 0.45;
   ExpectPoint(m, 1, 2, 10 * unit, 30 * unit, 0);
@@ -192,15 +194,15 @@ TEST(AsfAmcTest, RestPoseOfABareAsf) {
 }
 
 TEST(AsfAmcTest, AsfErrorsNameTheLine) {
-  EXPECT_EQ(ErrorOf(kTwoBoneAmc, Replace(kTwoBoneAsf, "direction 1 0 0",
-                                         "direction 1 0")),
+  EXPECT_EQ(ErrorOf(kTwoBoneAmc,
+                    Replace(kTwoBoneAsf, "direction 1 0 0", "direction 1 0")),
             "two.asf:17: expected 3 numbers after 'direction'");
-  EXPECT_EQ(ErrorOf(kTwoBoneAmc,
-                    Replace(kTwoBoneAsf, "dof ry rz", "dof ry rq")),
-            "two.asf:20: unknown dof 'rq' (expected rx ry rz tx ty tz l)");
-  EXPECT_EQ(ErrorOf(kTwoBoneAmc,
-                    Replace(kTwoBoneAsf, "upper lower", "upper lowr")),
-            "two.asf:36: unknown bone 'lowr' in :hierarchy");
+  EXPECT_EQ(
+      ErrorOf(kTwoBoneAmc, Replace(kTwoBoneAsf, "dof ry rz", "dof ry rq")),
+      "two.asf:20: unknown dof 'rq' (expected rx ry rz tx ty tz l)");
+  EXPECT_EQ(
+      ErrorOf(kTwoBoneAmc, Replace(kTwoBoneAsf, "upper lower", "upper lowr")),
+      "two.asf:36: unknown bone 'lowr' in :hierarchy");
   EXPECT_EQ(ErrorOf(kTwoBoneAmc, Replace(kTwoBoneAsf, "    upper lower\n", "")),
             "two.asf:24: bone 'lower' is not in :hierarchy");
   EXPECT_EQ(
@@ -215,14 +217,15 @@ TEST(AsfAmcTest, AsfErrorsNameTheLine) {
             "got 'hello'");
   EXPECT_EQ(ErrorOf(kTwoBoneAmc, ":version 1.10\n"),
             "two.asf:1: not an ASF file: no :bonedata or :hierarchy section");
-  EXPECT_EQ(ErrorOf(kTwoBoneAmc, Replace(kTwoBoneAsf, "axis 0 0 90 XYZ",
-                                         "axis 0 0 90 XYQ")),
+  EXPECT_EQ(ErrorOf(kTwoBoneAmc,
+                    Replace(kTwoBoneAsf, "axis 0 0 90 XYZ", "axis 0 0 90 XYQ")),
             "two.asf:29: expected a rotation order such as XYZ, got 'XYQ'");
 }
 
 TEST(AsfAmcTest, AmcErrorsNameTheLine) {
-  EXPECT_EQ(ErrorOf(Replace(kTwoBoneAmc, "lower 90", "lower 90 1"), kTwoBoneAsf),
-            "two.amc:7: 'lower' needs 1 values, got 2");
+  EXPECT_EQ(
+      ErrorOf(Replace(kTwoBoneAmc, "lower 90", "lower 90 1"), kTwoBoneAsf),
+      "two.amc:7: 'lower' needs 1 values, got 2");
   EXPECT_EQ(ErrorOf(Replace(kTwoBoneAmc, "lower 90", "elbow 90"), kTwoBoneAsf),
             "two.amc:7: unknown bone 'elbow' (not in the ASF skeleton)");
   EXPECT_EQ(ErrorOf(Replace(kTwoBoneAmc, "lower 90", "lower 9x"), kTwoBoneAsf),
@@ -243,14 +246,16 @@ TEST(AsfAmcTest, BareFrameNumbersAgainstABigSkeletonAreAnError) {
   std::string hierarchy = ":hierarchy\nbegin\n";
   for (int i = 0; i < 2000; ++i) {
     const std::string n = "b" + std::to_string(i);
-    asf += "begin\nname " + n + "\ndirection 1 0 0\nlength 1\ndof rx ry rz\nend\n";
+    asf +=
+        "begin\nname " + n + "\ndirection 1 0 0\nlength 1\ndof rx ry rz\nend\n";
     hierarchy += "root " + n + "\n";
   }
   asf += hierarchy + "end\n";
   std::string amc;
   for (int f = 1; f <= 3000; ++f) amc += std::to_string(f) + "\n";
   const std::string message = ErrorOf(amc, asf);
-  EXPECT_NE(message.find("too many frames for the file size"), std::string::npos)
+  EXPECT_NE(message.find("too many frames for the file size"),
+            std::string::npos)
       << message;
 }
 

@@ -129,8 +129,9 @@ void ParseParameters(std::string_view bytes, size_t section, C3dData* out) {
         break;
       }
       if (q + static_cast<size_t>(ndims) > end) {
-        warn(pos, "parameter " + name + " dimensions run past the end of "
-                  "the file");
+        warn(pos, "parameter " + name +
+                      " dimensions run past the end of "
+                      "the file");
         break;
       }
       uint64_t count = 1;
@@ -143,8 +144,9 @@ void ParseParameters(std::string_view bytes, size_t section, C3dData* out) {
       const uint64_t size =
           count * static_cast<uint64_t>(rp.p.type < 0 ? 1 : rp.p.type);
       if (size > end - q) {
-        warn(pos, "parameter " + name + " data runs past the end of the "
-                  "file");
+        warn(pos, "parameter " + name +
+                      " data runs past the end of the "
+                      "file");
         break;
       }
       rp.p.data = std::string(bytes.substr(q, static_cast<size_t>(size)));
@@ -152,16 +154,16 @@ void ParseParameters(std::string_view bytes, size_t section, C3dData* out) {
     }
     if (link == 0) break;  // last record
     if (link < 0) {
-      warn(link_at, "record link " + std::to_string(link) +
-                        " points backwards");
+      warn(link_at,
+           "record link " + std::to_string(link) + " points backwards");
       break;
     }
     pos = link_at + static_cast<size_t>(link);
   }
   for (RawParam& rp : raw) {
     auto it = groups.find(rp.group_id);
-    rp.p.group = it == groups.end() ? "GROUP" + std::to_string(rp.group_id)
-                                    : it->second;
+    rp.p.group =
+        it == groups.end() ? "GROUP" + std::to_string(rp.group_id) : it->second;
     out->parameters.push_back(std::move(rp.p));
   }
 }
@@ -216,7 +218,8 @@ bool FloatParam(const C3dData& c, std::string_view group, std::string_view name,
 std::vector<std::string> Strings(const Parameter& p) {
   std::vector<std::string> out;
   if (p.type != -1) return out;
-  const size_t len = p.dims.empty() ? p.data.size() : static_cast<size_t>(p.dims[0]);
+  const size_t len =
+      p.dims.empty() ? p.data.size() : static_cast<size_t>(p.dims[0]);
   if (len == 0) return out;
   for (size_t at = 0; at + len <= p.data.size(); at += len) {
     std::string s = p.data.substr(at, len);
@@ -280,8 +283,9 @@ float DecodeFloat(const unsigned char* p, Processor processor) {
              (static_cast<uint32_t>(p[3]) << 8) | static_cast<uint32_t>(p[2]);
       if (((bits >> 23) & 0xff) == 0) {
         // Zero, or (sign set) a VAX reserved operand.
-        return (bits & 0x80000000u) != 0 ? std::numeric_limits<float>::quiet_NaN()
-                                         : 0.0f;
+        return (bits & 0x80000000u) != 0
+                   ? std::numeric_limits<float>::quiet_NaN()
+                   : 0.0f;
       }
       float f;
       std::memcpy(&f, &bits, sizeof(f));
@@ -359,8 +363,8 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   }
   double int_scale = std::fabs(scale);
   if (!(int_scale > 0.0) || !std::isfinite(int_scale)) {
-    int_scale = std::isfinite(h.scale) && h.scale != 0.0 ? std::fabs(h.scale)
-                                                         : 1.0;
+    int_scale =
+        std::isfinite(h.scale) && h.scale != 0.0 ? std::fabs(h.scale) : 1.0;
   }
 
   // --- counts ---
@@ -371,16 +375,18 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
     AddUnique(&point_counts, used, kMaxPoints);
   }
   if (point_counts.empty()) {
-    return error("no 3D points (the header and POINT:USED say 0); "
-                 "analog-only or rotation-only C3D files are not motions");
+    return error(
+        "no 3D points (the header and POINT:USED say 0); "
+        "analog-only or rotation-only C3D files are not motions");
   }
   double rate = 0.0;
   if (!FloatParam(out, "POINT", "RATE", &rate) || !(rate > 0.0)) {
     rate = h.rate;
   }
   if (!(rate > 0.0) || !std::isfinite(rate)) {
-    return error(20, "no frame rate (POINT:RATE missing and the header rate "
-                     "is not positive)");
+    return error(20,
+                 "no frame rate (POINT:RATE missing and the header rate "
+                 "is not positive)");
   }
   std::vector<int64_t> analog_counts = {h.analog_per_frame};
   int64_t analog_used = 0;
@@ -456,8 +462,9 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   if (chosen == nullptr) {
     const Layout& first = layouts[0];  // the preferred reading
     const uint64_t complete =
-        size > first.data_offset ? (size - first.data_offset) / first.frame_bytes()
-                                 : 0;
+        size > first.data_offset
+            ? (size - first.data_offset) / first.frame_bytes()
+            : 0;
     return error(first.data_offset,
                  "file is truncated: " + std::to_string(first.frames) +
                      " frames of " + std::to_string(first.frame_bytes()) +
@@ -568,8 +575,9 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
     if (decode(false) > 0) {
       out.residuals_ignored = true;
     } else {
-      return error("no valid 3D samples: every point of every frame is "
-                   "flagged invalid (residual < 0) or all zero");
+      return error(
+          "no valid 3D samples: every point of every frame is "
+          "flagged invalid (residual < 0) or all zero");
     }
   }
 
@@ -578,8 +586,8 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
   // "points" (listed in POINT:ANGLES, ... and POINT:TYPE_GROUPS): they are
   // not positions and are dropped.
   {
-    std::vector<std::string> kinds = {"ANGLES",  "FORCES",  "MOMENTS",
-                                      "POWERS",  "SCALARS", "REACTIONS"};
+    std::vector<std::string> kinds = {"ANGLES", "FORCES",  "MOMENTS",
+                                      "POWERS", "SCALARS", "REACTIONS"};
     if (const Parameter* tg = out.Find("POINT", "TYPE_GROUPS")) {
       const std::vector<std::string> t = Strings(*tg);
       for (size_t i = 0; i < t.size(); i += 2) kinds.push_back(Upper(t[i]));
@@ -607,7 +615,8 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
       }
       if (static_cast<int>(keep.size()) < np) {
         out.model_outputs_dropped = np - static_cast<int>(keep.size());
-        Eigen::MatrixXd kept(out.frames, 3 * static_cast<Eigen::Index>(keep.size()));
+        Eigen::MatrixXd kept(out.frames,
+                             3 * static_cast<Eigen::Index>(keep.size()));
         std::vector<std::string> kept_labels;
         for (size_t i = 0; i < keep.size(); ++i) {
           kept.middleCols(3 * static_cast<Eigen::Index>(i), 3) =

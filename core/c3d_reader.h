@@ -88,9 +88,9 @@ struct C3dData {
   int frames = 0;
   int analog_per_frame = 0;
   bool float_storage = false;
-  double scale = 1.0;         // int16 multiplier (|POINT:SCALE|)
-  size_t data_offset = 0;     // byte offset of frame 0
-  double rate = 0.0;          // Hz
+  double scale = 1.0;               // int16 multiplier (|POINT:SCALE|)
+  size_t data_offset = 0;           // byte offset of frame 0
+  double rate = 0.0;                // Hz
   std::vector<std::string> labels;  // one per point, unique, non-empty
   std::string units;                // POINT:UNITS as written, trimmed
   double unit_scale_mm = 1.0;       // from units, or inferred

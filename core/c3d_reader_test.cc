@@ -45,9 +45,11 @@ class C3dBuilder {
     }
     std::memcpy(&bits, &f, 4);
     if (proc_ == Processor::kMips) {
-      for (int s = 24; s >= 0; s -= 8) out->push_back(static_cast<char>(bits >> s));
+      for (int s = 24; s >= 0; s -= 8)
+        out->push_back(static_cast<char>(bits >> s));
     } else {
-      for (int s = 0; s <= 24; s += 8) out->push_back(static_cast<char>(bits >> s));
+      for (int s = 0; s <= 24; s += 8)
+        out->push_back(static_cast<char>(bits >> s));
     }
   }
 
@@ -199,15 +201,15 @@ TEST(C3dTest, UnitsBecomeMillimetres) {
                   .ok());
   ExpectTwoPoints(m, 10.0);
   // Truncated "mete" (Peak Performance) is metres.
-  ASSERT_TRUE(ReadC3d(TwoPointFile(Processor::kIntel, true, "mete"),
-                      "two.c3d", ReadOptions(), &m)
+  ASSERT_TRUE(ReadC3d(TwoPointFile(Processor::kIntel, true, "mete"), "two.c3d",
+                      ReadOptions(), &m)
                   .ok());
   ExpectTwoPoints(m, 1000.0);
   ReadOptions mm;
   mm.unit_scale_mm = 1.0;
-  ASSERT_TRUE(ReadC3d(TwoPointFile(Processor::kIntel, true, "m"), "two.c3d",
-                      mm, &m)
-                  .ok());
+  ASSERT_TRUE(
+      ReadC3d(TwoPointFile(Processor::kIntel, true, "m"), "two.c3d", mm, &m)
+          .ok());
   ExpectTwoPoints(m, 1.0);
 }
 
@@ -281,9 +283,9 @@ TEST(C3dTest, ClearErrors) {
 // agree exactly, and int vs float within the int16 quantum.
 void ExpectSameData(const std::vector<std::string>& files, double tolerance) {
   Motion ref;
-  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath(files[0]), ReadOptions(),
-                             &ref)
-                  .ok());
+  ASSERT_TRUE(
+      ReadMotionFile(testing_util::DataPath(files[0]), ReadOptions(), &ref)
+          .ok());
   ASSERT_GT(ref.frames(), 0);
   for (size_t i = 1; i < files.size(); ++i) {
     SCOPED_TRACE(files[i]);
@@ -347,11 +349,11 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   C3dData c;
   std::string bytes;
   // PhaseSpace: no parameters at all; the header describes the data.
-  ASSERT_TRUE(ReadFileBytes(
-                  testing_util::DataPath(
-                      "c3d_org_samples/sample_20/phasespace_sample.c3d"),
-                  &bytes)
-                  .ok());
+  ASSERT_TRUE(
+      ReadFileBytes(testing_util::DataPath(
+                        "c3d_org_samples/sample_20/phasespace_sample.c3d"),
+                    &bytes)
+          .ok());
   Status s = ParseC3d(bytes, "phasespace_sample.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_TRUE(c.parameters.empty());
@@ -360,11 +362,11 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   EXPECT_EQ(c.labels[0], "point1");
 
   // A parameter section ending in a junk record keeps what came before.
-  ASSERT_TRUE(ReadFileBytes(
-                  testing_util::DataPath(
-                      "c3d_org_samples/sample_18/bad_parameter_section.c3d"),
-                  &bytes)
-                  .ok());
+  ASSERT_TRUE(
+      ReadFileBytes(testing_util::DataPath(
+                        "c3d_org_samples/sample_18/bad_parameter_section.c3d"),
+                    &bytes)
+          .ok());
   s = ParseC3d(bytes, "bad_parameter_section.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 332);
@@ -385,11 +387,11 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // MotionMonitor: the header's analog count is per-channel only; the
   // parameters' count is what fits the file.
-  ASSERT_TRUE(ReadFileBytes(
-                  testing_util::DataPath(
-                      "c3d_org_samples/sample_24/MotionMonitorC3D.c3d"),
-                  &bytes)
-                  .ok());
+  ASSERT_TRUE(
+      ReadFileBytes(testing_util::DataPath(
+                        "c3d_org_samples/sample_24/MotionMonitorC3D.c3d"),
+                    &bytes)
+          .ok());
   s = ParseC3d(bytes, "MotionMonitorC3D.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 840);
@@ -408,14 +410,18 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   EXPECT_EQ(c.positions.cols(), 3 * 55);
 
   // SIMI giant.c3d marks gaps with -1e9 (and residual -1 everywhere).
-  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
-                                "c3d_org_samples/sample_16/giant.c3d"),
-                            &bytes)
-                  .ok());
+  ASSERT_TRUE(
+      ReadFileBytes(
+          testing_util::DataPath("c3d_org_samples/sample_16/giant.c3d"), &bytes)
+          .ok());
   s = ParseC3d(bytes, "giant.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_TRUE(c.residuals_ignored);
-  EXPECT_LT(c.positions.array().isNaN().select(0.0, c.positions.array()).abs().maxCoeff(),
+  EXPECT_LT(c.positions.array()
+                .isNaN()
+                .select(0.0, c.positions.array())
+                .abs()
+                .maxCoeff(),
             100.0);
 
   // Float residual 65535.0 is the word 0xFFFF = -1: invalid. In

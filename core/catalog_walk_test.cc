@@ -23,9 +23,9 @@ namespace motiondb {
 namespace {
 
 enum class Expect {
-  kFails,          // must fail with a clear error containing `error_part`
-  kFramesDiffer,   // loads; frames == `frames` instead of the catalog's
-  kFpsDiffer,      // loads; fps == `fps` instead of the catalog's
+  kFails,         // must fail with a clear error containing `error_part`
+  kFramesDiffer,  // loads; frames == `frames` instead of the catalog's
+  kFpsDiffer,     // loads; fps == `fps` instead of the catalog's
 };
 
 struct Exception {
@@ -54,9 +54,8 @@ const Exception kExceptions[] = {
      "header frames 1..498; POINT:FRAMES 499 but only 498 frames of data"},
     {"c3d_org_samples/sample_13/golfswing.c3d", Expect::kFramesDiffer, "", 514,
      0, "header frames 1..514; POINT:FRAMES 515 but only 514 frames of data"},
-    {"c3d_org_samples/sample_13/golfswing1.c3d", Expect::kFramesDiffer, "",
-     513, 0,
-     "header frames 1..513; POINT:FRAMES 514 but only 513 frames of data"},
+    {"c3d_org_samples/sample_13/golfswing1.c3d", Expect::kFramesDiffer, "", 513,
+     0, "header frames 1..513; POINT:FRAMES 514 but only 513 frames of data"},
     {"cmu_index/output/bvh_summary.csv", Expect::kFails,
      "no marker columns in the header row", 0, 0,
      "an index table (File,Frames,Frame Time,...), not marker data"},
@@ -179,7 +178,10 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
       double lo = 1e300, hi = -1e300;
       for (Eigen::Index i = 0; i < m.positions.size(); ++i) {
         const double v = m.positions.data()[i];
-        if (std::isfinite(v)) { lo = std::min(lo, v); hi = std::max(hi, v); }
+        if (std::isfinite(v)) {
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
       }
       std::string unknown;
       int n_unknown = 0;
@@ -193,17 +195,16 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
                   r.path.c_str(), m.points(), n_unknown, unknown.c_str());
     }
 
-    const int want_frames =
-        e != nullptr && e->expect == Expect::kFramesDiffer
-            ? e->frames
-            : static_cast<int>(r.frames);
+    const int want_frames = e != nullptr && e->expect == Expect::kFramesDiffer
+                                ? e->frames
+                                : static_cast<int>(r.frames);
     if (r.frames >= 0) {
       EXPECT_EQ(m.frames(), want_frames);
       if (want_frames != static_cast<int>(r.frames)) {
         differing.push_back(r.path + ": " + std::to_string(m.frames()) +
                             " frames, catalog " +
-                            std::to_string(static_cast<int>(r.frames)) +
-                            " (" + e->reason + ")");
+                            std::to_string(static_cast<int>(r.frames)) + " (" +
+                            e->reason + ")");
       }
     }
     const double want_fps =
@@ -220,13 +221,15 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
   for (const auto& [path, e] : exceptions) {
     ADD_FAILURE() << "exception for a file not in the catalog: " << path;
   }
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
-  std::printf("catalog walk: %zu motion files, %d loaded, %zu failed (%.1f s)\n",
-              rows.size(), loaded, failed.size(), seconds);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf(
+      "catalog walk: %zu motion files, %d loaded, %zu failed (%.1f s)\n",
+      rows.size(), loaded, failed.size(), seconds);
   for (const std::string& f : failed) std::printf("  FAILED %s\n", f.c_str());
-  for (const std::string& d : differing) std::printf("  DIFFERS %s\n", d.c_str());
+  for (const std::string& d : differing)
+    std::printf("  DIFFERS %s\n", d.c_str());
   EXPECT_LT(seconds, 30.0);
 }
 

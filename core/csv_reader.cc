@@ -26,7 +26,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool IsTimeColumn(std::string_view c) {
   static constexpr const char* kNames[] = {
-      "time", "time_s", "time (s)", "time(s)", "time[s]", "time [s]",
+      "time", "time_s",  "time (s)",  "time(s)",  "time[s]", "time [s]",
       "t",    "seconds", "timestamp", "time_sec", "times"};
   for (const char* n : kNames) {
     if (EqualsIgnoreCase(c, n)) return true;
@@ -36,8 +36,9 @@ bool IsTimeColumn(std::string_view c) {
 
 bool IsFrameColumn(std::string_view c) {
   static constexpr const char* kNames[] = {
-      "frame", "frame#", "frames", "frame_number", "framenumber", "frame number",
-      "sample", "samples", "index", "sub frame", "subframe", "#"};
+      "frame",       "frame#",       "frames",   "frame_number",
+      "framenumber", "frame number", "sample",   "samples",
+      "index",       "sub frame",    "subframe", "#"};
   for (const char* n : kNames) {
     if (EqualsIgnoreCase(c, n)) return true;
   }
@@ -81,7 +82,8 @@ double RateInComment(std::string_view line) {
   const std::vector<std::string_view> tok = reader_util::SplitWhitespace(line);
   for (size_t i = 0; i < tok.size(); ++i) {
     std::string_view t = tok[i];
-    while (!t.empty() && (t.back() == ',' || t.back() == ';' || t.back() == ')')) {
+    while (!t.empty() &&
+           (t.back() == ',' || t.back() == ';' || t.back() == ')')) {
       t.remove_suffix(1);
     }
     double v = 0.0;
@@ -124,7 +126,8 @@ class Parser {
       const std::string_view t = Trim(raw);
       if (t.empty()) continue;
       if (t[0] == '#') {
-        if (out->comment_rate == 0.0) out->comment_rate = RateInComment(t.substr(1));
+        if (out->comment_rate == 0.0)
+          out->comment_rate = RateInComment(t.substr(1));
         continue;
       }
       break;
@@ -194,9 +197,10 @@ class Parser {
     for (size_t m = 0; m < names.size(); ++m) {
       for (int a = 0; a < 3; ++a) {
         if (seen[m][a] < 0) {
-          return Error(header_line, "marker " + Quote(names[m]) + " has no " +
-                                        std::string(1, static_cast<char>('x' + a)) +
-                                        " column");
+          return Error(header_line,
+                       "marker " + Quote(names[m]) + " has no " +
+                           std::string(1, static_cast<char>('x' + a)) +
+                           " column");
         }
       }
     }
@@ -206,7 +210,8 @@ class Parser {
   Status ParseVicon(std::string_view first, CsvData* out) {
     // Find the Trajectories section (it may follow a Devices section).
     std::string_view raw = first;
-    while (!EqualsIgnoreCase(Trim(Split(raw, out->delimiter)[0]), "trajectories")) {
+    while (!EqualsIgnoreCase(Trim(Split(raw, out->delimiter)[0]),
+                             "trajectories")) {
       if (!lines_.Next(&raw)) {
         return Error(std::max(1, lines_.line()),
                      "Vicon CSV without a Trajectories section");
@@ -216,21 +221,26 @@ class Parser {
     std::string_view rate_line, name_line, axis_line, units_line;
     if (!lines_.Next(&rate_line) || !lines_.Next(&name_line) ||
         !lines_.Next(&axis_line)) {
-      return Error(section_line, "Trajectories section without its rate, "
-                                 "marker-name and X/Y/Z lines");
+      return Error(section_line,
+                   "Trajectories section without its rate, "
+                   "marker-name and X/Y/Z lines");
     }
     const int axis_line_number = lines_.line();
     double rate = 0.0;
-    const std::vector<std::string> rate_cells = Split(rate_line, out->delimiter);
+    const std::vector<std::string> rate_cells =
+        Split(rate_line, out->delimiter);
     if (!reader_util::ParseFiniteDouble(Trim(rate_cells[0]), &rate) ||
         !(rate > 0.0)) {
-      return Error(section_line + 1, "expected the frame rate after "
-                                     "'Trajectories', got " +
-                                         Quote(Trim(rate_cells[0])));
+      return Error(section_line + 1,
+                   "expected the frame rate after "
+                   "'Trajectories', got " +
+                       Quote(Trim(rate_cells[0])));
     }
     out->stated_rate = rate;
-    const std::vector<std::string> name_cells = Split(name_line, out->delimiter);
-    const std::vector<std::string> axis_cells = Split(axis_line, out->delimiter);
+    const std::vector<std::string> name_cells =
+        Split(name_line, out->delimiter);
+    const std::vector<std::string> axis_cells =
+        Split(axis_line, out->delimiter);
     std::vector<std::string> names;
     std::vector<Column> columns;
     for (size_t c = 0; c + 2 < axis_cells.size(); ++c) {
@@ -242,13 +252,15 @@ class Parser {
         if (name.empty()) name = "marker" + std::to_string(names.size() + 1);
         const int m = static_cast<int>(names.size());
         names.push_back(std::move(name));
-        for (int a = 0; a < 3; ++a) columns.push_back(Column{c + static_cast<size_t>(a), m, a});
+        for (int a = 0; a < 3; ++a)
+          columns.push_back(Column{c + static_cast<size_t>(a), m, a});
         c += 2;
       }
     }
     if (names.empty()) {
-      return Error(axis_line_number, "no X,Y,Z columns in the Trajectories "
-                                     "header");
+      return Error(axis_line_number,
+                   "no X,Y,Z columns in the Trajectories "
+                   "header");
     }
     // The units row is optional: it is there when its first coordinate
     // cell is not a number.
@@ -313,7 +325,8 @@ class Parser {
       if (time_col >= 0) {
         double v = kNaN;
         if (static_cast<size_t>(time_col) < cells.size()) {
-          const std::string_view cell = Trim(cells[static_cast<size_t>(time_col)]);
+          const std::string_view cell =
+              Trim(cells[static_cast<size_t>(time_col)]);
           if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
             return Error(line, "column " + std::to_string(time_col + 1) +
                                    ": bad time " + Quote(cell));
@@ -336,7 +349,8 @@ class Parser {
     for (size_t r = 0; r < rows; ++r) {
       const double* row = values.data() + r * 3 * nm;
       for (size_t m = 0; m < nm; ++m) {
-        const bool ok = std::isfinite(row[3 * m]) && std::isfinite(row[3 * m + 1]) &&
+        const bool ok = std::isfinite(row[3 * m]) &&
+                        std::isfinite(row[3 * m + 1]) &&
                         std::isfinite(row[3 * m + 2]);
         for (size_t a = 0; a < 3; ++a) {
           out->positions(static_cast<Eigen::Index>(r),

@@ -37,7 +37,7 @@ namespace motiondb {
 namespace csv {
 
 struct CsvData {
-  bool vicon = false;        // the Vicon Nexus layout
+  bool vicon = false;  // the Vicon Nexus layout
   char delimiter = ',';
   std::vector<std::string> names;
   std::vector<double> times;  // per row; empty without a time column

@@ -30,7 +30,8 @@ std::string ErrorOf(const std::string& text) {
 
 TEST(CsvTest, SuffixColumnsTimeAndMissingCells) {
   const std::string text =
-      "frame,time_s,LFHD_x,LFHD_y,LFHD_z,\"R,Knee_x\",\"R,Knee_y\",\"R,Knee_z\","
+      "frame,time_s,LFHD_x,LFHD_y,LFHD_z,\"R,Knee_x\",\"R,Knee_y\",\"R,Knee_"
+      "z\","
       "note\n"
       "0,0,100,200,300,1,2,3,hello\n"
       "1,0.01,110,210,310,,,,\n"
@@ -117,7 +118,8 @@ TEST(CsvTest, ClearErrors) {
   EXPECT_EQ(ErrorOf("A_x,A_y,A_z\n1,2,3\n"),
             "t.csv: no frame rate (no time column and no '<rate> Hz' "
             "comment); pass one with ReadOptions::fps");
-  EXPECT_EQ(ErrorOf("time,A_x,A_y,A_z\n"), "t.csv:1: no data rows after the header");
+  EXPECT_EQ(ErrorOf("time,A_x,A_y,A_z\n"),
+            "t.csv:1: no data rows after the header");
 }
 
 // Review finding: a wide header over many one-cell rows must not allocate
@@ -140,7 +142,7 @@ TEST(CsvTest, ContractCsvRoundTrips) {
   const std::string dir = testing_util::MakeTempDir("csv_test");
   const std::string path = dir + "/out.csv";
   Eigen::MatrixXd pos(3, 3);
-  pos << 1000, 2000, 3000,  //
+  pos << 1000, 2000, 3000,                                   //
       1001, std::numeric_limits<double>::quiet_NaN(), 3001,  //
       1002, 2002, 3002;
   ASSERT_TRUE(WritePositionsCsv(path, {"head,top"}, 30.0, pos).ok());
@@ -199,9 +201,10 @@ TEST(CsvDataTest, ViconCsvMatchesItsC3d) {
   ASSERT_TRUE(ReadMotionFile(testing_util::DataPath("pyomeca/markers.csv"),
                              ReadOptions(), &from_csv)
                   .ok());
-  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath("ezc3d_testfiles/Vicon.c3d"),
-                             ReadOptions(), &from_c3d)
-                  .ok());
+  ASSERT_TRUE(
+      ReadMotionFile(testing_util::DataPath("ezc3d_testfiles/Vicon.c3d"),
+                     ReadOptions(), &from_c3d)
+          .ok());
   ASSERT_EQ(from_csv.point_names, from_c3d.point_names);
   ASSERT_EQ(from_csv.frames(), from_c3d.frames());
   EXPECT_EQ(from_csv.fps, from_c3d.fps);

@@ -317,9 +317,9 @@ constexpr const char* kMoreHeadWords[] = {"auricul"};
 constexpr const char* kMoreTrunkWords[] = {"spinal", "ischial", "sacral",
                                            "xiphoid", "jugular"};
 constexpr const char* kMoreArmWords[] = {"styloid", "olecran", "radial",
-                                         "ulnar", "epicond", "acrom"};
-constexpr const char* kMoreLegWords[] = {"troch", "tubtib", "suppat", "knjnt",
-                                         "mall",  "calcan", "fibul", "patel",
+                                         "ulnar",   "epicond", "acrom"};
+constexpr const char* kMoreLegWords[] = {"troch",   "tubtib", "suppat", "knjnt",
+                                         "mall",    "calcan", "fibul",  "patel",
                                          "tuberos", "metatar"};
 constexpr const char* kTrunkCodeTokens[] = {"asi", "psi", "csi"};
 
@@ -330,7 +330,8 @@ bool CodeStartsWith(std::string_view code, const char* const (&prefixes)[N]) {
 
 int FallbackGuess(std::string_view point_name) {
   const size_t colon = point_name.rfind(':');
-  if (colon != std::string_view::npos) point_name = point_name.substr(colon + 1);
+  if (colon != std::string_view::npos)
+    point_name = point_name.substr(colon + 1);
   std::string lower;
   for (char c : point_name) {
     if (IsAlnum(c)) lower.push_back(Lower(c));
@@ -339,7 +340,9 @@ int FallbackGuess(std::string_view point_name) {
   // Codes: [lr] + 2-4 letters + 0-2 digits.
   if (lower.size() >= 3 && (lower[0] == 'l' || lower[0] == 'r')) {
     size_t i = 1;
-    while (i < lower.size() && std::isalpha(static_cast<unsigned char>(lower[i]))) ++i;
+    while (i < lower.size() &&
+           std::isalpha(static_cast<unsigned char>(lower[i])))
+      ++i;
     const size_t letters = i - 1;
     size_t digits = 0;
     while (i < lower.size() && IsDigit(lower[i])) {
@@ -363,13 +366,16 @@ int FallbackGuess(std::string_view point_name) {
   }
   const std::vector<std::string> words = Words(point_name);
   if (ContainsAny(lower, kMoreHeadWords)) return kHead;
-  if (ContainsAny(lower, kMoreTrunkWords) || AnyTokenIn(words, kTrunkCodeTokens)) {
+  if (ContainsAny(lower, kMoreTrunkWords) ||
+      AnyTokenIn(words, kTrunkCodeTokens)) {
     return kTrunk;
   }
   const int side = GuessSide(lower, words);
   if (side < 0) return -1;
-  if (ContainsAny(lower, kMoreArmWords)) return side == 0 ? kLeftArm : kRightArm;
-  if (ContainsAny(lower, kMoreLegWords)) return side == 0 ? kLeftLeg : kRightLeg;
+  if (ContainsAny(lower, kMoreArmWords))
+    return side == 0 ? kLeftArm : kRightArm;
+  if (ContainsAny(lower, kMoreLegWords))
+    return side == 0 ? kLeftLeg : kRightLeg;
   return -1;
 }
 

@@ -103,9 +103,9 @@ Status ParseResolved(const std::string& bytes, const std::string& source_name,
           ": an AMC motion needs its ASF skeleton (ReadOptions::asf_text; "
           "--asf or the subject's .asf next to the file)");
     } else {
-      const std::string asf_name =
-          options.asf_path.empty() ? std::string("skeleton.asf")
-                                   : options.asf_path;
+      const std::string asf_name = options.asf_path.empty()
+                                       ? std::string("skeleton.asf")
+                                       : options.asf_path;
       MOTIONDB_RETURN_IF_ERROR(asf::ReadAsfAmc(
           bytes, source_name, options.asf_text, asf_name, options, &m));
     }
@@ -176,10 +176,11 @@ Status ErrnoError(const std::string& path, const char* what, int err) {
 Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
   const size_t slash = amc_path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? std::string(".")
-                          : slash == 0                ? std::string("/")
-                                                      : amc_path.substr(0, slash);
-  const std::string prefix =
-      slash == std::string::npos ? std::string() : amc_path.substr(0, slash + 1);
+                          : slash == 0               ? std::string("/")
+                                       : amc_path.substr(0, slash);
+  const std::string prefix = slash == std::string::npos
+                                 ? std::string()
+                                 : amc_path.substr(0, slash + 1);
   const std::string stem = ToLower(Stem(BaseName(amc_path)));
   std::vector<std::string> asfs;
   DIR* d = opendir(dir.c_str());
@@ -193,9 +194,9 @@ Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
   std::string best;
   for (const std::string& name : asfs) {
     const std::string s = ToLower(Stem(name));
-    const bool matches =
-        s == stem || (stem.size() > s.size() &&
-                      stem.compare(0, s.size(), s) == 0 && stem[s.size()] == '_');
+    const bool matches = s == stem || (stem.size() > s.size() &&
+                                       stem.compare(0, s.size(), s) == 0 &&
+                                       stem[s.size()] == '_');
     if (matches && s.size() > Stem(best).size()) best = name;
   }
   if (best.empty() && asfs.size() == 1) best = asfs[0];
@@ -225,7 +226,8 @@ Status ReadMotionFile(const std::string& path, const ReadOptions& options,
     if (with_asf.asf_path.empty()) {
       MOTIONDB_RETURN_IF_ERROR(FindAsfFor(path, &with_asf.asf_path));
     }
-    MOTIONDB_RETURN_IF_ERROR(ReadFileBytes(with_asf.asf_path, &with_asf.asf_text));
+    MOTIONDB_RETURN_IF_ERROR(
+        ReadFileBytes(with_asf.asf_path, &with_asf.asf_text));
     return ParseResolved(bytes, path, format, with_asf, motion);
   }
   return ParseResolved(bytes, path, format, options, motion);

@@ -125,7 +125,8 @@ bool LineReader::Next(std::string_view* line) {
   }
   *line = text_.substr(pos_, end - pos_);
   if (end < text_.size()) {
-    if (text_[end] == '\r' && end + 1 < text_.size() && text_[end + 1] == '\n') {
+    if (text_[end] == '\r' && end + 1 < text_.size() &&
+        text_[end + 1] == '\n') {
       ++end;
     }
     ++end;
@@ -185,7 +186,8 @@ double LengthUnitToMm(std::string_view raw) {
   const std::string units = ToLower(Trim(raw));
   if (units.empty()) return 0.0;
   auto prefix_of = [&](const char* word) {
-    return units.size() >= 3 && std::string_view(word).substr(0, units.size()) == units;
+    return units.size() >= 3 &&
+           std::string_view(word).substr(0, units.size()) == units;
   };
   if (units == "mm" || prefix_of("millimeters") || prefix_of("millimetres")) {
     return 1.0;

@@ -57,7 +57,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
     if (!lines.Next(&header[i])) {
       return error(std::max(1, lines.line()),
                    "unexpected end of file in the TRC header (expected 5 "
-                   "header lines, got " + std::to_string(i) + ")");
+                   "header lines, got " +
+                       std::to_string(i) + ")");
     }
   }
   if (!reader_util::StartsWithIgnoreCase(Trim(header[0]), "PathFileType")) {
@@ -83,9 +84,11 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
     } else if (EqualsIgnoreCase(k, "CameraRate")) {
       if (number && d > 0.0) out.camera_rate = d;
     } else if (EqualsIgnoreCase(k, "NumFrames")) {
-      if (number && d >= 0.0 && d < 1e9) out.header_frames = static_cast<int>(d);
+      if (number && d >= 0.0 && d < 1e9)
+        out.header_frames = static_cast<int>(d);
     } else if (EqualsIgnoreCase(k, "NumMarkers")) {
-      if (number && d >= 0.0 && d < 1e9) out.header_markers = static_cast<int>(d);
+      if (number && d >= 0.0 && d < 1e9)
+        out.header_markers = static_cast<int>(d);
     } else if (EqualsIgnoreCase(k, "Units")) {
       out.units = v;
     }
@@ -94,8 +97,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   // Line 4: names at columns 2, 5, 8, ...; line 5: X1 Y1 Z1 ...
   const std::vector<std::string> name_cells =
       reader_util::SplitDelimited(header[3], delim, false);
-  if (name_cells.empty() || !reader_util::StartsWithIgnoreCase(
-                                Trim(name_cells[0]), "Frame")) {
+  if (name_cells.empty() ||
+      !reader_util::StartsWithIgnoreCase(Trim(name_cells[0]), "Frame")) {
     return error(4, "expected 'Frame#' to start the marker-name line, got " +
                         Quote(name_cells.empty() ? std::string_view()
                                                  : Trim(name_cells[0])));
@@ -107,7 +110,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   while (!names.empty() && names.back().empty()) names.pop_back();
   size_t markers = names.size();
   size_t xyz = 0;
-  for (const std::string& c : reader_util::SplitDelimited(header[4], delim, false)) {
+  for (const std::string& c :
+       reader_util::SplitDelimited(header[4], delim, false)) {
     if (!Trim(c).empty()) ++xyz;
   }
   markers = std::max(markers, (xyz + 2) / 3);
@@ -120,7 +124,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   while (lines.Next(&raw)) {
     if (reader_util::IsBlankRow(raw, delim)) continue;
     const int line = lines.line();
-    std::vector<std::string> cells = reader_util::SplitDelimited(raw, delim, false);
+    std::vector<std::string> cells =
+        reader_util::SplitDelimited(raw, delim, false);
     while (!cells.empty() && Trim(cells.back()).empty()) cells.pop_back();
     if (cells.size() > 2 + 3 * kMaxMarkers) {
       return error(line, "more than " + std::to_string(kMaxMarkers) +
@@ -132,8 +137,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
                              Quote(Trim(cells[0])));
     }
     if (first_row) {
-      out.first_frame_number = static_cast<int>(
-          std::clamp(frame_number, -1e9, 1e9));
+      out.first_frame_number =
+          static_cast<int>(std::clamp(frame_number, -1e9, 1e9));
       first_row = false;
     }
     double t = kNaN;
@@ -147,8 +152,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
       const std::string_view cell = Trim(cells[c]);
       double v = kNaN;
       if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
-        return error(line, "column " + std::to_string(c + 1) +
-                               ": bad number " + Quote(cell));
+        return error(line, "column " + std::to_string(c + 1) + ": bad number " +
+                               Quote(cell));
       }
       row.push_back(v);
     }
@@ -162,8 +167,8 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   if (markers == 0) return error(4, "no markers (line 4 names none)");
   // Rows may be ragged (short rows are missing samples), but a few wide
   // rows must not turn a small file into a huge matrix.
-  const double cells = static_cast<double>(rows.size()) * 3.0 *
-                       static_cast<double>(markers);
+  const double cells =
+      static_cast<double>(rows.size()) * 3.0 * static_cast<double>(markers);
   if (cells > 16.0 * static_cast<double>(text.size()) + (1 << 20)) {
     return error(5, "table too sparse to hold in memory: " +
                         std::to_string(rows.size()) + " rows x " +
@@ -277,7 +282,8 @@ std::string FormatTrc(const std::string& file_name,
          std::to_string(n) + "\tmm\t" + rate + "\t1\t" +
          std::to_string(frames) + "\n";
   out += "Frame#\tTime";
-  for (const std::string& name : point_names) out += "\t" + clean(name) + "\t\t";
+  for (const std::string& name : point_names)
+    out += "\t" + clean(name) + "\t\t";
   out += "\n\t";
   for (size_t i = 1; i <= n; ++i) {
     const std::string k = std::to_string(i);

@@ -80,15 +80,15 @@ TEST(TrcTest, CommaVariantDoubleTabsAndMissingRate) {
   EXPECT_DOUBLE_EQ(m.positions(2, 3), 7000.0);
 
   // Rajagopal: double tabs between header values.
-  const std::string doubled =
-      Replace(kTrc, "50.00\t50.00\t5\t1\tm\t", "  50.00\t\t50.00\t\t5\t\t1\t\t m\t");
+  const std::string doubled = Replace(kTrc, "50.00\t50.00\t5\t1\tm\t",
+                                      "  50.00\t\t50.00\t\t5\t\t1\t\t m\t");
   ASSERT_TRUE(Read(doubled, &m).ok());
   EXPECT_EQ(m.fps, 50.0);
   EXPECT_DOUBLE_EQ(m.positions(0, 0), 1000.0);
 
   // No rates: from the Time column. No units: inferred (small -> metres).
-  const std::string no_rate = Replace(kTrc, "50.00\t50.00\t5\t1\tm\t50.00",
-                                      "x\tx\t5\t1\t\t50.00");
+  const std::string no_rate =
+      Replace(kTrc, "50.00\t50.00\t5\t1\tm\t50.00", "x\tx\t5\t1\t\t50.00");
   ASSERT_TRUE(Read(no_rate, &m).ok());
   EXPECT_DOUBLE_EQ(m.fps, 50.0);
   EXPECT_DOUBLE_EQ(m.positions(0, 0), 1000.0);
@@ -163,7 +163,8 @@ TEST(TrcDataTest, OpenSimAndPyomecaFiles) {
   };
   const Case cases[] = {
       {"opensim_models/Gait2354_Simbody/subject01_walk1.trc", 151, 60, 41},
-      {"opensim_models/Rajagopal/ExpData/motion_capture_walk.trc", 238, 100, 41},
+      {"opensim_models/Rajagopal/ExpData/motion_capture_walk.trc", 238, 100,
+       41},
       {"opensim_models/Rajagopal/ExpData/motion_capture_run.trc", 510, 100, 42},
       {"opensim_models/Rajagopal/ExpData/static_run.trc", 397, 100, 64},
       {"pyomeca/markers.trc", 93, 100, 51},
