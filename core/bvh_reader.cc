@@ -1,4 +1,5 @@
 #include "core/bvh_reader.h"
+#include "core/reader_util.h"
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -155,25 +156,7 @@ bool ParseChannel(std::string_view token, Channel* channel) {
   return false;
 }
 
-// 'token' for messages: at most 40 bytes, non-printable bytes as \xNN.
-std::string Quote(std::string_view s) {
-  constexpr size_t kMax = 40;
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out = "'";
-  for (size_t i = 0; i < s.size() && i < kMax; ++i) {
-    const unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out.push_back(static_cast<char>(c));
-    } else {
-      out.append("\\x");
-      out.push_back(kHex[c >> 4]);
-      out.push_back(kHex[c & 0xf]);
-    }
-  }
-  if (s.size() > kMax) out.append("...");
-  out.push_back('\'');
-  return out;
-}
+using reader_util::Quote;
 
 class Parser {
  public:
