@@ -29,12 +29,18 @@ option(MOTIONDB_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(MOTIONDB_TSAN "Build with ThreadSanitizer" OFF)
 option(MOTIONDB_BUILD_TESTS "Build the test suite" ON)
 option(MOTIONDB_BUILD_BENCH "Build benchmarks" ON)
+# Sanitizer builds (scripts/sanitize.sh runs them in CI). UBSan does not
+# recover: the first undefined-behaviour report aborts the test.
+if(MOTIONDB_SANITIZE AND MOTIONDB_TSAN)
+  message(FATAL_ERROR "MOTIONDB_SANITIZE and MOTIONDB_TSAN are exclusive")
+endif()
 if(MOTIONDB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 if(MOTIONDB_TSAN)
-  add_compile_options(-fsanitize=thread)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
 
