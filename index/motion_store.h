@@ -83,6 +83,11 @@ class MotionStore {
   Status ListMotions(std::vector<MotionSummary>* out);
   Status DeleteMotion(const std::string& name);
   Status Stats(StoreStats* stats);
+  // Sets *name to the motion holding `content_hash`, or NotFound (a client's
+  // resume check before uploading).
+  Status FindByHash(const std::string& content_hash, std::string* name) {
+    return catalog_->FindByHash(content_hash, name);
+  }
 
  private:
   MotionStore() = default;
