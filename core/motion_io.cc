@@ -233,6 +233,10 @@ Status ReadMotionFile(const std::string& path, const ReadOptions& options,
   return ParseResolved(bytes, path, format, options, motion);
 }
 
+Status FindAsfForAmc(const std::string& amc_path, std::string* asf_path) {
+  return FindAsfFor(amc_path, asf_path);
+}
+
 Status ParseMotion(const std::string& bytes, const std::string& source_name,
                    const ReadOptions& options, Motion* motion) {
   std::string format;

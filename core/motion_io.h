@@ -63,6 +63,11 @@ std::string ContentHash(const std::string& bytes);
 // Reads a whole file into *bytes; IOError names the path.
 Status ReadFileBytes(const std::string& path, std::string* bytes);
 
+// The skeleton ReadMotionFile uses for `amc_path` when no asf_path is given
+// (see ReadOptions::asf_path): sets *asf_path, or InvalidArgument naming the
+// folder when none or several candidates fit.
+Status FindAsfForAmc(const std::string& amc_path, std::string* asf_path);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_MOTION_IO_H_
