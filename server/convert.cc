@@ -1,9 +1,13 @@
 #include "server/convert.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <set>
 #include <sstream>
 
 #include "core/features.h"
+#include "core/motion_io.h"
 
 namespace motiondb {
 
@@ -188,6 +192,159 @@ void HitToProto(const QueryHit& hit, v1::QueryHit* out) {
   for (int p = 0; p < kNumBodyParts; ++p) {
     (*out->mutable_part_distances())[BodyPartName(p)] = hit.part_distances[p];
   }
+}
+
+namespace {
+
+std::string FloatText(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+Status FramesUpload::Start(const v1::FramesHeader& header, int64_t max_frames,
+                           int64_t max_bytes) {
+  if (header.point_names_size() == 0) {
+    return Status::InvalidArgument("frames.point_names must not be empty");
+  }
+  std::set<std::string> seen;
+  for (int i = 0; i < header.point_names_size(); ++i) {
+    const std::string& name = header.point_names(i);
+    if (name.empty()) {
+      return Status::InvalidArgument("frames.point_names[" + std::to_string(i) +
+                                     "] is empty");
+    }
+    if (!seen.insert(name).second) {
+      return Status::InvalidArgument("frames.point_names[" + std::to_string(i) +
+                                     "]: '" + name + "' is named twice");
+    }
+  }
+  if (!std::isfinite(header.fps()) || header.fps() <= 0) {
+    return Status::InvalidArgument(
+        "frames.fps must be a finite number > 0 (got " +
+        FloatText(header.fps()) + ")");
+  }
+  if (header.frames() <= 0) {
+    return Status::InvalidArgument("frames.frames must be > 0 (got " +
+                                   std::to_string(header.frames()) + ")");
+  }
+  if (header.frames() > max_frames) {
+    return Status::ResourceExhausted(
+        "frames.frames: " + std::to_string(header.frames()) +
+        " frames exceed the limit of " + std::to_string(max_frames) +
+        " frames per motion (max_frames)");
+  }
+  const int64_t bytes = int64_t{header.frames()} * header.point_names_size() *
+                        3 * static_cast<int64_t>(sizeof(float));
+  if (bytes > max_bytes) {
+    return Status::ResourceExhausted(
+        "frames: " + std::to_string(header.frames()) + " frames of " +
+        std::to_string(header.point_names_size()) + " points are " +
+        std::to_string(bytes) + " bytes, over the limit of " +
+        std::to_string(max_bytes) + " bytes (max_upload_bytes)");
+  }
+  names_.assign(header.point_names().begin(), header.point_names().end());
+  fps_ = header.fps();
+  frames_ = header.frames();
+  received_ = 0;
+  values_.clear();
+  values_.reserve(static_cast<size_t>(frames_ * 3 * names_.size()));
+  return Status::OK();
+}
+
+Status FramesUpload::Add(const v1::FrameChunk& chunk, int chunk_index) {
+  const std::string where = "frames chunk " + std::to_string(chunk_index);
+  const int64_t per_frame = 3 * static_cast<int64_t>(names_.size());
+  const int64_t n = chunk.positions_size();
+  if (n == 0) return Status::InvalidArgument(where + ": no positions");
+  if (n % per_frame != 0) {
+    return Status::InvalidArgument(
+        where + ": " + std::to_string(n) +
+        " values is not a whole number of frames (" +
+        std::to_string(per_frame) + " values per frame: x, y, z of " +
+        std::to_string(names_.size()) + " points)");
+  }
+  const int64_t frames = n / per_frame;
+  if (received_ + frames > frames_) {
+    return Status::InvalidArgument(
+        where + ": brings the upload to " + std::to_string(received_ + frames) +
+        " frames, more than frames.frames (" + std::to_string(frames_) + ")");
+  }
+  static const char* const kAxis[3] = {"x", "y", "z"};
+  for (int64_t f = 0; f < frames; ++f) {
+    for (size_t p = 0; p < names_.size(); ++p) {
+      const int64_t base = f * per_frame + 3 * static_cast<int64_t>(p);
+      int nans = 0;
+      for (int a = 0; a < 3; ++a) {
+        const float v = chunk.positions(static_cast<int>(base + a));
+        if (std::isinf(v)) {
+          return Status::InvalidArgument(
+              where + ": frame " + std::to_string(received_ + f) + ", point '" +
+              names_[p] + "' (index " + std::to_string(p) + "): " + kAxis[a] +
+              " is " + (v > 0 ? "inf" : "-inf") +
+              "; only NaN (in all of x, y, z) marks a missing sample");
+        }
+        if (std::isnan(v)) ++nans;
+      }
+      if (nans != 0 && nans != 3) {
+        return Status::InvalidArgument(
+            where + ": frame " + std::to_string(received_ + f) + ", point '" +
+            names_[p] + "' (index " + std::to_string(p) + "): " +
+            std::to_string(nans) +
+            " of x, y, z are NaN; a missing sample is NaN in all three");
+      }
+    }
+  }
+  values_.insert(values_.end(), chunk.positions().begin(),
+                 chunk.positions().end());
+  received_ += frames;
+  return Status::OK();
+}
+
+Status FramesUpload::Finish(const std::string& name, Motion* motion,
+                            std::string* content_hash) {
+  if (received_ != frames_) {
+    return Status::InvalidArgument(
+        "frames: received " + std::to_string(received_) +
+        " frames but frames.frames is " + std::to_string(frames_));
+  }
+  const int64_t cols = 3 * static_cast<int64_t>(names_.size());
+  Motion m;
+  m.name = name;
+  m.source_format = "frames";
+  m.fps = fps_;
+  m.point_names = names_;
+  m.positions.resize(frames_, cols);
+  for (int64_t f = 0; f < frames_; ++f) {
+    for (int64_t c = 0; c < cols; ++c) {
+      m.positions(f, c) = values_[static_cast<size_t>(f * cols + c)];
+    }
+  }
+  AssignBodyParts(&m);
+  char fps_text[64];
+  std::snprintf(fps_text, sizeof(fps_text), "%.17g", fps_);
+  std::string hashed = std::string("frames:") + fps_text + "\n";
+  for (const std::string& n : names_) hashed += n + "\n";
+  // Little-endian float32, as on the wire (protobuf's fixed32 encoding).
+  const size_t start = hashed.size();
+  hashed.resize(start + values_.size() * 4);
+  for (size_t i = 0; i < values_.size(); ++i) {
+    uint32_t bits = 0;
+    std::memcpy(&bits, &values_[i], 4);
+    for (int b = 0; b < 4; ++b) {
+      hashed[start + 4 * i + b] = static_cast<char>((bits >> (8 * b)) & 0xff);
+    }
+  }
+  *content_hash = ContentHash(hashed);
+  *motion = std::move(m);
+  std::vector<float>().swap(values_);
+  return Status::OK();
+}
+
+std::string UploadContentHash(const std::string& bytes, const std::string& asf) {
+  return asf.empty() ? ContentHash(bytes) : ContentHash(asf + bytes);
 }
 
 std::string BaseName(const std::string& file_name) {

@@ -3,7 +3,9 @@
 #ifndef MOTIONDB_SERVER_CONVERT_H_
 #define MOTIONDB_SERVER_CONVERT_H_
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/fit.h"
 #include "core/motion.h"
@@ -34,6 +36,37 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out);
 // The fields a List summary carries (no segments or points).
 void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out);
 void HitToProto(const QueryHit& hit, v1::QueryHit* out);
+
+// A position upload (IngestHeader.frames then FrameChunk messages) being
+// assembled into a Motion. Every error is InvalidArgument naming the field
+// and, for values, the chunk, frame and point; ResourceExhausted when the
+// declared size is over the limits.
+class FramesUpload {
+ public:
+  // Checks the header: point names (non-empty, unique), fps (finite, > 0),
+  // frames (> 0, <= max_frames; frames x points x 3 x 4 bytes <= max_bytes).
+  Status Start(const v1::FramesHeader& header, int64_t max_frames,
+               int64_t max_bytes);
+  // Adds chunk number `chunk_index` (1 = first after the header): whole
+  // frames only, no more than declared, Inf never, NaN only in all of x, y, z.
+  Status Add(const v1::FrameChunk& chunk, int chunk_index);
+  // The motion (named `name`, source_format "frames", body parts guessed),
+  // and its content hash (see FindContentRequest in the proto). Fails unless
+  // exactly the declared number of frames arrived.
+  Status Finish(const std::string& name, Motion* motion,
+                std::string* content_hash);
+
+ private:
+  std::vector<std::string> names_;
+  double fps_ = 0.0;
+  int64_t frames_ = 0;
+  int64_t received_ = 0;
+  std::vector<float> values_;
+};
+
+// The content hash of a file upload: ContentHash(bytes), or of asf + bytes
+// when an ASF skeleton came with it.
+std::string UploadContentHash(const std::string& bytes, const std::string& asf);
 
 // The last path component of `file_name` ("a/b/c.bvh" -> "c.bvh"); request
 // names are labels, never paths to open.

@@ -33,7 +33,8 @@ namespace {
 constexpr char kUsage[] =
     "usage: motiondb-server [--db PATH] [--listen HOST:PORT] [--token TOKEN]\n"
     "                       [--tls-cert FILE --tls-key FILE] [--threads N]\n"
-    "                       [--max-upload-mb N] [--max-streams N] [--help]\n"
+    "                       [--max-upload-mb N] [--max-streams N] [--max-frames N]\n"
+    "                       [--help]\n"
     "\n"
     "Serves the MotionDB gRPC API (proto/motiondb.proto) over the database PATH.\n"
     "  --db PATH          SQLite database, created if missing (default ./motiondb.sqlite)\n"
@@ -45,6 +46,7 @@ constexpr char kUsage[] =
     "  --threads N        fits (ingest, query by clip) run at once (default: CPUs)\n"
     "  --max-upload-mb N  largest accepted upload in MiB (default 256)\n"
     "  --max-streams N    Ingest/Reconstruct streams at once (default 64)\n"
+    "  --max-frames N     most frames per uploaded motion (default 2000000)\n"
     "Prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut down cleanly.\n";
 
 struct Flags {
@@ -56,6 +58,7 @@ struct Flags {
   int threads = 0;
   int max_upload_mb = 256;
   int max_streams = 64;
+  int max_frames = 2000000;
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -114,6 +117,8 @@ Flags ParseFlags(int argc, char** argv) {
       flags.max_upload_mb = ParseInt(arg, take(), 1, 16384);
     } else if (arg == "--max-streams") {
       flags.max_streams = ParseInt(arg, take(), 1, 100000);
+    } else if (arg == "--max-frames") {
+      flags.max_frames = ParseInt(arg, take(), 1, 1000000000);
     } else {
       UsageError("unknown flag " + arg);
     }
@@ -250,6 +255,7 @@ int main(int argc, char** argv) {
   options.max_upload_bytes = int64_t{flags.max_upload_mb} << 20;
   options.fit_workers = flags.threads;
   options.max_concurrent_streams = flags.max_streams;
+  options.max_frames = flags.max_frames;
   options.token = flags.token;
   auto service = std::make_unique<motiondb::MotionDbService>(store.get(), options);
 

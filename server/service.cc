@@ -180,64 +180,32 @@ grpc::Status MotionDbService::IngestImpl(grpc::ServerContext* ctx,
     return Invalid("first message must be a header");
   }
   const v1::IngestHeader header = message.header();
-  const std::string file_name = BaseName(header.file_name());
-  if (file_name.empty()) {
-    return Invalid("header.file_name is required (e.g. \"131_01.bvh\")");
-  }
-  if (header.total_bytes() < 0) {
-    return Invalid("header.total_bytes must be >= 0 (got " +
-                   std::to_string(header.total_bytes()) + ")");
-  }
-  const int64_t limit = options_.max_upload_bytes;
-  if (header.total_bytes() > limit) {
-    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                        UploadLimitMessage(header.total_bytes(), limit, true));
-  }
   IngestOptions ingest_options;
   Status st = FitOptionsFromProto(header.fit(), &ingest_options.fit);
   if (!st.ok()) return ToGrpcStatus(st);
   ingest_options.label = header.label();
 
-  std::string bytes;
-  if (header.total_bytes() > 0) bytes.reserve(static_cast<size_t>(header.total_bytes()));
-  while (reader->Read(&message)) {
-    if (message.payload_case() == v1::IngestRequest::kHeader) {
-      return Invalid("only the first message may be a header");
-    }
-    const std::string& chunk = message.chunk();
-    if (static_cast<int64_t>(bytes.size()) + static_cast<int64_t>(chunk.size()) > limit) {
-      return grpc::Status(
-          grpc::StatusCode::RESOURCE_EXHAUSTED,
-          UploadLimitMessage(static_cast<int64_t>(bytes.size() + chunk.size()),
-                             limit, false));
-    }
-    bytes.append(chunk);
-  }
-  if (CallEnded(ctx)) return EndedStatus(ctx);
-  if (header.total_bytes() > 0 &&
-      static_cast<int64_t>(bytes.size()) != header.total_bytes()) {
-    return Invalid(file_name + ": received " + std::to_string(bytes.size()) +
-                   " bytes but header.total_bytes is " +
-                   std::to_string(header.total_bytes()));
-  }
-  if (bytes.empty()) return Invalid(file_name + ": no file data received");
-
-  ReadOptions read_options;
-  read_options.format = FormatOrAuto(header.format());
   Motion motion;
-  st = ParseMotion(bytes, file_name, read_options, &motion);
-  if (!st.ok()) return ToGrpcStatus(st);
+  std::string content_hash;
+  grpc::Status received = ReceiveUpload(ctx, reader, header, &motion, &content_hash);
+  if (!received.ok()) return received;
   if (!header.name().empty()) motion.name = header.name();
+  const std::string what =
+      motion.source_file.empty() ? std::string("upload") : motion.source_file;
   if (motion.name.empty()) {
-    return Invalid(file_name + ": the motion name is empty; set header.name");
+    return Invalid(what + ": the motion name is empty; set header.name");
   }
-  if (motion.source_file.empty()) motion.source_file = file_name;
+  if (motion.frames() > options_.max_frames) {
+    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                        what + ": " + std::to_string(motion.frames()) +
+                            " frames exceed the limit of " +
+                            std::to_string(options_.max_frames) +
+                            " frames per motion (max_frames)");
+  }
   st = CheckCutsInRange(ingest_options.fit, motion);
   if (!st.ok()) return ToGrpcStatus(st);
   st = ValidateFitOptions(ingest_options.fit, motion);
   if (!st.ok()) return ToGrpcStatus(st);
-  const std::string content_hash = ContentHash(bytes);
-  std::string().swap(bytes);  // the parsed motion is all we need now
 
   IngestResult result;
   const auto fit_start = std::chrono::steady_clock::now();
@@ -269,6 +237,123 @@ grpc::Status MotionDbService::IngestImpl(grpc::ServerContext* ctx,
     fit_seconds = result.model.fit_seconds > 0 ? result.model.fit_seconds : wall_s;
   }
   reply->set_fit_seconds(fit_seconds);
+  return grpc::Status::OK;
+}
+
+grpc::Status MotionDbService::ReceiveUpload(
+    grpc::ServerContext* ctx, grpc::ServerReader<v1::IngestRequest>* reader,
+    const v1::IngestHeader& header, Motion* motion, std::string* content_hash) {
+  const int64_t limit = options_.max_upload_bytes;
+  const std::string file_name = BaseName(header.file_name());
+  v1::IngestRequest message;
+
+  if (header.has_frames()) {
+    if (header.total_bytes() != 0 || !header.asf().empty()) {
+      return Invalid(std::string("header.") +
+                     (header.total_bytes() != 0 ? "total_bytes" : "asf") +
+                     " is for file uploads; a position upload (header.frames) "
+                     "carries neither");
+    }
+    FramesUpload upload;
+    Status st = upload.Start(header.frames(), options_.max_frames, limit);
+    if (!st.ok()) return ToGrpcStatus(st);
+    int index = 0;
+    while (reader->Read(&message)) {
+      ++index;
+      if (message.payload_case() != v1::IngestRequest::kFrames) {
+        return Invalid("message " + std::to_string(index) +
+                       " after the header: a position upload (header.frames) "
+                       "takes only `frames` chunks");
+      }
+      st = upload.Add(message.frames(), index);
+      if (!st.ok()) return ToGrpcStatus(st);
+    }
+    if (CallEnded(ctx)) return EndedStatus(ctx);
+    std::string name = header.name();
+    if (name.empty() && !file_name.empty()) {
+      const size_t dot = file_name.find_last_of('.');
+      name = dot == std::string::npos || dot == 0 ? file_name
+                                                  : file_name.substr(0, dot);
+    }
+    if (name.empty()) {
+      return Invalid("a position upload needs header.name (or header.file_name)");
+    }
+    st = upload.Finish(name, motion, content_hash);
+    if (!st.ok()) return ToGrpcStatus(st);
+    motion->source_file = file_name;
+    return grpc::Status::OK;
+  }
+
+  if (file_name.empty()) {
+    return Invalid("header.file_name is required (e.g. \"131_01.bvh\")");
+  }
+  if (header.total_bytes() < 0) {
+    return Invalid("header.total_bytes must be >= 0 (got " +
+                   std::to_string(header.total_bytes()) + ")");
+  }
+  const int64_t asf_bytes = static_cast<int64_t>(header.asf().size());
+  if (header.total_bytes() + asf_bytes > limit) {
+    return grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        UploadLimitMessage(header.total_bytes() + asf_bytes, limit, true));
+  }
+  ReadOptions read_options;
+  read_options.format = FormatOrAuto(header.format());
+  if (!header.asf().empty()) {
+    std::string format = read_options.format;
+    if (format == "auto") {
+      const size_t dot = file_name.find_last_of('.');
+      format = dot == std::string::npos ? "" : file_name.substr(dot + 1);
+      std::transform(format.begin(), format.end(), format.begin(),
+                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    }
+    if (format != "amc") {
+      return Invalid("header.asf is only for AMC uploads (" + file_name +
+                     " is read as '" + (format.empty() ? "unknown" : format) +
+                     "')");
+    }
+    read_options.asf_text = header.asf();
+    read_options.asf_path = header.asf_file_name().empty()
+                                ? std::string("skeleton.asf")
+                                : BaseName(header.asf_file_name());
+  }
+
+  std::string bytes;
+  if (header.total_bytes() > 0) bytes.reserve(static_cast<size_t>(header.total_bytes()));
+  int index = 0;
+  while (reader->Read(&message)) {
+    ++index;
+    if (message.payload_case() == v1::IngestRequest::kHeader) {
+      return Invalid("only the first message may be a header");
+    }
+    if (message.payload_case() != v1::IngestRequest::kChunk) {
+      return Invalid("message " + std::to_string(index) +
+                     " after the header: a file upload takes only `chunk` "
+                     "bytes (set header.frames to send positions)");
+    }
+    const std::string& chunk = message.chunk();
+    if (static_cast<int64_t>(bytes.size() + chunk.size()) + asf_bytes > limit) {
+      return grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          UploadLimitMessage(
+              static_cast<int64_t>(bytes.size() + chunk.size()) + asf_bytes,
+              limit, false));
+    }
+    bytes.append(chunk);
+  }
+  if (CallEnded(ctx)) return EndedStatus(ctx);
+  if (header.total_bytes() > 0 &&
+      static_cast<int64_t>(bytes.size()) != header.total_bytes()) {
+    return Invalid(file_name + ": received " + std::to_string(bytes.size()) +
+                   " bytes but header.total_bytes is " +
+                   std::to_string(header.total_bytes()));
+  }
+  if (bytes.empty()) return Invalid(file_name + ": no file data received");
+
+  Status st = ParseMotion(bytes, file_name, read_options, motion);
+  if (!st.ok()) return ToGrpcStatus(st);
+  if (motion->source_file.empty()) motion->source_file = file_name;
+  *content_hash = UploadContentHash(bytes, header.asf());
   return grpc::Status::OK;
 }
 
@@ -312,17 +397,27 @@ grpc::Status MotionDbService::QueryImpl(grpc::ServerContext* ctx,
       const v1::ClipUpload& clip = request->clip();
       const std::string file_name = BaseName(clip.file_name());
       if (file_name.empty()) return Invalid("clip.file_name is required");
-      if (static_cast<int64_t>(clip.data().size()) > options_.max_upload_bytes) {
+      const int64_t clip_bytes =
+          static_cast<int64_t>(clip.data().size() + clip.asf().size());
+      if (clip_bytes > options_.max_upload_bytes) {
         return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                            UploadLimitMessage(static_cast<int64_t>(clip.data().size()),
+                            UploadLimitMessage(clip_bytes,
                                                options_.max_upload_bytes, true));
       }
       if (clip.data().empty()) return Invalid(file_name + ": no clip data");
       ReadOptions read_options;
       read_options.format = FormatOrAuto(clip.format());
+      read_options.asf_text = clip.asf();
       Motion motion;
       st = ParseMotion(clip.data(), file_name, read_options, &motion);
       if (!st.ok()) return ToGrpcStatus(st);
+      if (motion.frames() > options_.max_frames) {
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            file_name + ": " + std::to_string(motion.frames()) +
+                                " frames exceed the limit of " +
+                                std::to_string(options_.max_frames) +
+                                " frames per motion (max_frames)");
+      }
       {
         grpc::Status permit = AcquireFitPermit(ctx);
         if (!permit.ok()) return permit;
@@ -487,6 +582,33 @@ grpc::Status MotionDbService::Stats(grpc::ServerContext* ctx,
     reply->set_db_bytes(stats.catalog.db_bytes);
     reply->set_integrity(stats.catalog.integrity);
     reply->set_schema_version(stats.catalog.schema_version);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status MotionDbService::FindContent(grpc::ServerContext* ctx,
+                                          const v1::FindContentRequest* request,
+                                          v1::FindContentReply* reply) {
+  return Guarded([&] {
+    grpc::Status auth = CheckAuth(ctx);
+    if (!auth.ok()) return auth;
+    if (request->content_hashes_size() > kMaxFindContentHashes) {
+      return Invalid("content_hashes: at most " +
+                     std::to_string(kMaxFindContentHashes) + " per call (got " +
+                     std::to_string(request->content_hashes_size()) + ")");
+    }
+    for (const std::string& hash : request->content_hashes()) {
+      std::string name;
+      if (!hash.empty()) {
+        Status st = store_->FindByHash(hash, &name);
+        if (st.code() == Status::Code::kNotFound) {
+          name.clear();
+        } else if (!st.ok()) {
+          return ToGrpcStatus(st);
+        }
+      }
+      reply->add_motions(name);
+    }
     return grpc::Status::OK;
   });
 }

@@ -10,6 +10,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "core/motion.h"
 #include "core/status.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
@@ -20,6 +21,9 @@ namespace motiondb {
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
   int64_t max_upload_bytes = int64_t{256} << 20;
+  // Most frames one motion may have (Ingest, Query by clip); beyond it the
+  // request fails with RESOURCE_EXHAUSTED.
+  int64_t max_frames = 2'000'000;
   // Fits (Ingest, Query by clip) running at once; <= 0 = hardware threads.
   int fit_workers = 0;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
@@ -33,6 +37,7 @@ struct ServiceOptions {
 // Limits of the API, checked before anything reaches the store.
 constexpr int kDefaultK = 10;
 constexpr int kMaxK = 10000;
+constexpr int kMaxFindContentHashes = 10000;
 constexpr int kDefaultFramesPerChunk = 256;
 constexpr int kMaxFramesPerChunk = 4096;
 // Reconstruct chunks are also kept under this many bytes of positions so a
@@ -68,6 +73,9 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
                             v1::DeleteMotionReply* reply) override;
   grpc::Status Stats(grpc::ServerContext* ctx, const v1::StatsRequest* request,
                      v1::StatsReply* reply) override;
+  grpc::Status FindContent(grpc::ServerContext* ctx,
+                           const v1::FindContentRequest* request,
+                           v1::FindContentReply* reply) override;
 
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
@@ -87,6 +95,12 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  // Reads the rest of an Ingest stream (after the header) into *motion and
+  // *content_hash: file chunks parsed by ParseMotion, or frame chunks.
+  grpc::Status ReceiveUpload(grpc::ServerContext* ctx,
+                             grpc::ServerReader<v1::IngestRequest>* reader,
+                             const v1::IngestHeader& header, Motion* motion,
+                             std::string* content_hash);
   // Waits for a fit permit; a non-OK status when the call ended meanwhile.
   grpc::Status AcquireFitPermit(grpc::ServerContext* ctx);
 

@@ -131,6 +131,33 @@ v1::FitSettings FastFit() {
   return fit;
 }
 
+// A FramesHeader for `points` points named p0, p1, ... at 60 fps.
+v1::IngestHeader FramesHeader(int points, int frames, const std::string& name = "clip") {
+  v1::IngestHeader header;
+  header.set_name(name);
+  *header.mutable_fit() = FastFit();
+  for (int p = 0; p < points; ++p) {
+    header.mutable_frames()->add_point_names("p" + std::to_string(p));
+  }
+  header.mutable_frames()->set_fps(60.0);
+  header.mutable_frames()->set_frames(frames);
+  return header;
+}
+
+// `frames` frames of `points` points on circles (mm), frame-major.
+std::vector<float> CircleFrames(int points, int frames, int first_frame = 0) {
+  std::vector<float> v;
+  for (int f = first_frame; f < first_frame + frames; ++f) {
+    for (int p = 0; p < points; ++p) {
+      const double a = 6.283185307179586 * f / 60.0 + p;
+      v.push_back(static_cast<float>(100 * p + 50 * std::cos(a)));
+      v.push_back(static_cast<float>(900 + 50 * std::sin(a)));
+      v.push_back(static_cast<float>(20 * std::sin(2 * a)));
+    }
+  }
+  return v;
+}
+
 // --- the in-process server --------------------------------------------------
 
 class ServiceTest : public ::testing::Test {
@@ -200,6 +227,34 @@ class ServiceTest : public ::testing::Test {
     }
     writer->WritesDone();
     return writer->Finish();
+  }
+
+  // A position upload: `header` (with frames set) then one FrameChunk per
+  // entry of `chunks`.
+  grpc::Status UploadFrames(const v1::IngestHeader& header,
+                            const std::vector<std::vector<float>>& chunks,
+                            v1::IngestReply* reply) {
+    auto ctx = Context();
+    auto writer = stub_->Ingest(ctx.get(), reply);
+    v1::IngestRequest first;
+    *first.mutable_header() = header;
+    if (writer->Write(first)) {
+      for (const std::vector<float>& values : chunks) {
+        v1::IngestRequest piece;
+        piece.mutable_frames()->mutable_positions()->Add(values.begin(), values.end());
+        if (!writer->Write(piece)) break;
+      }
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  }
+
+  grpc::Status FindContent(const std::vector<std::string>& hashes,
+                           v1::FindContentReply* reply) {
+    auto ctx = Context();
+    v1::FindContentRequest req;
+    for (const std::string& h : hashes) req.add_content_hashes(h);
+    return stub_->FindContent(ctx.get(), req, reply);
   }
 
   grpc::Status UploadBvh(const std::string& file_name, const std::string& bytes,
@@ -751,6 +806,100 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
                      grpc::StatusCode::NOT_FOUND, "no_such_motion"});
   }
 
+  // Ingest of positions (header.frames) instead of a file.
+  {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float inf = std::numeric_limits<float>::infinity();
+    v1::IngestHeader h = FramesHeader(2, 4);
+    const std::vector<float> good = CircleFrames(2, 4);
+    v1::IngestHeader no_points = h;
+    no_points.mutable_frames()->clear_point_names();
+    cases.push_back({"frames: no points", UploadFrames(no_points, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.point_names must not be empty"});
+    v1::IngestHeader twice = h;
+    twice.mutable_frames()->set_point_names(1, "p0");
+    cases.push_back({"frames: duplicate point", UploadFrames(twice, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.point_names[1]: 'p0' is named twice"});
+    v1::IngestHeader empty_name = h;
+    empty_name.mutable_frames()->set_point_names(0, "");
+    cases.push_back({"frames: empty point name", UploadFrames(empty_name, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.point_names[0] is empty"});
+    v1::IngestHeader fps = h;
+    fps.mutable_frames()->set_fps(0);
+    cases.push_back({"frames: fps 0", UploadFrames(fps, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.fps must be a finite number > 0 (got 0)"});
+    fps.mutable_frames()->set_fps(std::numeric_limits<double>::quiet_NaN());
+    cases.push_back({"frames: fps NaN", UploadFrames(fps, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.fps"});
+    v1::IngestHeader zero = h;
+    zero.mutable_frames()->set_frames(0);
+    cases.push_back({"frames: zero frames", UploadFrames(zero, {}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames.frames must be > 0 (got 0)"});
+    std::vector<float> ragged = good;
+    ragged.pop_back();
+    cases.push_back({"frames: ragged chunk", UploadFrames(h, {ragged}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "frames chunk 1: 23 values is not a whole number of frames (6 values per "
+                     "frame: x, y, z of 2 points)"});
+    std::vector<float> with_inf = good;
+    with_inf[2 * 6 + 3 + 1] = inf;  // frame 2, point 1, y
+    cases.push_back({"frames: inf", UploadFrames(h, {with_inf}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "frames chunk 1: frame 2, point 'p1' (index 1): y is inf"});
+    std::vector<float> half_nan(good.begin() + 12, good.end());
+    half_nan[6 + 0] = nan;  // chunk 2 holds frames 2..3: frame 3, point 0, x
+    cases.push_back({"frames: partial NaN",
+                     UploadFrames(h, {std::vector<float>(good.begin(), good.begin() + 12),
+                                      half_nan},
+                                  &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "frames chunk 2: frame 3, point 'p0' (index 0): 1 of x, y, z are NaN"});
+    cases.push_back({"frames: too few", UploadFrames(h, {std::vector<float>(good.begin(),
+                                                                             good.begin() + 18)},
+                                                     &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "frames: received 3 frames but frames.frames is 4"});
+    cases.push_back({"frames: too many", UploadFrames(h, {good, CircleFrames(2, 1)}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "frames chunk 2: brings the upload to 5 frames, more than frames.frames (4)"});
+    cases.push_back({"frames: empty chunk", UploadFrames(h, {good, {}}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "frames chunk 2: no positions"});
+    v1::IngestHeader unnamed = h;
+    unnamed.clear_name();
+    cases.push_back({"frames: no name", UploadFrames(unnamed, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "header.name"});
+    cases.push_back({"frames: bytes chunk", Upload(h, "abc", 10, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "message 1 after the header: a position upload (header.frames) takes only"});
+    v1::IngestHeader file_header;
+    file_header.set_file_name("x.bvh");
+    cases.push_back({"file: frames chunk", UploadFrames(file_header, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "message 1 after the header: a file upload takes only `chunk` bytes"});
+    v1::IngestHeader with_bytes = h;
+    with_bytes.set_total_bytes(10);
+    cases.push_back({"frames: total_bytes", UploadFrames(with_bytes, {good}, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "header.total_bytes is for file uploads"});
+  }
+  // ASF/AMC: the skeleton travels in header.asf.
+  {
+    v1::IngestHeader h;
+    h.set_file_name("07_01.amc");
+    cases.push_back({"amc without asf", Upload(h, ":FULLY-SPECIFIED\n:DEGREES\n1\n", 100, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT, "needs its ASF skeleton"});
+    v1::IngestHeader b = header;
+    b.set_asf(":version 1.10\n");
+    cases.push_back({"asf with a bvh", Upload(b, bvh_a_, 500, &ingest),
+                     grpc::StatusCode::INVALID_ARGUMENT,
+                     "header.asf is only for AMC uploads (x.bvh is read as 'bvh')"});
+  }
+  {
+    v1::FindContentReply found;
+    cases.push_back({"find content: too many",
+                     FindContent(std::vector<std::string>(10001, "ab"), &found),
+                     grpc::StatusCode::INVALID_ARGUMENT, "content_hashes: at most 10000"});
+  }
+
   for (const Case& c : cases) {
     EXPECT_EQ(c.status.error_code(), c.code)
         << c.what << ": " << c.status.error_message();
@@ -762,6 +911,121 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
   v1::StatsReply stats;
   ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
   EXPECT_EQ(stats.motions(), 3);
+}
+
+TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
+  // The positions of walk_a's BVH, sent as frames instead of the file.
+  Motion walk;
+  ASSERT_TRUE(ParseMotion(bvh_a_, "walk_a.bvh", ReadOptions(), &walk).ok());
+  v1::IngestHeader header;
+  header.set_name("walk_a_frames");
+  header.set_label("walk");
+  *header.mutable_fit() = FastFit();
+  for (const std::string& n : walk.point_names) header.mutable_frames()->add_point_names(n);
+  header.mutable_frames()->set_fps(walk.fps);
+  header.mutable_frames()->set_frames(walk.frames());
+  std::vector<std::vector<float>> chunks;
+  for (int f0 = 0; f0 < walk.frames(); f0 += 64) {
+    std::vector<float> chunk;
+    for (int f = f0; f < std::min(walk.frames(), f0 + 64); ++f) {
+      for (int c = 0; c < walk.positions.cols(); ++c) {
+        chunk.push_back(static_cast<float>(walk.positions(f, c)));
+      }
+    }
+    chunks.push_back(chunk);
+  }
+  // A missing sample (NaN in all of x, y, z) is accepted.
+  chunks[0][3] = chunks[0][4] = chunks[0][5] = std::numeric_limits<float>::quiet_NaN();
+  v1::IngestReply reply;
+  grpc::Status st = UploadFrames(header, chunks, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_FALSE(reply.skipped());
+  const v1::MotionInfo& m = reply.motion();
+  EXPECT_EQ(m.name(), "walk_a_frames");
+  EXPECT_EQ(m.source_format(), "frames");
+  EXPECT_EQ(m.frames(), walk.frames());
+  EXPECT_EQ(m.point_names_size(), walk.points());
+  EXPECT_EQ(m.body_parts_size(), info_a_.body_parts_size());
+  // Same motion up to float rounding: a fit of the same quality.
+  EXPECT_NEAR(m.mpjpe_mm(), info_a_.mpjpe_mm(), 0.05 * info_a_.mpjpe_mm() + 0.05);
+  EXPECT_EQ(m.content_hash().size(), 16u);
+
+  // Identical positions are a skip; FindContent knows both hashes.
+  header.set_name("walk_a_frames_again");
+  ASSERT_TRUE(UploadFrames(header, chunks, &reply).ok());
+  EXPECT_TRUE(reply.skipped());
+  EXPECT_EQ(reply.motion().name(), "walk_a_frames");
+  v1::FindContentReply found;
+  st = FindContent({m.content_hash(), ContentHash(bvh_a_), "0000000000000000", ""}, &found);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(found.motions_size(), 4);
+  EXPECT_EQ(found.motions(0), "walk_a_frames");
+  EXPECT_EQ(found.motions(1), "walk_a");
+  EXPECT_EQ(found.motions(2), "");
+  EXPECT_EQ(found.motions(3), "");
+}
+
+TEST_F(ServiceTest, AmcWithItsAsfOverTheWire) {
+  MOTIONDB_REQUIRE_DATA();
+  Start();
+  const std::string dir = testing_util::DataPath("cmu_asfamc_terryum");
+  std::string amc, asf;
+  ASSERT_TRUE(ReadFileBytes(dir + "/16_05.amc", &amc).ok());
+  ASSERT_TRUE(ReadFileBytes(dir + "/16.asf", &asf).ok());
+  Motion local;
+  ASSERT_TRUE(ReadMotionFile(dir + "/16_05.amc", ReadOptions(), &local).ok());
+
+  v1::IngestHeader header;
+  header.set_file_name("16_05.amc");
+  header.set_asf(asf);
+  header.set_asf_file_name("16.asf");
+  *header.mutable_fit() = FastFit();
+  header.set_total_bytes(static_cast<int64_t>(amc.size()));
+  v1::IngestReply reply;
+  grpc::Status st = Upload(header, amc, 64 * 1024, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motion().name(), "16_05");
+  EXPECT_EQ(reply.motion().source_format(), "amc");
+  EXPECT_EQ(reply.motion().frames(), local.frames());
+  EXPECT_EQ(reply.motion().point_names_size(), local.points());
+  EXPECT_EQ(reply.motion().fps(), local.fps);
+  // The content hash covers the skeleton too (see FindContentRequest).
+  EXPECT_EQ(reply.motion().content_hash(), ContentHash(asf + amc));
+  EXPECT_NE(reply.motion().content_hash(), ContentHash(amc));
+
+  // A broken skeleton is named in the message; nothing is stored.
+  header.set_name("broken");
+  header.set_asf(asf.substr(0, asf.size() / 3));
+  st = Upload(header, amc, 64 * 1024, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(), "16.asf");
+  auto ctx = Context();
+  v1::StatsReply stats;
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.motions(), 1);
+}
+
+TEST_F(ServiceTest, TooManyFramesIsResourceExhausted) {
+  ServiceOptions options;
+  options.max_frames = 100;
+  Start(options);
+  v1::IngestReply reply;
+  grpc::Status st = UploadFrames(FramesHeader(3, 101), {CircleFrames(3, 101)}, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), "frames.frames: 101 frames exceed the limit of 100");
+  st = UploadBvh("long.bvh", MakeBvh(1.0, 30.0, 150), &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), "long.bvh: 150 frames exceed the limit of 100");
+  st = UploadFrames(FramesHeader(3, 100), {CircleFrames(3, 60), CircleFrames(3, 40, 60)},
+                    &reply);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+  // Declared size over the upload limit: rejected from the header alone.
+  options.max_frames = 1000000;
+  options.max_upload_bytes = 1000;
+  Start(options);
+  st = UploadFrames(FramesHeader(3, 1000), {}, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_CONTAINS(st.error_message(), "max_upload_bytes");
 }
 
 TEST_F(ServiceTest, OversizeUploadIsResourceExhausted) {
