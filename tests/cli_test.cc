@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <set>
@@ -22,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include "clients/cli/flags.h"
@@ -649,6 +651,257 @@ TEST_F(CliTest, InspectAmcFindsOrTakesItsSkeleton) {
   r = Run({"inspect", amc, "--asf", tmp_ + "/none.asf"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("none.asf"), std::string::npos) << r.err;
+}
+
+// Splits one CSV record (double-quoted fields may hold commas and "").
+std::vector<std::string> SplitCsvRecord(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        fields.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back();
+    } else {
+      fields.back() += c;
+    }
+  }
+  return fields;
+}
+
+// The CMU ASF/AMC clips of the shared data, from catalog.csv: folder ->
+// number of .amc files in it (source names starting "cmu_", format amc).
+std::map<std::string, int> CmuAmcFolders() {
+  std::map<std::string, int> folders;
+  const std::vector<std::string> lines =
+      ReadLines(testing_util::DataPath("catalog.csv"));
+  if (lines.empty()) return folders;
+  const std::vector<std::string> header = SplitCsvRecord(lines[0]);
+  const auto col = [&](const char* name) {
+    return static_cast<size_t>(
+        std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t path_col = col("path"), source_col = col("source"),
+               format_col = col("format");
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const std::vector<std::string> f = SplitCsvRecord(lines[i]);
+    if (f.size() <= std::max({path_col, source_col, format_col})) continue;
+    if (f[format_col] != "amc" || f[source_col].rfind("cmu_", 0) != 0) continue;
+    const std::string folder = fs::path(f[path_col]).parent_path().string();
+    ++folders[testing_util::DataPath(folder)];
+  }
+  return folders;
+}
+
+// A position CSV as frames x (3 * points), NaN for empty cells; names in
+// *points (the header's NAME_x without "_x").
+Eigen::MatrixXd ReadPositionCsv(const std::string& path,
+                                std::vector<std::string>* points) {
+  const std::vector<std::string> lines = ReadLines(path);
+  Eigen::MatrixXd m;
+  if (lines.empty()) return m;
+  const std::vector<std::string> header = SplitCsvRecord(lines[0]);
+  points->clear();
+  for (size_t c = 2; c + 2 < header.size(); c += 3) {
+    points->push_back(header[c].substr(0, header[c].size() - 2));
+  }
+  m.resize(static_cast<Eigen::Index>(lines.size() - 1),
+           static_cast<Eigen::Index>(header.size() - 2));
+  for (size_t r = 1; r < lines.size(); ++r) {
+    const std::vector<std::string> f = SplitCsvRecord(lines[r]);
+    EXPECT_EQ(f.size(), header.size()) << path << ":" << r + 1;
+    for (size_t c = 2; c < header.size() && c < f.size(); ++c) {
+      m(static_cast<Eigen::Index>(r - 1), static_cast<Eigen::Index>(c - 2)) =
+          f[c].empty() ? std::numeric_limits<double>::quiet_NaN()
+                       : std::stod(f[c]);
+    }
+  }
+  return m;
+}
+
+// CONTRACT mpjpe_mm: mean over frames and points with data of the distance.
+double Mpjpe(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  double sum = 0;
+  int64_t n = 0;
+  for (Eigen::Index f = 0; f < a.rows(); ++f) {
+    for (Eigen::Index c = 0; c + 2 < a.cols(); c += 3) {
+      const double d = (a.block<1, 3>(f, c) - b.block<1, 3>(f, c)).norm();
+      if (std::isfinite(d)) {
+        sum += d;
+        ++n;
+      }
+    }
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The CMU ASF/AMC set through the real server and CLI: bulk ingest with the
+// skeletons found beside the clips, an interrupted run resumed without
+// re-uploading, queries with and without weights, reconstructions checked
+// against the recordings, delete, and a restart on the same database.
+TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::map<std::string, int> folders = CmuAmcFolders();
+  ASSERT_FALSE(folders.empty()) << "catalog.csv lists no CMU AMC clips";
+  std::vector<std::string> dirs;
+  int clips = 0;
+  for (const auto& [dir, n] : folders) {
+    dirs.push_back(dir);
+    clips += n;
+  }
+  ASSERT_GE(clips, 10);
+  const std::string db = tmp_ + "/cmu.sqlite";
+  StartServer(db);
+
+  // An "interrupted" first run: three clips of the first folder.
+  std::vector<std::string> first_amcs;
+  for (const auto& e : fs::directory_iterator(dirs[0])) {
+    if (e.path().extension() == ".amc") first_amcs.push_back(e.path().string());
+  }
+  std::sort(first_amcs.begin(), first_amcs.end());
+  first_amcs.resize(3);
+  std::vector<std::string> args = {"ingest"};
+  args.insert(args.end(), first_amcs.begin(), first_amcs.end());
+  args.insert(args.end(), {"--label", "cmu", "--json"});
+  RunResult r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  EXPECT_EQ(Num(Json(r), "ingested"), 3) << r.out;
+
+  // The whole set: the three are skipped without being uploaded again.
+  args = {"ingest"};
+  args.insert(args.end(), dirs.begin(), dirs.end());
+  args.insert(args.end(), {"--jobs", "2", "--label", "cmu", "--json"});
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), clips - 3) << r.out;
+  EXPECT_EQ(Num(v, "skipped"), 3) << r.out;
+  EXPECT_EQ(Num(v, "failed"), 0) << r.out;
+  const double full_seconds = Num(v, "seconds");
+  const JsonValue* files = v.Find("files");
+  ASSERT_TRUE(files != nullptr && files->is_array());
+  ASSERT_EQ(files->array.size(), static_cast<size_t>(clips));
+  std::map<std::string, double> mpjpe_at_ingest;
+  for (const JsonValue& f : files->array) {
+    const bool was_first = std::find(first_amcs.begin(), first_amcs.end(),
+                                     Str(f, "path")) != first_amcs.end();
+    EXPECT_EQ(Str(f, "status"), was_first ? "skipped" : "ingested") << Str(f, "path");
+    const JsonValue* uploaded = f.Find("uploaded");
+    ASSERT_TRUE(uploaded != nullptr) << Str(f, "path");
+    EXPECT_EQ(uploaded->boolean, !was_first) << Str(f, "path");
+    EXPECT_GT(Num(f, "frames"), 0);
+    mpjpe_at_ingest[Str(f, "motion")] = Num(f, "mpjpe_mm");
+  }
+  // A repeated run sends nothing and is much cheaper than fitting.
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  v = Json(r);
+  EXPECT_EQ(Num(v, "skipped"), clips) << r.out;
+  EXPECT_EQ(Num(v, "ingested"), 0) << r.out;
+  for (const JsonValue& f : v.Find("files")->array) {
+    EXPECT_FALSE(f.Find("uploaded")->boolean) << Str(f, "path");
+  }
+  EXPECT_LT(Num(v, "seconds"), full_seconds) << r.out;
+
+  r = RunClient({"list", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  ASSERT_TRUE(v.Find("motions") != nullptr);
+  EXPECT_EQ(v.Find("motions")->array.size(), static_cast<size_t>(clips));
+  for (const JsonValue& m : v.Find("motions")->array) {
+    EXPECT_EQ(Str(m, "label"), "cmu");
+  }
+
+  // Query with and without weights.
+  const std::string q = fs::path(first_amcs[0]).stem().string();
+  r = RunClient({"query", "--motion", q, "-k", "1000", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto all = CheckHits(Json(r), q, 1000, {});
+  EXPECT_GE(all.size(), static_cast<size_t>(clips - 1));
+  const std::map<std::string, double> legs = {
+      {"left_leg", 2}, {"right_leg", 2}, {"head", 0}, {"left_arm", 0.5}};
+  r = RunClient({"query", "--motion", q, "-k", "1000", "--weights",
+                 "left_leg=2,right_leg=2,head=0,left_arm=0.5", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto weighted = CheckHits(Json(r), q, 1000, legs);
+  EXPECT_EQ(weighted.size(), all.size());
+  bool changed = false;
+  for (const auto& [key, hit] : weighted) {
+    ASSERT_EQ(all.count(key), 1u) << key;
+    changed = changed || hit.first != all[key].first;
+  }
+  EXPECT_TRUE(changed);
+  // An AMC clip fitted on the fly (its ASF found beside it) finds itself.
+  r = RunClient({"query", "--file", first_amcs[1], "-k", "1", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  ASSERT_TRUE(v.Find("hits") != nullptr && v.Find("hits")->array.size() == 1) << r.out;
+  EXPECT_EQ(Str(v.Find("hits")->array[0], "motion"),
+            fs::path(first_amcs[1]).stem().string());
+
+  // Reconstruct to CSV; the server's mpjpe equals the one recomputed from
+  // the CSV against the recording (converted by the offline CLI).
+  const std::string rec_csv = tmp_ + "/rec.csv", orig_csv = tmp_ + "/orig.csv";
+  r = RunClient({"reconstruct", "--motion", q, "--out", rec_csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run({"convert", first_amcs[0], "--out", orig_csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> rec_points, orig_points;
+  const Eigen::MatrixXd rec = ReadPositionCsv(rec_csv, &rec_points);
+  const Eigen::MatrixXd orig = ReadPositionCsv(orig_csv, &orig_points);
+  ASSERT_EQ(rec_points, orig_points);
+  ASSERT_EQ(rec.rows(), orig.rows());
+  ASSERT_EQ(rec.cols(), orig.cols());
+  r = RunClient({"info", "--motion", q, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double server_mpjpe = Num(Json(r), "mpjpe_mm");
+  EXPECT_EQ(server_mpjpe, mpjpe_at_ingest[q]);
+  const double recomputed = Mpjpe(orig, rec);
+  EXPECT_GT(server_mpjpe, 0);
+  EXPECT_LT(server_mpjpe, 100);  // a fit, not noise (CMU bodies are ~1.7 m)
+  EXPECT_NEAR(recomputed, server_mpjpe, 0.01 * server_mpjpe + 0.01);
+  std::cout << "[ mpjpe    ] " << q << ": server " << server_mpjpe
+            << " mm, recomputed from CSV " << recomputed << " mm\n";
+
+  // Delete one, restart on the same database: the rest is all there.
+  const std::string other = fs::path(first_amcs[2]).stem().string();
+  r = RunClient({"reconstruct", "--motion", other, "--out", tmp_ + "/other.csv"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunClient({"delete", "--motion", q});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(StopServer(), 0);
+  StartServer(db);
+  r = RunClient({"stats", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "motions"), clips - 1) << r.out;
+  EXPECT_EQ(Str(v, "integrity"), "ok") << r.out;
+  r = RunClient({"query", "--motion", q, "--json"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << r.err;
+  r = RunClient({"query", "--motion", other, "-k", "1000", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(CheckHits(Json(r), other, 1000, {}).size(), all.size() - 1);
+  r = RunClient({"reconstruct", "--motion", other, "--out", tmp_ + "/other2.csv"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadAll(tmp_ + "/other.csv"), ReadAll(tmp_ + "/other2.csv"));
+  // Re-ingesting the set brings back only the deleted clip.
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 1) << r.out;
+  EXPECT_EQ(Num(v, "skipped"), clips - 1) << r.out;
+  EXPECT_EQ(StopServer(), 0);
 }
 
 // --- CLI library units ------------------------------------------------------

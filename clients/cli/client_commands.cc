@@ -16,6 +16,8 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 #include "clients/cli/client.h"
 #include "clients/cli/command_util.h"
 #include "clients/cli/commands.h"
@@ -24,6 +26,7 @@
 #include "clients/cli/position_output.h"
 #include "core/fit.h"
 #include "core/motion.h"
+#include "core/motion_io.h"
 #include "motiondb.grpc.pb.h"
 
 namespace motiondb {
@@ -33,13 +36,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Extensions `ingest` picks up when walking a directory: formats the server
-// parses from the uploaded bytes alone (AMC also needs its ASF, which the
-// upload cannot carry). A file named explicitly on the command line is sent
-// whatever its extension.
+// Extensions `ingest` picks up when walking a directory (an .amc goes with
+// its ASF skeleton in the upload header). A file named explicitly on the
+// command line is sent whatever its extension.
 // CSV/TSV are left out: directories hold other tables (labels.csv,
 // reconstructions).
-const char* const kMotionExtensions[] = {"bvh", "c3d", "trc"};
+const char* const kMotionExtensions[] = {"bvh", "amc", "c3d", "trc"};
 
 constexpr size_t kChunkBytes = 64 * 1024;
 
@@ -167,8 +169,10 @@ struct IngestItem {
   // Result.
   enum class Outcome { kIngested, kSkipped, kFailed } outcome =
       Outcome::kFailed;
+  bool uploaded = false;  // false: skipped on the content-hash check alone
   std::string motion;
   std::string message;
+  int64_t bytes = 0;
   int frames = 0;
   int segments = 0;
   double mpjpe_mm = 0.0;
@@ -184,16 +188,92 @@ const char* OutcomeName(IngestItem::Outcome o) {
   return "failed";
 }
 
-// Streams one file: header, then raw bytes in chunks.
-void IngestOne(const Client& client, const v1::IngestHeader& header_template,
-               IngestItem* item) {
-  std::ifstream in(item->path, std::ios::binary);
-  if (!in) {
-    item->message = "cannot open file";
+std::string RpcMessage(const grpc::Status& status) {
+  return std::string(GrpcCodeName(status.error_code())) + ": " +
+         status.error_message();
+}
+
+void FillFromMotion(const v1::MotionInfo& m, IngestItem* item) {
+  item->motion = m.name();
+  item->frames = m.frames();
+  item->segments = SegmentCount(m);
+  item->mpjpe_mm = m.mpjpe_mm();
+}
+
+// What every upload shares, and whether the server answers FindContent.
+struct IngestPlan {
+  v1::IngestHeader header;
+  std::string asf_override;  // --asf: the skeleton of every AMC
+  bool resume = true;        // ask FindContent before uploading
+  std::atomic<bool> find_content_supported{true};
+};
+
+// Uploads one file unless the server already stores its content: reads it
+// (and an AMC's skeleton), asks FindContent for its content hash (the
+// server's: see FindContentRequest in proto/motiondb.proto), then streams a
+// header and the bytes in chunks.
+void IngestOne(const Client& client, IngestPlan* plan, IngestItem* item) {
+  std::string bytes;
+  Status st = ReadFileBytes(item->path, &bytes);
+  if (!st.ok()) {
+    item->message = st.message();
     return;
   }
-  std::error_code ec;
-  const auto size = fs::file_size(item->path, ec);
+  item->bytes = static_cast<int64_t>(bytes.size());
+  v1::IngestHeader header = plan->header;
+  header.set_file_name(fs::path(item->path).filename().string());
+  header.set_total_bytes(static_cast<int64_t>(bytes.size()));
+  const std::string format =
+      header.format().empty() || header.format() == "auto"
+          ? ExtensionOf(item->path)
+          : header.format();
+  if (format == "amc") {
+    std::string asf_path = plan->asf_override;
+    if (asf_path.empty()) {
+      st = FindAsfForAmc(item->path, &asf_path);
+      if (!st.ok()) {
+        item->message = st.message();
+        return;
+      }
+    }
+    std::string asf;
+    st = ReadFileBytes(asf_path, &asf);
+    if (!st.ok()) {
+      item->message = st.message();
+      return;
+    }
+    header.set_asf(std::move(asf));
+    header.set_asf_file_name(fs::path(asf_path).filename().string());
+  }
+
+  if (plan->resume && plan->find_content_supported.load()) {
+    v1::FindContentRequest find;
+    find.add_content_hashes(
+        header.asf().empty() ? ContentHash(bytes) : ContentHash(header.asf() + bytes));
+    v1::FindContentReply found;
+    grpc::ClientContext ctx;
+    client.Prepare(&ctx);
+    grpc::Status status = client.stub()->FindContent(&ctx, find, &found);
+    if (status.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+      plan->find_content_supported.store(false);  // older server: upload all
+    } else if (!status.ok()) {
+      item->message = RpcMessage(status);
+      return;
+    } else if (found.motions_size() == 1 && !found.motions(0).empty()) {
+      v1::GetMotionRequest get;
+      get.set_motion(found.motions(0));
+      v1::MotionInfo info;
+      grpc::ClientContext get_ctx;
+      client.Prepare(&get_ctx);
+      status = client.stub()->GetMotion(&get_ctx, get, &info);
+      if (status.ok()) {
+        item->outcome = IngestItem::Outcome::kSkipped;
+        FillFromMotion(info, item);
+        return;
+      }
+      // Deleted in between: upload after all.
+    }
+  }
 
   grpc::ClientContext ctx;
   client.Prepare(&ctx);
@@ -201,46 +281,56 @@ void IngestOne(const Client& client, const v1::IngestHeader& header_template,
   std::unique_ptr<grpc::ClientWriter<v1::IngestRequest>> writer(
       client.stub()->Ingest(&ctx, &reply));
   v1::IngestRequest req;
-  *req.mutable_header() = header_template;
-  req.mutable_header()->set_file_name(fs::path(item->path).filename().string());
-  if (!ec) req.mutable_header()->set_total_bytes(static_cast<int64_t>(size));
+  *req.mutable_header() = std::move(header);
   bool ok = writer->Write(req);
-  std::string buffer(kChunkBytes, '\0');
-  bool read_error = false;
-  while (ok) {
-    in.read(&buffer[0], static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize got = in.gcount();
-    if (got > 0) {
-      v1::IngestRequest chunk;
-      chunk.set_chunk(buffer.data(), static_cast<size_t>(got));
-      ok = writer->Write(chunk);
-    }
-    if (!in) {
-      read_error = !in.eof();
-      break;
-    }
-  }
-  if (read_error) {
-    ctx.TryCancel();
-    writer->Finish();
-    item->message = "read error";
-    return;
+  for (size_t off = 0; ok && off < bytes.size(); off += kChunkBytes) {
+    v1::IngestRequest chunk;
+    chunk.set_chunk(bytes.data() + off, std::min(kChunkBytes, bytes.size() - off));
+    ok = writer->Write(chunk);
   }
   writer->WritesDone();
   grpc::Status status = writer->Finish();
+  item->uploaded = true;
   if (!status.ok()) {
-    item->message = std::string(GrpcCodeName(status.error_code())) + ": " +
-                    status.error_message();
+    item->message = RpcMessage(status);
     return;
   }
   item->outcome = reply.skipped() ? IngestItem::Outcome::kSkipped
                                   : IngestItem::Outcome::kIngested;
-  item->motion = reply.motion().name();
-  item->frames = reply.motion().frames();
-  item->segments = SegmentCount(reply.motion());
-  item->mpjpe_mm = reply.motion().mpjpe_mm();
+  FillFromMotion(reply.motion(), item);
   item->fit_seconds = reply.fit_seconds();
 }
+
+// One-line progress on a terminal's stderr, redrawn in place.
+class ProgressBar {
+ public:
+  ProgressBar(bool enabled, size_t total) : enabled_(enabled), total_(total) {}
+  // Call with the output mutex held.
+  void Clear() {
+    if (enabled_ && drawn_) std::cerr << "\r\033[K" << std::flush;
+    drawn_ = false;
+  }
+  void Draw(size_t done, int ingested, int skipped, int failed,
+            int64_t bytes, double seconds) {
+    if (!enabled_) return;
+    constexpr int kWidth = 30;
+    const int filled =
+        total_ == 0 ? kWidth : static_cast<int>(kWidth * done / total_);
+    std::string bar(static_cast<size_t>(filled), '#');
+    bar.resize(kWidth, '.');
+    const double mb_s = seconds > 0 ? bytes / 1e6 / seconds : 0.0;
+    std::cerr << "\r\033[K[" << bar << "] " << done << "/" << total_
+              << "  ingested " << ingested << ", skipped " << skipped
+              << ", failed " << failed << "  " << Fixed(mb_s, 1) << " MB/s "
+              << Fixed(seconds, 1) << " s" << std::flush;
+    drawn_ = true;
+  }
+
+ private:
+  bool enabled_;
+  size_t total_;
+  bool drawn_ = false;
+};
 
 // Parses the fit flags shared by ingest into *fit; false on a bad value.
 bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
@@ -287,14 +377,20 @@ bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
 int RunIngest(const Args& args) {
   FlagParser flags(
       "ingest",
-      "ingest PATH... [--jobs N] [--label TEXT] [--name NAME] [--json]\n"
+      "ingest PATH... [--jobs N] [--label TEXT] [--name NAME] [--asf FILE]\n"
+      "           [--no-resume] [--json]\n"
       "           [--oscillators N] [--satellites M] [--basis KIND] "
       "[--segments none|F1,...]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Uploads motion files (directories are walked recursively for .bvh, "
-      ".c3d and\n.trc files); the server fits and stores each one. Re-sending "
-      "unchanged content\nis a skip. A failing file is reported on stderr and the "
-      "others\ncontinue; exit 1 if any failed.");
+      ".amc, .c3d\nand .trc files); the server fits and stores each one. An "
+      ".amc is sent with its\nASF skeleton: --asf, else the subject's .asf "
+      "beside it (10_01.amc -> 10.asf),\nelse the only .asf there. Before "
+      "uploading a file its content hash is checked\nwith the server "
+      "(FindContent), so unchanged content is skipped without being\nsent "
+      "again and an interrupted run can simply be repeated. A failing file "
+      "is\nreported on stderr and the others continue; exit 1 if any failed. "
+      "On a terminal\na progress bar is drawn on stderr.");
   flags.AllowPositional("PATH...", "motion files or directories");
   flags.AddValue("--jobs", "N", "files uploaded in parallel (default 2)");
   flags.AddValue("--label", "TEXT", "label stored with every motion");
@@ -303,6 +399,12 @@ int RunIngest(const Args& args) {
                  "extension)");
   flags.AddValue("--format", "FORMAT",
                  "input format (default: from the file extension)");
+  flags.AddValue("--asf", "FILE",
+                 "skeleton of every .amc (default: the subject's .asf beside "
+                 "it)");
+  flags.AddBool("--no-resume",
+                "upload every file without asking the server for its content "
+                "hash first");
   flags.AddValue("--oscillators", "N", "fit: oscillator centers");
   flags.AddValue("--satellites", "M", "fit: satellites per segment");
   flags.AddValue("--basis", "KIND", "fit: paper|torus|harmonic|polynomial");
@@ -318,12 +420,24 @@ int RunIngest(const Args& args) {
       !ParseIntFlag("--jobs", flags.Get("--jobs"), 1, 256, &jobs, &error)) {
     return UsageError("ingest", error);
   }
-  v1::IngestHeader header;
+  IngestPlan plan;
+  v1::IngestHeader& header = plan.header;
   header.set_label(flags.Get("--label"));
   header.set_name(flags.Get("--name"));
   header.set_format(flags.Get("--format", "auto"));
   if (!FitSettingsFromFlags(flags, header.mutable_fit(), &error)) {
     return UsageError("ingest", error);
+  }
+  plan.resume = !flags.Has("--no-resume");
+  if (flags.Has("--asf")) {
+    plan.asf_override = flags.Get("--asf");
+    std::error_code ec;
+    if (plan.asf_override.empty() || !fs::is_regular_file(plan.asf_override, ec)) {
+      return UsageError("ingest", "--asf: '" + plan.asf_override +
+                                      "' is not a readable file (argument " +
+                                      std::to_string(flags.Position("--asf")) +
+                                      ")");
+    }
   }
   if (flags.positional().empty()) {
     return UsageError("ingest", "missing PATH argument");
@@ -385,13 +499,25 @@ int RunIngest(const Args& args) {
   for (size_t i = 0; i < files.size(); ++i) items[i].path = files[i];
   std::atomic<size_t> next{0};
   std::mutex out_mu;
+  ProgressBar progress(isatty(STDERR_FILENO) != 0, items.size());
+  size_t done = 0;
+  int n_ingested = 0, n_skipped = 0, n_failed = 0;
+  int64_t bytes_done = 0;
   auto worker = [&]() {
     while (true) {
       const size_t i = next.fetch_add(1);
       if (i >= items.size()) return;
       IngestItem& item = items[i];
-      IngestOne(*client, header, &item);
+      IngestOne(*client, &plan, &item);
       std::lock_guard<std::mutex> lock(out_mu);
+      progress.Clear();
+      ++done;
+      if (item.uploaded) bytes_done += item.bytes;
+      switch (item.outcome) {
+        case IngestItem::Outcome::kIngested: ++n_ingested; break;
+        case IngestItem::Outcome::kSkipped: ++n_skipped; break;
+        case IngestItem::Outcome::kFailed: ++n_failed; break;
+      }
       if (item.outcome == IngestItem::Outcome::kFailed) {
         std::cerr << "motiondb ingest: " << item.path << ": " << item.message
                   << "\n";
@@ -402,9 +528,15 @@ int RunIngest(const Args& args) {
                   << ", mpjpe " << Fixed(item.mpjpe_mm, 2) << " mm";
         if (item.outcome == IngestItem::Outcome::kIngested) {
           std::cout << ", fit " << Fixed(item.fit_seconds, 3) << " s";
+        } else if (!item.uploaded) {
+          std::cout << ", already stored, not uploaded";
         }
         std::cout << " (" << item.path << ")\n" << std::flush;
       }
+      progress.Draw(done, n_ingested, n_skipped, n_failed, bytes_done,
+                    std::chrono::duration<double>(
+                        std::chrono::steady_clock::now() - t0)
+                        .count());
     }
   };
   const int nthreads =
@@ -413,6 +545,7 @@ int RunIngest(const Args& args) {
   std::vector<std::thread> threads;
   for (int t = 0; t < nthreads; ++t) threads.emplace_back(worker);
   for (std::thread& t : threads) t.join();
+  progress.Clear();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
@@ -444,6 +577,7 @@ int RunIngest(const Args& args) {
         w.KeyInt("frames", item.frames);
         w.KeyInt("segments", item.segments);
         w.KeyDouble("mpjpe_mm", item.mpjpe_mm);
+        w.KeyBool("uploaded", item.uploaded);
         if (item.outcome == IngestItem::Outcome::kIngested) {
           w.KeyDouble("fit_seconds", item.fit_seconds);
         }
@@ -481,6 +615,9 @@ int RunQuery(const Args& args) {
   flags.AddValue("--segment", "I", "only segment I of --motion (default all)");
   flags.AddValue("--file", "FILE", "query with a motion file");
   flags.AddValue("--format", "FORMAT", "format of --file (default: extension)");
+  flags.AddValue("--asf", "FILE",
+                 "skeleton of an .amc --file (default: the subject's .asf "
+                 "beside it)");
   flags.AddValue("-k", "N", "number of hits (default 10)");
   flags.AddValue("--weights", "part=w,...", "per-body-part weights");
   flags.AddValue("--label", "L", "only hits whose label is L");
@@ -579,6 +716,17 @@ int RunQuery(const Args& args) {
     if (!st.ok()) return UsageError("query", "--file: " + st.message());
     clip->set_file_name(fs::path(path).filename().string());
     clip->set_format(flags.Get("--format", "auto"));
+    const std::string format = clip->format() == "auto" ? ExtensionOf(path)
+                                                        : clip->format();
+    if (format == "amc") {
+      std::string asf_path = flags.Get("--asf");
+      if (asf_path.empty()) {
+        st = FindAsfForAmc(path, &asf_path);
+        if (!st.ok()) return UsageError("query", "--file: " + st.message());
+      }
+      st = ReadFileBytes(asf_path, clip->mutable_asf());
+      if (!st.ok()) return UsageError("query", "--asf: " + st.message());
+    }
   }
   std::unique_ptr<Client> client = Connect(flags, &rc);
   if (client == nullptr) return rc;
