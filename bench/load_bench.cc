@@ -1,0 +1,603 @@
+// Load run against the real motiondb-server over loopback gRPC: concurrent
+// ingest streams (synthetic BVH from core/synth.h, uploaded as file bytes,
+// one after another for the whole run) plus query clients (a random stored
+// motion's random segment, random body-part weights, k = 10), for a fixed
+// time. Prints query QPS and latency percentiles, ingest throughput, every
+// error, and the server's RSS sampled once a second (start/middle/end/max).
+//
+// The server is a separate process (motiondb-server, by default the one
+// beside this binary) started on 127.0.0.1 with port 0 and a database that
+// is pre-populated first, so the run starts at --prepopulate stored
+// segments. Pre-population writes catalog rows directly through
+// index/catalog.h (no gRPC, no fit per row): a few synthetic motions are
+// fitted for real (--segments per motion, --prepopulate-satellites
+// satellites, kept small so 100k segments stay ~1 GB on disk), then stored
+// again and again under new names with their features jittered (2% noise
+// per dimension), so the kd-tree sees distinct, clustered points. A
+// database already holding at least that many segments is reused as is.
+//
+// Reproduce (Release-like build, nothing else running, numbers in
+// bench/README.md):
+//   cmake --build build --target load_bench motiondb-server
+//   build/load_bench --db /tmp/load.sqlite                # 100k, 8+32, 60 s
+//   build/load_bench --db /tmp/load.sqlite --ingest-streams 0 --seconds 20
+// Exit status: 0 when no request failed, 1 otherwise, 2 on bad flags.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+#include "core/features.h"
+#include "core/fit.h"
+#include "core/motion_io.h"
+#include "core/synth.h"
+#include "index/catalog.h"
+#include "motiondb.grpc.pb.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using motiondb::Status;
+namespace v1 = motiondb::v1;
+
+struct Flags {
+  double seconds = 60;
+  double warmup = 2;
+  int ingest_streams = 8;
+  int query_clients = 32;
+  int k = 10;
+  int64_t prepopulate = 100000;  // stored segments before the run
+  int segments = 10;             // per pre-populated motion
+  int prepopulate_satellites = 16;
+  std::string db;
+  std::string server_bin;
+  int server_threads = 0;  // --threads of the server; 0 = its default
+  double clip_seconds = 4;  // length of each ingested synthetic BVH
+  uint64_t seed = 1;
+};
+
+const char kUsage[] =
+    "usage: load_bench [--seconds S] [--warmup S] [--ingest-streams N]\n"
+    "                  [--query-clients N] [-k N] [--prepopulate SEGMENTS]\n"
+    "                  [--segments N] [--prepopulate-satellites N] [--db PATH]\n"
+    "                  [--server-bin PATH] [--server-threads N]\n"
+    "                  [--clip-seconds S] [--seed N]\n"
+    "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
+    "  100000 segments in motions of 10, 16 satellites, a temporary database,\n"
+    "  motiondb-server beside this binary, 4 s clips.\n";
+
+bool ParseFlags(int argc, char** argv, Flags* f) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (i + 1 >= argc) return false;
+    const char* v = argv[++i];
+    if (a == "--seconds") f->seconds = std::atof(v);
+    else if (a == "--warmup") f->warmup = std::atof(v);
+    else if (a == "--ingest-streams") f->ingest_streams = std::atoi(v);
+    else if (a == "--query-clients") f->query_clients = std::atoi(v);
+    else if (a == "-k") f->k = std::atoi(v);
+    else if (a == "--prepopulate") f->prepopulate = std::atoll(v);
+    else if (a == "--segments") f->segments = std::atoi(v);
+    else if (a == "--prepopulate-satellites") f->prepopulate_satellites = std::atoi(v);
+    else if (a == "--db") f->db = v;
+    else if (a == "--server-bin") f->server_bin = v;
+    else if (a == "--server-threads") f->server_threads = std::atoi(v);
+    else if (a == "--clip-seconds") f->clip_seconds = std::atof(v);
+    else if (a == "--seed") f->seed = std::strtoull(v, nullptr, 10);
+    else return false;
+  }
+  return f->seconds > 0 && f->warmup >= 0 && f->ingest_streams >= 0 &&
+         f->query_clients >= 1 && f->k >= 1 && f->prepopulate >= 0 &&
+         f->segments >= 1 && f->prepopulate_satellites >= 1 &&
+         f->clip_seconds >= 1;
+}
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// --- pre-population ----------------------------------------------------------
+
+// A fitted synthetic motion with `segments` equal segments.
+Status FitTemplate(const std::string& style, uint64_t seed, int segments,
+                   int satellites, double fps, motiondb::StoredMotion* out) {
+  motiondb::SynthStyleInfo info;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::GetSynthStyleInfo(style, &info));
+  const double seconds = 2.0 * segments;  // 2 s per segment
+  std::string bvh;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::GenerateSynthBvh(
+      style, 0.5 * (info.min_tempo_hz + info.max_tempo_hz), info.nominal_stride,
+      seconds, fps, seed, &bvh));
+  motiondb::Motion motion;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::ParseMotion(bvh, style + ".bvh",
+                                                 motiondb::ReadOptions(), &motion));
+  motiondb::FitOptions fit;
+  fit.satellites = satellites;
+  const int frames = motion.frames();
+  for (int s = 1; s < segments; ++s) fit.cuts.push_back(frames * s / segments);
+  motiondb::StoredMotion& m = *out;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::FitMotion(motion, fit, &m.model));
+  m.segment_features.resize(m.model.segments.size());
+  for (size_t i = 0; i < m.model.segments.size(); ++i) {
+    MOTIONDB_RETURN_IF_ERROR(motiondb::ComputeSegmentFeatures(
+        motion, m.model.segments[i], &m.segment_features[i]));
+  }
+  m.label = "synthetic-" + style;
+  m.source_file = style + ".bvh";
+  m.source_format = motion.source_format;
+  m.fps = motion.fps;
+  m.frames = frames;
+  m.point_names = motion.point_names;
+  m.point_parts = motion.point_parts;
+  m.fit_settings_json = "{\"satellites\": " + std::to_string(satellites) + "}";
+  return Status::OK();
+}
+
+// Adds motions of flags.segments segments until the database holds at
+// least flags.prepopulate segments.
+Status Prepopulate(const Flags& flags) {
+  std::unique_ptr<motiondb::Catalog> catalog;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::Catalog::Open(flags.db, &catalog));
+  motiondb::CatalogStats stats;
+  MOTIONDB_RETURN_IF_ERROR(catalog->Stats(&stats));
+  if (stats.segments >= flags.prepopulate) {
+    std::printf("database %s already holds %lld segments; reused\n",
+                flags.db.c_str(), static_cast<long long>(stats.segments));
+    return Status::OK();
+  }
+  const auto start = Clock::now();
+  std::vector<motiondb::StoredMotion> templates;
+  const std::vector<std::string>& styles = motiondb::SynthStyles();
+  for (size_t i = 0; i < styles.size(); ++i) {
+    motiondb::StoredMotion m;
+    MOTIONDB_RETURN_IF_ERROR(FitTemplate(styles[i], flags.seed + i, flags.segments,
+                                         flags.prepopulate_satellites, 30, &m));
+    templates.push_back(std::move(m));
+  }
+  std::printf("fitted %zu template motions in %.1f s\n", templates.size(), Since(start));
+  std::mt19937_64 rng(flags.seed);
+  std::normal_distribution<float> noise(0.0f, 1.0f);
+  int64_t segments = stats.segments;
+  int64_t n = stats.motions;
+  const auto put_start = Clock::now();
+  while (segments < flags.prepopulate) {
+    motiondb::StoredMotion m = templates[n % templates.size()];
+    m.id = 0;
+    m.name = "prepop_" + std::to_string(n);
+    m.content_hash = "prepop-" + std::to_string(n);
+    m.created_unix = 0;
+    for (std::vector<float>& f : m.segment_features)
+      for (float& x : f) x += 0.02f * (std::fabs(x) + 1.0f) * noise(rng);
+    MOTIONDB_RETURN_IF_ERROR(catalog->PutMotion(&m));
+    segments += static_cast<int64_t>(m.segment_features.size());
+    ++n;
+    if (n % 2000 == 0) {
+      std::printf("  %lld segments stored (%.0f s)\n", static_cast<long long>(segments),
+                  Since(put_start));
+      std::fflush(stdout);
+    }
+  }
+  std::printf("pre-populated %lld segments in %lld motions in %.1f s\n",
+              static_cast<long long>(segments), static_cast<long long>(n), Since(start));
+  return Status::OK();
+}
+
+// --- the server process --------------------------------------------------------
+
+struct ServerProcess {
+  pid_t pid = -1;
+  int port = 0;
+};
+
+// Starts motiondb-server and reads its "listening on HOST:PORT" line.
+bool StartServer(const Flags& flags, ServerProcess* server) {
+  int out[2];
+  if (pipe(out) != 0) return false;
+  std::vector<std::string> args = {flags.server_bin, "--db", flags.db, "--listen",
+                                   "127.0.0.1:0"};
+  if (flags.server_threads > 0) {
+    args.push_back("--threads");
+    args.push_back(std::to_string(flags.server_threads));
+  }
+  const pid_t pid = fork();
+  if (pid < 0) return false;
+  if (pid == 0) {
+    dup2(out[1], STDOUT_FILENO);
+    close(out[0]);
+    close(out[1]);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    std::fprintf(stderr, "load_bench: cannot run %s: %s\n", argv[0], std::strerror(errno));
+    _exit(127);
+  }
+  close(out[1]);
+  server->pid = pid;
+  std::string line;
+  char c;
+  while (read(out[0], &c, 1) == 1) {
+    if (c == '\n') {
+      const std::string prefix = "listening on ";
+      if (line.rfind(prefix, 0) == 0) {
+        server->port = std::atoi(line.c_str() + line.rfind(':') + 1);
+        break;
+      }
+      line.clear();
+    } else {
+      line.push_back(c);
+    }
+  }
+  close(out[0]);  // the server ignores SIGPIPE; later output is dropped
+  return server->port > 0;
+}
+
+void StopServer(const ServerProcess& server) {
+  if (server.pid <= 0) return;
+  kill(server.pid, SIGTERM);
+  int status = 0;
+  waitpid(server.pid, &status, 0);
+}
+
+int64_t RssKb(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::atoll(line.c_str() + 6);
+  }
+  return -1;
+}
+
+// utime + stime of a process, seconds.
+double CpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t close_paren = text.rfind(')');
+  if (close_paren == std::string::npos) return 0;
+  // Fields after "pid (comm) ": state is field 3; utime 14, stime 15.
+  const char* p = text.c_str() + close_paren + 2;
+  unsigned long long utime = 0, stime = 0;
+  if (std::sscanf(p, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime,
+                  &stime) != 2)
+    return 0;
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// --- clients -----------------------------------------------------------------
+
+std::shared_ptr<grpc::Channel> NewChannel(int port) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  // A connection of its own per client, not one shared subchannel.
+  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+  return grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
+                                   grpc::InsecureChannelCredentials(), args);
+}
+
+struct Target {
+  std::string motion;
+  int segments = 0;
+};
+
+struct Errors {
+  std::mutex mu;
+  int64_t count = 0;
+  std::vector<std::string> first;  // up to 10 messages
+  void Add(const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu);
+    ++count;
+    if (first.size() < 10) first.push_back(what);
+  }
+};
+
+struct Shared {
+  std::atomic<bool> measuring{false};
+  std::atomic<bool> stop{false};
+  Errors errors;
+};
+
+// One query client: a blocking loop of unary Query calls.
+void QueryClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
+                 Shared* shared, std::vector<double>* latencies_us, int64_t* short_replies) {
+  auto stub = v1::MotionDb::NewStub(NewChannel(port));
+  std::mt19937_64 rng(flags.seed * 1000003 + static_cast<uint64_t>(id));
+  std::uniform_int_distribution<size_t> pick(0, targets.size() - 1);
+  std::uniform_real_distribution<double> weight(0.0, 2.0);
+  static const char* kParts[] = {"head", "trunk", "left_arm", "right_arm", "left_leg",
+                                 "right_leg"};
+  latencies_us->reserve(1 << 20);
+  while (!shared->stop.load(std::memory_order_relaxed)) {
+    const Target& t = targets[pick(rng)];
+    v1::QueryRequest request;
+    request.set_motion(t.motion);
+    request.set_has_segment(true);
+    request.set_segment(static_cast<int>(rng() % static_cast<uint64_t>(t.segments)));
+    request.set_k(flags.k);
+    for (const char* part : kParts) (*request.mutable_weights())[part] = weight(rng);
+    v1::QueryReply reply;
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    const auto t0 = Clock::now();
+    const grpc::Status st = stub->Query(&ctx, request, &reply);
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    if (!shared->measuring.load(std::memory_order_relaxed)) continue;
+    if (!st.ok()) {
+      shared->errors.Add("query " + t.motion + ": " + std::to_string(st.error_code()) +
+                         " " + st.error_message());
+      continue;
+    }
+    if (reply.hits_size() != flags.k) ++*short_replies;
+    latencies_us->push_back(us);
+  }
+}
+
+struct IngestCounters {
+  std::atomic<int64_t> ok{0};
+  std::atomic<int64_t> segments{0};
+  std::atomic<int64_t> bytes{0};
+};
+
+// One ingest stream: synthetic BVH files uploaded one after another.
+void IngestStream(int id, int port, const Flags& flags, Shared* shared,
+                  IngestCounters* counters) {
+  auto stub = v1::MotionDb::NewStub(NewChannel(port));
+  const std::vector<std::string>& styles = motiondb::SynthStyles();
+  const std::string run_tag = std::to_string(static_cast<long long>(
+      std::chrono::system_clock::now().time_since_epoch().count() % 1000000007));
+  for (int64_t n = 0; !shared->stop.load(); ++n) {
+    const std::string& style = styles[static_cast<size_t>(n + id) % styles.size()];
+    motiondb::SynthStyleInfo info;
+    std::string bvh;
+    const uint64_t seed = flags.seed * 7919 + static_cast<uint64_t>(id) * 1000003 +
+                          static_cast<uint64_t>(n);
+    Status gen = motiondb::GetSynthStyleInfo(style, &info);
+    if (gen.ok()) {
+      const double tempo = info.min_tempo_hz +
+                           (info.max_tempo_hz - info.min_tempo_hz) * ((seed % 97) / 96.0);
+      gen = motiondb::GenerateSynthBvh(style, tempo, info.nominal_stride,
+                                       flags.clip_seconds, 30, seed, &bvh);
+    }
+    if (!gen.ok()) {
+      shared->errors.Add("synth: " + gen.message());
+      return;
+    }
+    const std::string name = "load_" + run_tag + "_" + std::to_string(id) + "_" +
+                             std::to_string(n);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(300));
+    v1::IngestReply reply;
+    auto writer = stub->Ingest(&ctx, &reply);
+    v1::IngestRequest header;
+    header.mutable_header()->set_name(name);
+    header.mutable_header()->set_file_name(name + ".bvh");
+    header.mutable_header()->set_label("synthetic-" + style);
+    header.mutable_header()->set_total_bytes(static_cast<int64_t>(bvh.size()));
+    bool sent = writer->Write(header);
+    constexpr size_t kChunk = 64 * 1024;
+    for (size_t off = 0; sent && off < bvh.size(); off += kChunk) {
+      v1::IngestRequest chunk;
+      chunk.set_chunk(bvh.substr(off, kChunk));
+      sent = writer->Write(chunk);
+    }
+    writer->WritesDone();
+    const grpc::Status st = writer->Finish();
+    if (!st.ok()) {
+      // A run cut short by the end of the bench is not an error.
+      if (shared->stop.load()) return;
+      shared->errors.Add("ingest " + name + ": " + std::to_string(st.error_code()) + " " +
+                         st.error_message());
+      continue;
+    }
+    if (reply.skipped()) {
+      shared->errors.Add("ingest " + name + ": unexpectedly skipped");
+      continue;
+    }
+    counters->ok.fetch_add(1);
+    counters->segments.fetch_add(reply.motion().segment_count());
+    counters->bytes.fetch_add(static_cast<int64_t>(bvh.size()));
+  }
+}
+
+double Percentile(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return 0;
+  const size_t i = std::min(sorted.size() - 1,
+                            static_cast<size_t>(p / 100.0 * static_cast<double>(sorted.size())));
+  return sorted[i];
+}
+
+std::string DefaultServerBin(const char* argv0) {
+  char self[4096];
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
+  std::string path = n > 0 ? std::string(self, static_cast<size_t>(n)) : argv0;
+  const size_t slash = path.rfind('/');
+  return (slash == std::string::npos ? std::string(".") : path.substr(0, slash)) +
+         "/motiondb-server";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Flags flags;
+  if (!ParseFlags(argc, argv, &flags)) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  if (flags.server_bin.empty()) flags.server_bin = DefaultServerBin(argv[0]);
+  std::string temp_dir;
+  if (flags.db.empty()) {
+    char tmpl[] = "/tmp/motiondb_load_XXXXXX";
+    if (mkdtemp(tmpl) == nullptr) {
+      std::perror("mkdtemp");
+      return 1;
+    }
+    temp_dir = tmpl;
+    flags.db = temp_dir + "/load.sqlite";
+  }
+  signal(SIGPIPE, SIG_IGN);
+
+  Status st = Prepopulate(flags);
+  if (!st.ok()) {
+    std::fprintf(stderr, "load_bench: pre-populating %s: %s\n", flags.db.c_str(),
+                 st.message().c_str());
+    return 1;
+  }
+
+  ServerProcess server;
+  const auto open_start = Clock::now();
+  if (!StartServer(flags, &server)) {
+    std::fprintf(stderr, "load_bench: %s did not start\n", flags.server_bin.c_str());
+    StopServer(server);
+    return 1;
+  }
+  std::printf("server pid %d on 127.0.0.1:%d (opened the database in %.1f s)\n",
+              static_cast<int>(server.pid), server.port, Since(open_start));
+
+  // Targets: every stored motion with its segment count.
+  std::vector<Target> targets;
+  int64_t stored_segments = 0;
+  {
+    auto stub = v1::MotionDb::NewStub(NewChannel(server.port));
+    grpc::ClientContext ctx;
+    v1::ListMotionsReply list;
+    const grpc::Status ls = stub->ListMotions(&ctx, v1::ListMotionsRequest(), &list);
+    if (!ls.ok()) {
+      std::fprintf(stderr, "load_bench: ListMotions: %s\n", ls.error_message().c_str());
+      StopServer(server);
+      return 1;
+    }
+    for (const v1::MotionInfo& m : list.motions()) {
+      if (m.segment_count() > 0) targets.push_back({m.name(), m.segment_count()});
+      stored_segments += m.segment_count();
+    }
+  }
+  if (targets.empty()) {
+    std::fprintf(stderr, "load_bench: the database holds no motions to query\n");
+    StopServer(server);
+    return 1;
+  }
+  std::printf("%zu motions, %lld segments stored; %d ingest streams + %d query clients, "
+              "k=%d, %.0f s (+%.0f s warm-up), %u CPUs\n",
+              targets.size(), static_cast<long long>(stored_segments), flags.ingest_streams,
+              flags.query_clients, flags.k, flags.seconds, flags.warmup,
+              std::thread::hardware_concurrency());
+  std::fflush(stdout);
+
+  Shared shared;
+  IngestCounters ingest;
+  std::vector<std::vector<double>> latencies(flags.query_clients);
+  std::vector<int64_t> short_replies(flags.query_clients, 0);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < flags.ingest_streams; ++i)
+    threads.emplace_back(IngestStream, i, server.port, std::cref(flags), &shared, &ingest);
+  for (int i = 0; i < flags.query_clients; ++i)
+    threads.emplace_back(QueryClient, i, server.port, std::cref(flags), std::cref(targets),
+                         &shared, &latencies[i], &short_replies[i]);
+
+  std::this_thread::sleep_for(std::chrono::duration<double>(flags.warmup));
+  shared.measuring = true;
+  const auto run_start = Clock::now();
+  const double server_cpu0 = CpuSeconds(server.pid);
+  rusage self0;
+  getrusage(RUSAGE_SELF, &self0);
+  std::vector<std::pair<double, int64_t>> rss;  // (seconds, kB)
+  while (Since(run_start) < flags.seconds) {
+    rss.emplace_back(Since(run_start), RssKb(server.pid));
+    std::this_thread::sleep_for(std::chrono::milliseconds(
+        static_cast<int>(std::min(1000.0, 1000 * (flags.seconds - Since(run_start))) + 1)));
+  }
+  shared.measuring = false;
+  const double elapsed = Since(run_start);
+  const double server_cpu = CpuSeconds(server.pid) - server_cpu0;
+  rusage self1;
+  getrusage(RUSAGE_SELF, &self1);
+  rss.emplace_back(elapsed, RssKb(server.pid));
+  const int64_t ingested = ingest.ok.load();
+  const int64_t ingested_segments = ingest.segments.load();
+  const int64_t ingested_bytes = ingest.bytes.load();
+  shared.stop = true;
+  for (std::thread& t : threads) t.join();
+
+  // Stored segments at the end, as the server counts them.
+  int64_t end_segments = -1;
+  {
+    auto stub = v1::MotionDb::NewStub(NewChannel(server.port));
+    grpc::ClientContext ctx;
+    v1::StatsReply stats;
+    if (stub->Stats(&ctx, v1::StatsRequest(), &stats).ok()) end_segments = stats.indexed_segments();
+  }
+  StopServer(server);
+
+  std::vector<double> all;
+  int64_t shorts = 0;
+  for (int i = 0; i < flags.query_clients; ++i) {
+    all.insert(all.end(), latencies[i].begin(), latencies[i].end());
+    shorts += short_replies[i];
+  }
+  std::sort(all.begin(), all.end());
+  auto tv = [](const timeval& t) { return t.tv_sec + t.tv_usec * 1e-6; };
+  const double client_cpu = tv(self1.ru_utime) - tv(self0.ru_utime) + tv(self1.ru_stime) -
+                            tv(self0.ru_stime);
+
+  std::printf("\n%-28s %12s\n", "query", "");
+  std::printf("%-28s %12lld\n", "  ok replies", static_cast<long long>(all.size()));
+  std::printf("%-28s %12.0f\n", "  QPS", static_cast<double>(all.size()) / elapsed);
+  std::printf("%-28s %12.3f\n", "  p50 latency (ms)", Percentile(all, 50) / 1000);
+  std::printf("%-28s %12.3f\n", "  p90 latency (ms)", Percentile(all, 90) / 1000);
+  std::printf("%-28s %12.3f\n", "  p99 latency (ms)", Percentile(all, 99) / 1000);
+  std::printf("%-28s %12.3f\n", "  max latency (ms)", all.empty() ? 0.0 : all.back() / 1000);
+  std::printf("%-28s %12lld\n", "  replies with < k hits", static_cast<long long>(shorts));
+  std::printf("%-28s %12s\n", "ingest", "");
+  std::printf("%-28s %12lld\n", "  motions stored", static_cast<long long>(ingested));
+  std::printf("%-28s %12.2f\n", "  motions / s", static_cast<double>(ingested) / elapsed);
+  std::printf("%-28s %12lld\n", "  segments stored", static_cast<long long>(ingested_segments));
+  std::printf("%-28s %12.1f\n", "  MiB uploaded",
+              static_cast<double>(ingested_bytes) / (1 << 20));
+  std::printf("%-28s %12lld\n", "segments at end (index)", static_cast<long long>(end_segments));
+  std::printf("%-28s %12.2f\n", "server CPU (cores)", server_cpu / elapsed);
+  std::printf("%-28s %12.2f\n", "bench client CPU (cores)", client_cpu / elapsed);
+  const size_t mid = rss.size() / 2;
+  int64_t max_rss = 0;
+  for (const auto& s : rss) max_rss = std::max(max_rss, s.second);
+  std::printf("%-28s %12.1f\n", "server RSS start (MiB)", rss.front().second / 1024.0);
+  std::printf("%-28s %12.1f\n", "server RSS middle (MiB)", rss[mid].second / 1024.0);
+  std::printf("%-28s %12.1f\n", "server RSS end (MiB)", rss.back().second / 1024.0);
+  std::printf("%-28s %12.1f\n", "server RSS max (MiB)", max_rss / 1024.0);
+  std::printf("%-28s %12lld\n", "errors", static_cast<long long>(shared.errors.count));
+  for (const std::string& e : shared.errors.first) std::printf("  %s\n", e.c_str());
+  std::printf("server RSS every second (MiB):");
+  for (size_t i = 0; i < rss.size(); ++i) std::printf(" %.0f", rss[i].second / 1024.0);
+  std::printf("\n");
+
+  if (!temp_dir.empty()) {
+    unlink(flags.db.c_str());
+    unlink((flags.db + "-wal").c_str());
+    unlink((flags.db + "-shm").c_str());
+    rmdir(temp_dir.c_str());
+  }
+  return shared.errors.count == 0 ? 0 : 1;
+}
