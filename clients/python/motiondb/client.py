@@ -1,0 +1,332 @@
+"""A small friendly client for motiondb-server (proto/motiondb.proto).
+
+    from motiondb import Client
+    with Client("127.0.0.1:50051") as db:
+        db.ingest_dir("../shared/data/cmu_asfamc_terryum", jobs=4)
+        hits = db.query(motion="16_09", k=5, weights={"left_leg": 2, "head": 0})
+        rec = db.reconstruct("16_09")          # rec.positions: frames x points x 3, mm
+
+Every failed call raises MotionDbError carrying the gRPC code and the
+server's message unchanged.
+"""
+import concurrent.futures
+import dataclasses
+import math
+import os
+from typing import Dict, Iterable, List, Optional, Sequence
+
+import grpc
+import numpy as np
+
+from ._stubs import pb2, pb2_grpc
+
+BODY_PARTS = ("head", "trunk", "left_arm", "right_arm", "left_leg", "right_leg")
+# What ingest_dir picks up (like `motiondb ingest`; .csv tables are left out).
+MOTION_EXTENSIONS = (".bvh", ".amc", ".c3d", ".trc")
+_CHUNK_BYTES = 64 * 1024
+_FRAMES_PER_CHUNK = 256
+
+
+class MotionDbError(Exception):
+    """A failed RPC: `code` is the grpc.StatusCode, `message` the server's text."""
+
+    def __init__(self, code, message):
+        super().__init__("%s: %s" % (code.name, message))
+        self.code = code
+        self.message = message
+
+
+def _raise(err: grpc.RpcError):
+    raise MotionDbError(err.code(), err.details()) from None
+
+
+def content_hash(data: bytes) -> str:
+    """The server's content hash (core ContentHash, FNV-1a 64, 16 hex digits).
+
+    For an AMC uploaded with its skeleton the hashed bytes are asf + amc (see
+    FindContentRequest in proto/motiondb.proto). Pure Python: ~0.3 s per MB.
+    """
+    h = 14695981039346656037
+    for byte in data:
+        h ^= byte
+        h = (h * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return "%016x" % h
+
+
+def find_asf(amc_path: str) -> str:
+    """The ASF skeleton of an AMC, chosen as the server-side tools do: in the
+    AMC's folder the .asf whose name is the longest prefix of the AMC's name
+    followed by '_' (CMU 10_01.amc -> 10.asf), else the only .asf there."""
+    folder = os.path.dirname(amc_path) or "."
+    stem = os.path.splitext(os.path.basename(amc_path))[0].lower()
+    asfs = sorted(n for n in os.listdir(folder) if n.lower().endswith(".asf"))
+    best = ""
+    for name in asfs:
+        s = os.path.splitext(name)[0].lower()
+        if (s == stem or stem.startswith(s + "_")) and len(s) > len(os.path.splitext(best)[0]):
+            best = name
+    if not best and len(asfs) == 1:
+        best = asfs[0]
+    if not best:
+        raise ValueError("%s: no ASF skeleton found for this AMC (%d .asf files in %s); "
+                         "pass asf=" % (amc_path, len(asfs), folder))
+    return os.path.join(folder, best)
+
+
+@dataclasses.dataclass
+class IngestResult:
+    path: str
+    motion: str = ""
+    status: str = "failed"      # "ingested", "skipped" or "failed"
+    uploaded: bool = False      # False: skipped on the content-hash check alone
+    frames: int = 0
+    segments: int = 0
+    mpjpe_mm: float = 0.0
+    fit_seconds: float = 0.0
+    error: str = ""
+
+
+@dataclasses.dataclass
+class Hit:
+    motion: str
+    segment: int
+    distance: float
+    label: str
+    part_distances: Dict[str, float]
+
+
+@dataclasses.dataclass
+class Reconstruction:
+    point_names: List[str]
+    fps: float
+    first_frame: int
+    positions: np.ndarray       # frames x points x 3, millimetres
+
+    @property
+    def frames(self) -> int:
+        return self.positions.shape[0]
+
+    def times(self) -> np.ndarray:
+        return (self.first_frame + np.arange(self.frames)) / self.fps
+
+    def point(self, name: str) -> np.ndarray:
+        """frames x 3 trajectory of one joint/marker."""
+        return self.positions[:, self.point_names.index(name), :]
+
+    def to_csv(self, path: str) -> None:
+        """The CONTRACT position CSV (frame,time_s,NAME_x,...; empty = missing)."""
+        with open(path, "w") as f:
+            cols = ["frame", "time_s"]
+            for n in self.point_names:
+                cols += [n + "_x", n + "_y", n + "_z"]
+            f.write(",".join(cols) + "\n")
+            flat = self.positions.reshape(self.frames, -1)
+            for i, row in enumerate(flat):
+                frame = self.first_frame + i
+                cells = [str(frame), "%.6f" % (frame / self.fps)]
+                cells += ["" if math.isnan(v) else "%.4f" % v for v in row]
+                f.write(",".join(cells) + "\n")
+
+
+def _fit_settings(fit: Optional[dict]):
+    fit = fit or {}
+    unknown = set(fit) - {"oscillators", "satellites", "basis", "cuts"}
+    if unknown:
+        raise ValueError("fit: unknown settings %s" % sorted(unknown))
+    return pb2.FitSettings(oscillators=fit.get("oscillators", 0),
+                           satellites=fit.get("satellites", 0),
+                           basis=fit.get("basis", ""), cuts=fit.get("cuts", []))
+
+
+def _result(path: str, reply) -> IngestResult:
+    m = reply.motion
+    return IngestResult(path=path, motion=m.name,
+                        status="skipped" if reply.skipped else "ingested",
+                        uploaded=True, frames=m.frames,
+                        segments=max(m.segment_count, len(m.segments)),
+                        mpjpe_mm=m.mpjpe_mm, fit_seconds=reply.fit_seconds)
+
+
+class Client:
+    """A connection to motiondb-server. Thread-safe (gRPC channels are)."""
+
+    def __init__(self, server: str = "127.0.0.1:50051", token: Optional[str] = None,
+                 timeout: Optional[float] = None, root_certificates: Optional[bytes] = None):
+        options = [("grpc.max_receive_message_length", 512 << 20),
+                   ("grpc.max_send_message_length", 512 << 20)]
+        if root_certificates is not None:
+            creds = grpc.ssl_channel_credentials(root_certificates=root_certificates)
+            self._channel = grpc.secure_channel(server, creds, options=options)
+        else:
+            self._channel = grpc.insecure_channel(server, options=options)
+        self._stub = pb2_grpc.MotionDbStub(self._channel)
+        self._metadata = [("authorization", "Bearer " + token)] if token else None
+        self._timeout = timeout
+
+    def close(self) -> None:
+        self._channel.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _call(self, method, request, timeout=None):
+        try:
+            return method(request, metadata=self._metadata,
+                          timeout=self._timeout if timeout is None else timeout)
+        except grpc.RpcError as err:
+            _raise(err)
+
+    # --- ingest ---------------------------------------------------------------
+
+    def ingest_file(self, path: str, name: str = "", label: str = "", format: str = "auto",
+                    asf: Optional[str] = None, fit: Optional[dict] = None,
+                    resume: bool = False) -> IngestResult:
+        """Uploads one motion file (an .amc with its skeleton: `asf`, else
+        find_asf). The server skips content it already stores; with
+        resume=True the client first asks FindContent and skips without
+        uploading (costs a pure-Python hash of the file)."""
+        with open(path, "rb") as f:
+            data = f.read()
+        fmt = os.path.splitext(path)[1][1:].lower() if format in ("", "auto") else format
+        header = pb2.IngestHeader(name=name, file_name=os.path.basename(path), format=format,
+                                  label=label, fit=_fit_settings(fit), total_bytes=len(data))
+        if fmt == "amc":
+            asf_path = asf or find_asf(path)
+            with open(asf_path, "rb") as f:
+                header.asf = f.read()
+            header.asf_file_name = os.path.basename(asf_path)
+        if resume:
+            stored = self.find_content([content_hash(header.asf + data)])[0]
+            if stored:
+                m = self.get(stored)
+                return IngestResult(path=path, motion=m.name, status="skipped", uploaded=False,
+                                    frames=m.frames, segments=len(m.segments),
+                                    mpjpe_mm=m.mpjpe_mm)
+
+        def requests():
+            yield pb2.IngestRequest(header=header)
+            for off in range(0, len(data), _CHUNK_BYTES):
+                yield pb2.IngestRequest(chunk=data[off:off + _CHUNK_BYTES])
+
+        return _result(path, self._call(self._stub.Ingest, requests()))
+
+    def ingest_dir(self, path: str, jobs: int = 2, label: str = "", asf: Optional[str] = None,
+                   fit: Optional[dict] = None, resume: bool = False) -> List[IngestResult]:
+        """Ingests every .bvh/.amc/.c3d/.trc under `path` with `jobs` parallel
+        streams. A failing file does not stop the others: its result has
+        status "failed" and the error."""
+        files = sorted(os.path.join(root, n) for root, _, names in os.walk(path)
+                       for n in names if os.path.splitext(n)[1].lower() in MOTION_EXTENSIONS)
+
+        def one(p):
+            try:
+                return self.ingest_file(p, label=label, asf=asf, fit=fit, resume=resume)
+            except (MotionDbError, OSError, ValueError) as err:
+                return IngestResult(path=p, error=str(err))
+
+        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            return list(pool.map(one, files))
+
+    def ingest_positions(self, name: str, point_names: Sequence[str], positions, fps: float,
+                         label: str = "", fit: Optional[dict] = None) -> IngestResult:
+        """Uploads positions (frames x points x 3, mm; NaN = missing) without a file."""
+        pos = np.asarray(positions, dtype=np.float32)
+        if pos.ndim != 3 or pos.shape[1] != len(point_names) or pos.shape[2] != 3:
+            raise ValueError("positions must be frames x %d x 3 (got %s)"
+                             % (len(point_names), pos.shape))
+        header = pb2.IngestHeader(name=name, label=label, fit=_fit_settings(fit),
+                                  frames=pb2.FramesHeader(point_names=list(point_names),
+                                                          fps=fps, frames=pos.shape[0]))
+
+        def requests():
+            yield pb2.IngestRequest(header=header)
+            for start in range(0, pos.shape[0], _FRAMES_PER_CHUNK):
+                block = pos[start:start + _FRAMES_PER_CHUNK].reshape(-1)
+                yield pb2.IngestRequest(frames=pb2.FrameChunk(positions=block.tolist()))
+
+        return _result(name, self._call(self._stub.Ingest, requests()))
+
+    def find_content(self, hashes: Iterable[str]) -> List[str]:
+        """For each content hash the motion storing it, or ""."""
+        reply = self._call(self._stub.FindContent,
+                           pb2.FindContentRequest(content_hashes=list(hashes)))
+        return list(reply.motions)
+
+    # --- query / reconstruct ----------------------------------------------------
+
+    def query(self, motion: Optional[str] = None, segment: Optional[int] = None,
+              features: Optional[Sequence[float]] = None, file: Optional[str] = None,
+              k: Optional[int] = None, weights: Optional[Dict[str, float]] = None,
+              label: str = "", offset: int = 0, asf: Optional[str] = None) -> List[Hit]:
+        """k nearest stored segments to a stored motion (or one segment), a
+        feature vector or a file fitted on the fly. weights: part -> w >= 0
+        (missing parts weigh 1). Sorted by distance, the query motion excluded."""
+        if sum(x is not None for x in (motion, features, file)) != 1:
+            raise ValueError("query needs exactly one of motion, features or file")
+        req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset)
+        if k is not None:
+            req.k = k
+        if motion is not None:
+            req.motion = motion
+            req.segment = -1 if segment is None else segment
+            req.has_segment = segment is not None
+        elif features is not None:
+            req.features.values.extend(features)
+        else:
+            with open(file, "rb") as f:
+                req.clip.data = f.read()
+            req.clip.file_name = os.path.basename(file)
+            if file.lower().endswith(".amc"):
+                with open(asf or find_asf(file), "rb") as f:
+                    req.clip.asf = f.read()
+        reply = self._call(self._stub.Query, req)
+        return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances))
+                for h in reply.hits]
+
+    def reconstruct(self, motion: str, segment: Optional[int] = None,
+                    frames_per_chunk: int = 0) -> Reconstruction:
+        """The stored network evaluated at the original frames (one segment's
+        frames when `segment` is given)."""
+        req = pb2.ReconstructRequest(motion=motion, segment=segment or 0,
+                                     has_segment=segment is not None,
+                                     frames_per_chunk=frames_per_chunk)
+        names, fps, total, first, parts = [], 0.0, 0, None, []
+        try:
+            for chunk in self._stub.Reconstruct(req, metadata=self._metadata,
+                                                timeout=self._timeout):
+                if first is None:
+                    names, fps, total = list(chunk.point_names), chunk.fps, chunk.total_frames
+                    first = chunk.first_frame
+                parts.append(np.asarray(chunk.positions, dtype=np.float64))
+        except grpc.RpcError as err:
+            _raise(err)
+        flat = np.concatenate(parts) if parts else np.zeros(0)
+        positions = flat.reshape(-1, len(names), 3)
+        if positions.shape[0] != total:
+            raise MotionDbError(grpc.StatusCode.DATA_LOSS, "reconstruct: got %d of %d frames"
+                                % (positions.shape[0], total))
+        return Reconstruction(names, fps, first or 0, positions)
+
+    # --- catalog ------------------------------------------------------------------
+
+    def get(self, motion: str):
+        """The stored motion (a motiondb_pb2.MotionInfo with segments and points)."""
+        return self._call(self._stub.GetMotion, pb2.GetMotionRequest(motion=motion))
+
+    def list(self, label: str = ""):
+        """Summaries (MotionInfo without segments/points) of every stored motion."""
+        return list(self._call(self._stub.ListMotions,
+                               pb2.ListMotionsRequest(label_filter=label)).motions)
+
+    def delete(self, motion: str) -> bool:
+        return self._call(self._stub.DeleteMotion,
+                          pb2.DeleteMotionRequest(motion=motion)).deleted
+
+    def stats(self) -> dict:
+        r = self._call(self._stub.Stats, pb2.StatsRequest())
+        return {"motions": r.motions, "segments": r.segments,
+                "indexed_segments": r.indexed_segments, "db_bytes": r.db_bytes,
+                "integrity": r.integrity, "schema_version": r.schema_version}
