@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/asf_amc_reader.h"
+#include "core/body_part_map.h"
 #include "core/bvh_reader.h"
 #include "core/c3d_reader.h"
 #include "core/csv_reader.h"
@@ -117,6 +118,15 @@ Status ParseResolved(const std::string& bytes, const std::string& source_name,
     MOTIONDB_RETURN_IF_ERROR(csv::ReadCsv(bytes, source_name, options, &m));
   }
   if (options.fps > 0.0) m.fps = options.fps;
+  if (!options.body_part_map_text.empty()) {
+    BodyPartMap map;
+    MOTIONDB_RETURN_IF_ERROR(ParseBodyPartMap(
+        options.body_part_map_text,
+        options.body_part_map_path.empty() ? std::string("body-part map")
+                                           : options.body_part_map_path,
+        &map));
+    ApplyBodyPartMap(map, &m);
+  }
   const std::string base = BaseName(source_name);
   m.name = Stem(base);
   m.source_file = base;
@@ -218,6 +228,17 @@ Status ReadMotionFile(const std::string& path, const ReadOptions& options,
                       Motion* motion) {
   std::string format;
   MOTIONDB_RETURN_IF_ERROR(ResolveFormat(path, options.format, &format));
+  if (!options.body_part_map_path.empty() &&
+      options.body_part_map_text.empty()) {
+    ReadOptions with_map = options;
+    MOTIONDB_RETURN_IF_ERROR(
+        ReadFileBytes(options.body_part_map_path, &with_map.body_part_map_text));
+    if (with_map.body_part_map_text.empty()) {
+      return Status::InvalidArgument(options.body_part_map_path +
+                                     ": body-part map file is empty");
+    }
+    return ReadMotionFile(path, with_map, motion);
+  }
   std::string bytes;
   MOTIONDB_RETURN_IF_ERROR(ReadFileBytes(path, &bytes));
   if (format == "amc" && options.asf_text.empty() &&

@@ -31,6 +31,12 @@ struct ReadOptions {
   // Frames per second; > 0 replaces the rate the file states (or, for AMC,
   // which states none, the CMU default of 120).
   double fps = 0.0;
+  // Body-part override (format in core/body_part_map.h) applied after the
+  // built-in guess. ReadMotionFile reads `body_part_map_path` when set and
+  // `body_part_map_text` is empty; ParseMotion only uses the text (the path
+  // then only names it in messages).
+  std::string body_part_map_path;
+  std::string body_part_map_text;
 };
 
 // Reads `path`; motion->name is the file name without extension.
@@ -54,6 +60,14 @@ Status WritePositionsCsv(const std::string& path,
 // numbered from 1, Time = frame / fps) that ReadMotionFile reads back.
 // `positions` is frames x (3 * names); NaN cells are written empty.
 Status WritePositionsTrc(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions);
+
+// Writes a C3D file (Intel byte order, float points, POINT:UNITS mm,
+// POINT:RATE = fps, no analog data) that ReadMotionFile reads back within
+// float precision. Labels longer than 255 characters are cut. NaN samples
+// are written as invalid (negative residual) and read back as NaN.
+Status WritePositionsC3d(const std::string& path,
                          const std::vector<std::string>& point_names,
                          double fps, const Eigen::MatrixXd& positions);
 

@@ -3,6 +3,7 @@
 # not part of the CMake build):
 #   core/bvh_reader_fuzz.cc  core/asf_amc_fuzz.cc
 #   core/c3d_reader_fuzz.cc  core/trc_reader_fuzz.cc (TRC and CSV/TSV)
+#   core/body_part_map_fuzz.cc (body-part map files)
 #
 #   scripts/fuzz.sh [TARGET...]          build, seed, run each for
 #                                        $FUZZ_SECONDS (default 300) s
@@ -22,7 +23,8 @@ FUZZ_DIR=${FUZZ_DIR:-build-fuzz}
 SECONDS_PER_TARGET=${FUZZ_SECONDS:-300}
 DATA=${MOTIONDB_DATA:-../shared/data}
 CXX=${FUZZ_CXX:-clang++}
-ALL_TARGETS=(bvh_reader_fuzz asf_amc_fuzz c3d_reader_fuzz trc_reader_fuzz)
+ALL_TARGETS=(bvh_reader_fuzz asf_amc_fuzz c3d_reader_fuzz trc_reader_fuzz
+             body_part_map_fuzz)
 
 if ! command -v "$CXX" >/dev/null 2>&1; then
   echo "fuzz.sh: $CXX not found (libFuzzer needs clang)" >&2
@@ -38,7 +40,7 @@ targets=()
 for arg in "$@"; do
   case "$arg" in
     --build-only) build_only=1 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) targets+=("$arg") ;;
   esac
 done
@@ -106,6 +108,9 @@ seed_dir() {
         "$DATA"/opensim_models/Gait2354_Simbody/subject01_walk1.trc "$DATA"/pyomeca/markers.trc
       seed_text "$dir" C 12 "$DATA"/pyomeca/markers.csv \
         "$DATA"/kineticstoolkit/kinematics_tennis_serve.csv "$DATA"/mocaptoolbox/mcdemodata_walk1.tsv ;;
+    body_part_map_fuzz)
+      printf '# studio\nnone: *\nleft_arm: LSHO, LELB LWR*\nright_leg:RTOE\n' > "$dir/map.seed"
+      printf 'left_arm: ArmL:*\nnone: Wheel?hair*\n' > "$dir/colon.seed" ;;
   esac
 }
 

@@ -38,6 +38,9 @@ void AddReadFlags(FlagParser* flags) {
                   "beside it)");
   flags->AddValue("--fps", "F",
                   "override the frame rate the file states (AMC default 120)");
+  flags->AddValue("--body-parts", "MAP",
+                  "body-part map file overriding the built-in guess "
+                  "(lines 'left_arm: LELB LWR*'; see core/body_part_map.h)");
 }
 
 bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
@@ -64,6 +67,13 @@ bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
       !ParseDoubleFlag("--fps", flags.Get("--fps"), 0.001, 100000.0,
                        &options->fps, error)) {
     return false;
+  }
+  if (flags.Has("--body-parts")) {
+    options->body_part_map_path = flags.Get("--body-parts");
+    if (options->body_part_map_path.empty()) {
+      *error = "--body-parts: a map file is required";
+      return false;
+    }
   }
   return true;
 }

@@ -20,9 +20,9 @@ std::string LowerExtension(const std::string& path) {
 
 Status CheckPositionsPath(const std::string& flag, const std::string& path) {
   const std::string ext = LowerExtension(path);
-  if (ext == ".csv" || ext == ".trc") return Status::OK();
+  if (ext == ".csv" || ext == ".trc" || ext == ".c3d") return Status::OK();
   return Status::InvalidArgument(flag + ": '" + path +
-                                 "' must end in .csv or .trc");
+                                 "' must end in .csv, .trc or .c3d");
 }
 
 Status WritePositionsFile(const std::string& path,
@@ -31,6 +31,9 @@ Status WritePositionsFile(const std::string& path,
   MOTIONDB_RETURN_IF_ERROR(CheckPositionsPath("--out", path));
   if (LowerExtension(path) == ".trc") {
     return ::motiondb::WritePositionsTrc(path, point_names, fps, positions);
+  }
+  if (LowerExtension(path) == ".c3d") {
+    return ::motiondb::WritePositionsC3d(path, point_names, fps, positions);
   }
   return WritePositionsCsv(path, point_names, fps, positions);
 }
