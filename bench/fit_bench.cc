@@ -1,6 +1,7 @@
 // Fit accuracy and speed on real clips, as a table.
 // Usage: fit_bench [--satellites N] [--oscillators N] [--basis B]
-//                  [--frequency-markers A,B,...] FILE|DIR...
+//                  [--frequency-markers A,B,...] [--search spectral|grid]
+//                  [--grid-points N] FILE|DIR...
 // Default files: the CMU 131 walk and hop clips from $MOTIONDB_DATA.
 // Directories are scanned for .bvh/.amc files. With --frequency-markers the
 // table also shows the error of fitting every joint with frequencies
@@ -33,6 +34,11 @@ int main(int argc, char** argv) {
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
     if (a == "--satellites") options.satellites = std::atoi(next().c_str());
     else if (a == "--oscillators") options.oscillators = std::atoi(next().c_str());
+    else if (a == "--search") {
+      const std::string kind = next();
+      if (kind == "grid") options.search = FrequencySearchKind::kUniformGrid;
+      else if (kind != "spectral") { std::fprintf(stderr, "bad --search\n"); return 2; }
+    } else if (a == "--grid-points") options.grid_points = std::atoi(next().c_str());
     else if (a == "--basis") {
       if (!ParseBasisKind(next(), &options.basis)) { std::fprintf(stderr, "bad --basis\n"); return 2; }
     } else if (a == "--frequency-markers") {

@@ -195,6 +195,11 @@ Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
                                    " frames");
   if (!(options.max_hz > 0) || (options.min_hz > 0 && options.min_hz >= options.max_hz))
     return Status::InvalidArgument("frequency range is empty");
+  if (options.search == FrequencySearchKind::kUniformGrid &&
+      options.grid_points != 0 &&
+      (options.grid_points < 2 || options.grid_points > 1000))
+    return Status::InvalidArgument("grid points must be 0 (auto) or 2..1000, got " +
+                                   std::to_string(options.grid_points));
   std::vector<int> cols;
   return SearchColumns(motion, options.frequency_markers, &cols);
 }
@@ -433,6 +438,79 @@ Status ReconstructMotion(const MotionModel& model, Eigen::MatrixXd* positions) {
     }
   }
   *positions = std::move(out);
+  return Status::OK();
+}
+
+namespace {
+
+// The columns (3 per point) of `points` in `m`.
+Eigen::MatrixXd PointColumns(const Eigen::MatrixXd& m,
+                             const std::vector<int>& points) {
+  Eigen::MatrixXd out(m.rows(), 3 * static_cast<Eigen::Index>(points.size()));
+  for (size_t i = 0; i < points.size(); ++i) {
+    out.middleCols(3 * static_cast<Eigen::Index>(i), 3) =
+        m.middleCols(3 * points[i], 3);
+  }
+  return out;
+}
+
+}  // namespace
+
+Status CompareFrequencyTransfer(const Motion& motion, const FitOptions& options,
+                                const std::vector<std::string>& markers,
+                                std::vector<TransferWay>* ways) {
+  std::vector<bool> named(motion.point_names.size(), false);
+  for (const std::string& name : markers) {
+    bool found = false;
+    for (size_t i = 0; i < motion.point_names.size(); ++i) {
+      if (motion.point_names[i] == name) named[i] = found = true;
+    }
+    if (!found) {
+      return Status::InvalidArgument("frequency markers: " + motion.name +
+                                     " has no joint/marker named \"" + name +
+                                     "\"");
+    }
+  }
+  std::vector<int> named_idx, other_idx;
+  std::vector<std::string> other_names;
+  for (size_t i = 0; i < named.size(); ++i) {
+    if (named[i]) {
+      named_idx.push_back(static_cast<int>(i));
+    } else {
+      other_idx.push_back(static_cast<int>(i));
+      other_names.push_back(motion.point_names[i]);
+    }
+  }
+  if (named_idx.empty() || other_idx.empty()) {
+    return Status::InvalidArgument(
+        "frequency markers: a transfer needs named markers and at least one "
+        "other point");
+  }
+  std::vector<TransferWay> out(3);
+  out[0].search_on = "markers";
+  out[0].search_points = markers;
+  out[1].search_on = "others";
+  out[1].search_points = other_names;
+  out[2].search_on = "all";
+  out[2].search_points = motion.point_names;
+  const Eigen::MatrixXd recorded_named = PointColumns(motion.positions, named_idx);
+  const Eigen::MatrixXd recorded_other = PointColumns(motion.positions, other_idx);
+  for (TransferWay& way : out) {
+    FitOptions o = options;
+    o.frequency_markers = way.search_points;
+    MOTIONDB_RETURN_IF_ERROR(FitMotion(motion, o, &way.model));
+    Eigen::MatrixXd recon;
+    MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(way.model, &recon));
+    const Eigen::MatrixXd fit_named = PointColumns(recon, named_idx);
+    const Eigen::MatrixXd fit_other = PointColumns(recon, other_idx);
+    way.mpjpe_markers_mm =
+        ComputeAbsoluteErrors(recorded_named, fit_named).mpjpe_mm;
+    way.mpjpe_others_mm =
+        ComputeAbsoluteErrors(recorded_other, fit_other).mpjpe_mm;
+    way.relative_error_markers = RelativeError(recorded_named, fit_named);
+    way.relative_error_others = RelativeError(recorded_other, fit_other);
+  }
+  *ways = std::move(out);
   return Status::OK();
 }
 

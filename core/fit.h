@@ -67,6 +67,13 @@ struct MotionModel {
   double fit_seconds = 0.0;     // wall time of search + least squares
 };
 
+// kSpectral (default): an exhaustive grid over candidates drawn from the
+// signal's spectrum. kUniformGrid: the paper's search, an exhaustive
+// uniform grid in Hz for n <= 2 oscillators and uniform random vectors for
+// n > 2, every point scored with the requested network. Both end with the
+// same coarse-to-fine refinement and octave check.
+enum class FrequencySearchKind { kSpectral, kUniformGrid };
+
 struct FitOptions {
   int oscillators = 2;
   int satellites = 100;
@@ -80,6 +87,12 @@ struct FitOptions {
   // Search range; min_hz <= 0 means "half a cycle over the segment".
   double min_hz = 0.0;
   double max_hz = 4.0;
+  // How frequency candidates are drawn (core/frequency_search.h).
+  FrequencySearchKind search = FrequencySearchKind::kSpectral;
+  // kUniformGrid: grid points per oscillator over the search range (n <= 2;
+  // n > 2 draws grid_points * n random vectors). 0 = spaced 1/(8 duration),
+  // half the width of the error basins, at most 400 points; else 2..1000.
+  int grid_points = 0;
 };
 
 // Checks option ranges against a motion; InvalidArgument names the field.
@@ -115,6 +128,29 @@ Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
                          const FitOptions& options,
                          std::vector<double>* frequencies_hz,
                          double* relative_error);
+
+// One way of a frequency-transfer comparison: the whole motion fitted with
+// frequencies searched on `search_points` only.
+struct TransferWay {
+  std::string search_on;  // "markers", "others" or "all"
+  std::vector<std::string> search_points;
+  MotionModel model;
+  // Errors of model's reconstruction on the named markers and on every
+  // other point (mpjpe_mm and eq. 26 as in MotionModel).
+  double mpjpe_markers_mm = 0.0;
+  double mpjpe_others_mm = 0.0;
+  double relative_error_markers = 0.0;
+  double relative_error_others = 0.0;
+};
+
+// The paper's frequency transfer measured both ways: frequencies searched
+// on `markers` and fitted to all points, frequencies searched on every other
+// point and fitted to all, and (reference) searched on all points. `ways`
+// gets those three in that order. `options.frequency_markers` is ignored.
+// InvalidArgument when a name is unknown or `markers` names every point.
+Status CompareFrequencyTransfer(const Motion& motion, const FitOptions& options,
+                                const std::vector<std::string>& markers,
+                                std::vector<TransferWay>* ways);
 
 }  // namespace motiondb
 

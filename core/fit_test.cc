@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include "core/basis.h"
+#include "core/motion_io.h"
+#include "tests/test_util.h"
 
 namespace motiondb {
 namespace {
@@ -31,16 +33,27 @@ Motion SignalMotion(double fps, int frames,
 
 double TwoPi() { return 2 * M_PI; }
 
-TEST(FitTest, RecoversOneFrequency) {
+// Frequency recovery must hold for the spectral search and for the paper's
+// uniform grid / random search alike.
+class RecoveryTest : public ::testing::TestWithParam<FrequencySearchKind> {
+ protected:
+  FitOptions Options(int oscillators, int satellites) const {
+    FitOptions o;
+    o.oscillators = oscillators;
+    o.satellites = satellites;
+    o.search = GetParam();
+    return o;
+  }
+};
+
+TEST_P(RecoveryTest, RecoversOneFrequency) {
   Motion m = SignalMotion(
       60, 480,
       [](double t) { return 500 + 80 * std::sin(TwoPi() * 0.8 * t); },
       [](double t) { return 900 + 30 * std::cos(TwoPi() * 0.8 * t + 0.3) +
                             10 * std::sin(TwoPi() * 1.6 * t); },
       [](double t) { return 200 + 50 * std::sin(TwoPi() * 0.8 * t + 1.0); });
-  FitOptions o;
-  o.oscillators = 1;
-  o.satellites = 12;
+  const FitOptions o = Options(1, 12);
   MotionModel model;
   ASSERT_TRUE(FitMotion(m, o, &model).ok());
   ASSERT_EQ(model.segments.size(), 1u);
@@ -49,7 +62,7 @@ TEST(FitTest, RecoversOneFrequency) {
   EXPECT_LT(model.mpjpe_mm, 1.0);
 }
 
-TEST(FitTest, RecoversTwoFrequencies) {
+TEST_P(RecoveryTest, RecoversTwoFrequencies) {
   // A slow sway at 0.23 Hz and a rhythm at 1.1 Hz, mixed nonlinearly.
   Motion m = SignalMotion(
       60, 900,
@@ -62,11 +75,15 @@ TEST(FitTest, RecoversTwoFrequencies) {
                          (1 + 0.5 * std::sin(TwoPi() * 0.23 * t));
       },
       [](double t) { return 100 + 70 * std::cos(TwoPi() * 0.23 * t + 0.4); });
-  FitOptions o;
-  o.oscillators = 2;
   // 2 x 25 satellites, as in the paper's Table 1. (Much larger networks
   // can explain this signal equally well with other frequency pairs.)
-  o.satellites = 25;
+  FitOptions o = Options(2, 25);
+  // A uniform grid of step 0.01 Hz holding both planted frequencies: the
+  // error basins of this 15 s signal are only ~0.003 Hz wide, so an
+  // exhaustive grid finds them only when it (nearly) hits them.
+  o.min_hz = 0.15;
+  o.max_hz = 1.25;
+  o.grid_points = 111;
   MotionModel model;
   ASSERT_TRUE(FitMotion(m, o, &model).ok());
   const std::vector<double>& f = model.segments[0].frequencies_hz;
@@ -77,8 +94,10 @@ TEST(FitTest, RecoversTwoFrequencies) {
   EXPECT_LT(model.segments[0].relative_error, 2e-3);
 }
 
+// The spectral search only: the paper's uniform random search for n = 3
+// misses basins 1/(4 duration) wide (bench/fit_bench --search grid).
 TEST(FitTest, RecoversThreeFrequencies) {
-  // Random search (n > 2), as in the paper.
+  // Random search (n > 2), as in the paper, over spectral candidates.
   Motion m = SignalMotion(
       60, 1200,
       [](double t) {
@@ -100,6 +119,62 @@ TEST(FitTest, RecoversThreeFrequencies) {
   EXPECT_NEAR(f[0], 0.17, 0.17 * 0.03);
   EXPECT_NEAR(f[1], 0.9, 0.9 * 0.03);
   EXPECT_NEAR(f[2], 2.3, 2.3 * 0.03);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Searches, RecoveryTest,
+    ::testing::Values(FrequencySearchKind::kSpectral,
+                      FrequencySearchKind::kUniformGrid),
+    [](const ::testing::TestParamInfo<FrequencySearchKind>& info) {
+      return info.param == FrequencySearchKind::kSpectral ? "Spectral"
+                                                          : "UniformGrid";
+    });
+
+TEST(FitTest, FrequencyTransferIsMeasuredBothWays) {
+  MOTIONDB_REQUIRE_DATA();
+  Motion m;
+  ASSERT_TRUE(ReadMotionFile(testing_util::DataPath(
+                                 "cmu_bvh_bvh11_131/131_01.bvh"),
+                             ReadOptions(), &m)
+                  .ok());
+  FitOptions o;
+  o.satellites = 36;
+  const std::vector<std::string> markers = {"LeftAnkle", "RightAnkle",
+                                            "LeftWrist", "RightWrist"};
+  std::vector<TransferWay> ways;
+  const Status s = CompareFrequencyTransfer(m, o, markers, &ways);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_EQ(ways.size(), 3u);
+  EXPECT_EQ(ways[0].search_on, "markers");
+  EXPECT_EQ(ways[0].search_points, markers);
+  EXPECT_EQ(ways[1].search_on, "others");
+  EXPECT_EQ(ways[1].search_points.size(), m.point_names.size() - 4);
+  EXPECT_EQ(ways[2].search_on, "all");
+  const double named = 4.0 / m.points();
+  for (const TransferWay& way : ways) {
+    // No sample of this BVH is missing, so the split errors average back
+    // to the whole motion's error, weighted by point counts.
+    EXPECT_NEAR(way.model.mpjpe_mm,
+                named * way.mpjpe_markers_mm +
+                    (1 - named) * way.mpjpe_others_mm,
+                1e-9)
+        << way.search_on;
+    EXPECT_LT(way.model.mpjpe_mm, 25.0) << way.search_on;
+    EXPECT_GT(way.mpjpe_markers_mm, 0.0);
+  }
+  // The plain fit with the same markers is the first way.
+  FitOptions transfer = o;
+  transfer.frequency_markers = markers;
+  MotionModel direct;
+  ASSERT_TRUE(FitMotion(m, transfer, &direct).ok());
+  EXPECT_EQ(direct.segments[0].frequencies_hz,
+            ways[0].model.segments[0].frequencies_hz);
+  EXPECT_EQ(direct.mpjpe_mm, ways[0].model.mpjpe_mm);
+
+  EXPECT_EQ(CompareFrequencyTransfer(m, o, {"LeftAnkle", "Tail"}, &ways).code(),
+            Status::Code::kInvalidArgument);
+  EXPECT_EQ(CompareFrequencyTransfer(m, o, m.point_names, &ways).code(),
+            Status::Code::kInvalidArgument);
 }
 
 TEST(FitTest, RelativeErrorMatchesHandComputation) {

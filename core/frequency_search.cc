@@ -298,15 +298,39 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   }
 
   std::vector<Candidate> starts;
+  // The paper's search scores every grid point with the requested network;
+  // the spectral search ranks its (few) candidates with the coarse one.
+  const bool uniform = options.search == FrequencySearchKind::kUniformGrid;
+  Objective& rank = uniform ? full : coarse;
   auto consider = [&](std::vector<double> f) {
     std::sort(f.begin(), f.end());
     Candidate c;
-    c.error = coarse(f);
+    c.error = rank(f);
     c.freqs = std::move(f);
     starts.push_back(std::move(c));
   };
+  // A grid point must fall well inside its basin (~df wide): spacing df/2.
+  const int grid =
+      options.grid_points > 0
+          ? options.grid_points
+          : std::clamp(static_cast<int>(std::ceil(2 * (hi - lo) / df)) + 1, 2,
+                       400);
+  if (uniform) {
+    const int g = grid;
+    uniq.clear();
+    for (int i = 0; i < g; ++i) uniq.push_back(lo + (hi - lo) * i / (g - 1));
+  }
   const int u = static_cast<int>(uniq.size());
-  if (n == 1) {
+  if (uniform && n > 2) {
+    // Random search (the paper's choice for n > 2): uniform vectors in Hz.
+    std::mt19937_64 rng(0x5eed + n);
+    std::uniform_real_distribution<double> in_range(lo, hi);
+    for (int s = 0; s < grid * n; ++s) {
+      std::vector<double> f(n);
+      for (double& v : f) v = in_range(rng);
+      consider(f);
+    }
+  } else if (n == 1) {
     for (double f : uniq) consider({f});
   } else if (n == 2) {
     for (int i = 0; i < u; ++i)
@@ -332,12 +356,15 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   std::vector<Candidate> finalists;
   const int refine = std::min<int>(4, static_cast<int>(starts.size()));
   for (int s = 0; s < refine; ++s) {
-    Candidate c = Refine(coarse, starts[s], df, 2, lo, hi);
+    Candidate c = Refine(rank, starts[s], df, 2, lo, hi);
     c.error = full(c.freqs);
     finalists.push_back(std::move(c));
   }
   std::sort(finalists.begin(), finalists.end(), ByError);
-  Candidate best = Refine(full, finalists.front(), df / 4, 1, lo, hi);
+  // Grid points start up to a half spacing off the optimum (spectral peaks
+  // are interpolated, so one round suffices for them).
+  Candidate best =
+      Refine(full, finalists.front(), df / 4, uniform ? 4 : 1, lo, hi);
 
   // Octave check: a network at f/2 can replay anything one at f does, so
   // the search may land on a subharmonic. Prefer the highest frequency

@@ -154,7 +154,7 @@ int RunFit(const Args& args) {
       "           [--basis paper|torus|harmonic|polynomial]\n"
       "           [--segments none|auto|F1,F2,...] "
       "[--frequency-markers NAME,...]\n"
-      "           [--out RECONSTRUCTION.csv|.trc] [--json]",
+      "           [--out RECONSTRUCTION.csv|.trc|.c3d] [--json]",
       "Fits a centralized network (oscillators + satellites) to a motion "
       "file and\nreports the fit error; --out writes the reconstruction.");
   flags.AllowPositional("FILE", "motion file (.bvh, ...)");
@@ -168,9 +168,15 @@ int RunFit(const Args& args) {
                  "none: one segment");
   flags.AddValue("--frequency-markers", "NAME,...",
                  "points driving the frequency search (default automatic)");
+  flags.AddValue("--search", "spectral|grid",
+                 "frequency candidates: spectral peaks (default) or the "
+                 "paper's uniform grid (random vectors for > 2 oscillators)");
+  flags.AddValue("--grid-points", "N",
+                 "--search grid: points per oscillator (default: spaced "
+                 "1/(8 duration), at most 400)");
   flags.AddValue("--min-hz", "HZ", "lowest frequency searched");
   flags.AddValue("--max-hz", "HZ", "highest frequency searched (default 4)");
-  flags.AddValue("--out", "FILE", "write the reconstruction (.csv or .trc)");
+  flags.AddValue("--out", "FILE", "write the reconstruction (.csv, .trc or .c3d)");
   flags.AddBool("--json", "print one JSON object (CONTRACT keys)");
   int rc = ParseWithOneFile(&flags, args);
   if (rc >= 0) return rc;
@@ -209,6 +215,20 @@ int RunFit(const Args& args) {
                          flags.Get("--frequency-markers"),
                          &options.frequency_markers, &error)) {
     return UsageError("fit", error);
+  }
+  const std::string search = flags.Get("--search", "spectral");
+  if (search == "grid") {
+    options.search = FrequencySearchKind::kUniformGrid;
+  } else if (search != "spectral") {
+    return UsageError("fit", "--search: unknown search '" + search +
+                                 "' (expected spectral or grid)");
+  }
+  if (flags.Has("--grid-points")) {
+    if (!ParseIntFlag("--grid-points", flags.Get("--grid-points"), 2, 1000, &n,
+                      &error)) {
+      return UsageError("fit", error);
+    }
+    options.grid_points = static_cast<int>(n);
   }
   double hz = 0;
   if (flags.Has("--min-hz")) {
@@ -258,6 +278,14 @@ int RunFit(const Args& args) {
     std::cerr << "motiondb fit: " << st.message() << "\n";
     return st.code() == Status::Code::kInvalidArgument ? kExitUsage
                                                        : kExitRuntime;
+  }
+  // --frequency-markers: also fit with frequencies searched on the other
+  // points and on all points, so the transfer's cost shows both ways.
+  std::vector<TransferWay> transfer;
+  if (!options.frequency_markers.empty()) {
+    st = CompareFrequencyTransfer(motion, options, options.frequency_markers,
+                                  &transfer);
+    if (!st.ok()) return ReportStatus("fit", st);
   }
   if (!out_path.empty()) {
     Eigen::MatrixXd recon;
@@ -309,6 +337,32 @@ int RunFit(const Args& args) {
     w.KeyDouble("mpjpe_mm", model.mpjpe_mm);
     w.KeyInt("points", motion.points());
     w.KeyString("format", motion.source_format);
+    w.KeyString("search", options.search == FrequencySearchKind::kUniformGrid
+                              ? "grid"
+                              : "spectral");
+    if (!transfer.empty()) {
+      w.Key("frequency_transfer").BeginArray();
+      for (const TransferWay& way : transfer) {
+        w.BeginObject();
+        w.KeyString("search_on", way.search_on);
+        w.KeyInt("search_points", static_cast<int>(way.search_points.size()));
+        w.Key("frequencies_hz").BeginArray();
+        for (const SegmentModel& seg : way.model.segments) {
+          w.BeginArray();
+          for (double f : seg.frequencies_hz) w.Double(f);
+          w.EndArray();
+        }
+        w.EndArray();
+        w.KeyDouble("mpjpe_mm", way.model.mpjpe_mm);
+        w.KeyDouble("relative_error", way.model.relative_error);
+        w.KeyDouble("mpjpe_markers_mm", way.mpjpe_markers_mm);
+        w.KeyDouble("mpjpe_others_mm", way.mpjpe_others_mm);
+        w.KeyDouble("relative_error_markers", way.relative_error_markers);
+        w.KeyDouble("relative_error_others", way.relative_error_others);
+        w.EndObject();
+      }
+      w.EndArray();
+    }
     if (!out_path.empty()) w.KeyString("out", out_path);
     w.EndObject();
     std::cout << w.str() << "\n";
@@ -331,6 +385,17 @@ int RunFit(const Args& args) {
   }
   std::cout << "overall: relative_error " << Fixed(model.relative_error, 5)
             << ", mpjpe " << Fixed(model.mpjpe_mm, 2) << " mm\n";
+  if (!transfer.empty()) {
+    std::cout << "frequency transfer (mpjpe mm: all / named markers / "
+                 "others):\n";
+    for (const TransferWay& way : transfer) {
+      std::cout << "  searched on " << way.search_on << " ("
+                << way.search_points.size() << " points): "
+                << Fixed(way.model.mpjpe_mm, 2) << " / "
+                << Fixed(way.mpjpe_markers_mm, 2) << " / "
+                << Fixed(way.mpjpe_others_mm, 2) << "\n";
+    }
+  }
   if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
   return kExitOk;
 }
@@ -338,12 +403,12 @@ int RunFit(const Args& args) {
 int RunConvert(const Args& args) {
   FlagParser flags("convert",
                    "convert FILE [--format ...] [--asf ...] --out "
-                   "FILE.csv|FILE.trc",
+                   "FILE.csv|FILE.trc|FILE.c3d",
                    "Writes a motion file's positions (mm) as the CONTRACT "
-                   "position CSV or TRC.");
+                   "position CSV, TRC or C3D.");
   flags.AllowPositional("FILE", "motion file (.bvh, ...)");
   AddReadFlags(&flags);
-  flags.AddValue("--out", "FILE", "output file (.csv or .trc)");
+  flags.AddValue("--out", "FILE", "output file (.csv, .trc or .c3d)");
   int rc = ParseWithOneFile(&flags, args);
   if (rc >= 0) return rc;
   if (!flags.Has("--out")) return UsageError("convert", "--out is required");
