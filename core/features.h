@@ -3,6 +3,7 @@
 #ifndef MOTIONDB_CORE_FEATURES_H_
 #define MOTIONDB_CORE_FEATURES_H_
 
+#include <array>
 #include <vector>
 
 #include "core/fit.h"
@@ -11,13 +12,36 @@
 
 namespace motiondb {
 
-// Per body part: the part's own two frequencies (log2 Hz, ascending) and a
-// movement amplitude (log2 of 1 + RMS root-relative displacement in cm).
+// Per body part, in this order:
+//  [0] rhythm: kRhythmScale * log2 Hz of the faster of the part's own two
+//      oscillators (a 2-oscillator search on its root-relative points);
+//  [1] amplitude: log2 of 1 + RMS root-relative displacement in cm;
+//  [2] posture: kPostureScale * the part's mean height above the root, in
+//      body sizes (root-to-legs distance), in the heading-normalised body
+//      frame (core/descriptor.h); for the trunk the RMS of its vertical bob.
+// The scales weigh the three under the index's squared Euclidean distance;
+// they were chosen on bench/retrieval_bench (see bench/README.md).
 constexpr int kFeaturesPerPart = 3;
+constexpr double kRhythmScale = 0.5;
+constexpr double kPostureScale = 10.0;
 constexpr int kFeatureDims = kNumBodyParts * kFeaturesPerPart;
 
 // The body part (0..5) that feature dimension `dim` belongs to.
 inline int FeaturePart(int dim) { return dim / kFeaturesPerPart; }
+
+// What the per-part oscillator search finds in one segment.
+struct PartRhythms {
+  std::array<bool, kNumBodyParts> present{};  // false: no complete column
+  // The part's own two frequencies, ascending.
+  std::array<std::array<double, 2>, kNumBodyParts> frequencies_hz{};
+  // RMS displacement of its root-relative, detrended coordinates.
+  std::array<double, kNumBodyParts> amplitude_mm{};
+};
+
+// Runs a 2-oscillator frequency search on each part's root-relative
+// coordinates over frames [segment.start, segment.end) of `motion`.
+Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
+                          PartRhythms* out);
 
 // Computes kFeatureDims features for frames [segment.start, segment.end) of
 // `motion`. A part with no points gets zeros (it then matches only parts

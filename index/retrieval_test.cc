@@ -1,0 +1,215 @@
+// Retrieval quality through MotionStore: per-part weights do what users mean,
+// and mean average precision on small labelled sets stays above a floor
+// (bench/retrieval_bench measures the full labelled set).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/motion_io.h"
+#include "core/synth.h"
+#include "index/motion_store.h"
+#include "tests/test_util.h"
+
+namespace motiondb {
+namespace {
+
+// Floors a little below what the current features measure (see the tests);
+// a change that breaks retrieval falls below them.
+constexpr double kSyntheticMapFloor = 0.85;  // measured 0.930
+constexpr double kRealMapFloor = 0.85;  // measured 0.942
+
+Motion Synth(const std::string& style, double seconds, uint64_t seed,
+             const std::string& name) {
+  SynthStyleInfo info;
+  EXPECT_TRUE(GetSynthStyleInfo(style, &info).ok());
+  std::string text;
+  Status st = GenerateSynthBvh(style, 0.5 * (info.min_tempo_hz + info.max_tempo_hz),
+                               info.nominal_stride, seconds, 60, seed, &text);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  Motion m;
+  st = ParseMotion(text, name + ".bvh", ReadOptions(), &m);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  return m;
+}
+
+// Trunk centroid per frame.
+Eigen::MatrixXd Root(const Motion& m) {
+  Eigen::MatrixXd root = Eigen::MatrixXd::Zero(m.frames(), 3);
+  int n = 0;
+  for (int k = 0; k < m.points(); ++k) {
+    if (m.point_parts[k] != static_cast<int>(BodyPart::kTrunk)) continue;
+    root += m.positions.middleCols(3 * k, 3);
+    ++n;
+  }
+  return root / std::max(n, 1);
+}
+
+// `legs` with the arms of `arms` (same skeleton, frames and heading), moved
+// along with legs' root: a walk whose arms wave.
+Motion Combine(const Motion& legs, const Motion& arms, const std::string& name) {
+  Motion m = legs;
+  m.name = name;
+  const Eigen::MatrixXd rl = Root(legs), ra = Root(arms);
+  for (int k = 0; k < m.points(); ++k) {
+    const int p = m.point_parts[k];
+    if (p != static_cast<int>(BodyPart::kLeftArm) &&
+        p != static_cast<int>(BodyPart::kRightArm))
+      continue;
+    m.positions.middleCols(3 * k, 3) = arms.positions.middleCols(3 * k, 3) - ra + rl;
+  }
+  return m;
+}
+
+void Ingest(MotionStore* store, const Motion& m, const std::string& label) {
+  IngestOptions io;
+  io.label = label;
+  IngestResult r;
+  Status st = store->Ingest(m, "", io, &r);
+  ASSERT_TRUE(st.ok()) << m.name << ": " << st.ToString();
+}
+
+// Position of `motion` in the hits (motion-level), or hits.size().
+size_t RankOf(const std::vector<QueryHit>& hits, const std::string& motion) {
+  for (size_t i = 0; i < hits.size(); ++i)
+    if (hits[i].motion == motion) return i;
+  return hits.size();
+}
+
+TEST(RetrievalTest, ArmWeightsFindSharedArmMovementLegWeightsSharedGait) {
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
+  // Same seed: same heading and start, so the arms can be transplanted.
+  const Motion walk_src = Synth("walk", 6, 11, "walk_src");
+  const Motion wave_src = Synth("wave", 6, 11, "wave_src");
+  ASSERT_EQ(walk_src.frames(), wave_src.frames());
+  const Motion walk_wave = Combine(walk_src, wave_src, "walk_with_waving_arms");
+  Ingest(store.get(), walk_wave, "walk+wave");
+  Ingest(store.get(), Synth("walk", 6, 23, "plain_walk"), "walk");
+  Ingest(store.get(), Synth("wave", 6, 37, "plain_wave"), "wave");
+
+  auto query = [&](double arms, double legs) {
+    QueryOptions q;
+    q.k = 10;
+    const int la = static_cast<int>(BodyPart::kLeftArm);
+    q.part_weights = {1, 1, 1, 1, 1, 1};
+    q.part_weights[la] = q.part_weights[la + 1] = arms;
+    q.part_weights[static_cast<int>(BodyPart::kLeftLeg)] = legs;
+    q.part_weights[static_cast<int>(BodyPart::kRightLeg)] = legs;
+    std::vector<QueryHit> hits;
+    Status st = store->QueryByMotion("walk_with_waving_arms", -1, q, &hits);
+    EXPECT_TRUE(st.ok()) << st.ToString();
+    EXPECT_EQ(hits.size(), 2u);
+    return hits;
+  };
+  const std::vector<QueryHit> arms_up = query(10, 1);
+  EXPECT_LT(RankOf(arms_up, "plain_wave"), RankOf(arms_up, "plain_walk"));
+  const std::vector<QueryHit> legs_up = query(1, 10);
+  EXPECT_LT(RankOf(legs_up, "plain_walk"), RankOf(legs_up, "plain_wave"));
+  // Only the arms: the waving arms are what the two share.
+  const std::vector<QueryHit> arms_only = query(1, 0);
+  ASSERT_EQ(arms_only.size(), 2u);
+  EXPECT_EQ(arms_only[0].motion, "plain_wave");
+  // The part distances say why: the wave's arms are closer, the walk's legs.
+  auto part = [](const std::vector<QueryHit>& h, const std::string& m, BodyPart p) {
+    return h[RankOf(h, m)].part_distances[static_cast<int>(p)];
+  };
+  EXPECT_LT(part(arms_up, "plain_wave", BodyPart::kRightArm) +
+                part(arms_up, "plain_wave", BodyPart::kLeftArm),
+            part(arms_up, "plain_walk", BodyPart::kRightArm) +
+                part(arms_up, "plain_walk", BodyPart::kLeftArm));
+  EXPECT_LT(part(arms_up, "plain_walk", BodyPart::kLeftLeg) +
+                part(arms_up, "plain_walk", BodyPart::kRightLeg),
+            part(arms_up, "plain_wave", BodyPart::kLeftLeg) +
+                part(arms_up, "plain_wave", BodyPart::kRightLeg));
+}
+
+// Mean over queries (motions whose label has another member) of average
+// precision, ranking every other stored motion with QueryByMotion.
+double MeanAveragePrecision(MotionStore* store,
+                            const std::map<std::string, std::string>& labels) {
+  std::map<std::string, int> count;
+  for (const auto& [name, label] : labels) ++count[label];
+  double sum = 0;
+  int queries = 0;
+  for (const auto& [name, label] : labels) {
+    const int relevant = count[label] - 1;
+    if (relevant < 1) continue;
+    QueryOptions q;
+    q.k = static_cast<int>(labels.size());
+    std::vector<QueryHit> hits;
+    Status st = store->QueryByMotion(name, -1, q, &hits);
+    EXPECT_TRUE(st.ok()) << st.ToString();
+    double found = 0, ap = 0;
+    for (size_t r = 0; r < hits.size(); ++r) {
+      if (labels.at(hits[r].motion) != label) continue;
+      found += 1;
+      ap += found / (r + 1);
+    }
+    sum += ap / relevant;
+    ++queries;
+  }
+  return queries ? sum / queries : 0.0;
+}
+
+TEST(RetrievalTest, SyntheticStylesMapFloor) {
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
+  std::map<std::string, std::string> labels;
+  for (const std::string& style : SynthStyles())
+    for (int i = 0; i < 3; ++i) {
+      SynthStyleInfo info;
+      ASSERT_TRUE(GetSynthStyleInfo(style, &info).ok());
+      // Tempo and amplitude vary across the style's range, as in a corpus.
+      const double t = (i + 0.5) / 3.0;
+      const double tempo = info.min_tempo_hz + t * (info.max_tempo_hz - info.min_tempo_hz);
+      const double stride = info.nominal_stride * (0.85 + 0.15 * i);
+      std::string text;
+      ASSERT_TRUE(GenerateSynthBvh(style, tempo, stride, 3.5, 60, 100 + 7 * i, &text).ok());
+      Motion m;
+      const std::string name = style + "_" + std::to_string(i);
+      ASSERT_TRUE(ParseMotion(text, name + ".bvh", ReadOptions(), &m).ok());
+      Ingest(store.get(), m, style);
+      labels[name] = style;
+    }
+  const double map = MeanAveragePrecision(store.get(), labels);
+  std::printf("synthetic styles mAP = %.3f\n", map);
+  EXPECT_GE(map, kSyntheticMapFloor);
+}
+
+TEST(RetrievalTest, RealCmuClipsMapFloor) {
+  MOTIONDB_REQUIRE_DATA();
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
+  const std::vector<std::pair<std::string, std::string>> clips = {
+      {"cmu_asfamc_terryum/64_01.amc", "golf_swing"},
+      {"cmu_asfamc_terryum/64_02.amc", "golf_swing"},
+      {"cmu_asfamc_terryum/64_03.amc", "golf_swing"},
+      {"cmu_asfamc_terryum/118_01.amc", "jump"},
+      {"cmu_asfamc_terryum/118_02.amc", "jump"},
+      {"cmu_asfamc_terryum/16_01.amc", "jump"},
+      {"cmu_asfamc_terryum/10_01.amc", "kick"},
+      {"cmu_asfamc_terryum/10_02.amc", "kick"},
+      {"cmu_asfamc_terryum/10_03.amc", "kick"},
+      {"cmu_asfamc_terryum/124_01.amc", "baseball_pitch"},
+      {"cmu_asfamc_terryum/124_02.amc", "baseball_pitch"},
+  };
+  std::map<std::string, std::string> labels;
+  for (const auto& [path, label] : clips) {
+    Motion m;
+    Status st = ReadMotionFile(testing_util::DataPath(path), ReadOptions(), &m);
+    ASSERT_TRUE(st.ok()) << st.ToString();
+    Ingest(store.get(), m, label);
+    labels[m.name] = label;
+  }
+  const double map = MeanAveragePrecision(store.get(), labels);
+  std::printf("real CMU clips mAP = %.3f\n", map);
+  EXPECT_GE(map, kRealMapFloor);
+}
+
+}  // namespace
+}  // namespace motiondb
