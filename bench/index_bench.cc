@@ -5,6 +5,7 @@
 //
 // Reproduce:  cmake --build build --target index_bench && build/index_bench
 //             build/index_bench --max 100000   (stop after N = 100k)
+//             build/index_bench --only 1000000 (one size, e.g. under perf)
 #include <malloc.h>
 #include <time.h>
 
@@ -69,9 +70,12 @@ class FeatureGen {
     for (auto& a : activities_) {
       for (int p = 0; p < kNumBodyParts; ++p) {
         const float f = base(rng_);
-        a[p * 3 + 0] = f;
-        a[p * 3 + 1] = f + 1.0f;  // second oscillator near the harmonic
-        a[p * 3 + 2] = amp(rng_);
+        float* part = &a[p * kFeaturesPerPart];
+        for (int j = 0; j < kFeaturesPerPart; ++j) {
+          // Two log frequencies (the second near the harmonic), then
+          // amplitude-like values for any further per-part features.
+          part[j] = j == 0 ? f : j == 1 ? f + 1.0f : amp(rng_);
+        }
       }
     }
   }
@@ -84,11 +88,13 @@ class FeatureGen {
     std::vector<float> v(kFeatureDims);
     for (int p = 0; p < kNumBodyParts; ++p) {
       if (absent(rng_)) continue;  // zeros
-      float f0 = a[p * 3] + jitter(rng_), f1 = a[p * 3 + 1] + jitter(rng_);
-      if (f1 < f0) std::swap(f0, f1);
-      v[p * 3 + 0] = f0;
-      v[p * 3 + 1] = f1;
-      v[p * 3 + 2] = std::max(0.f, a[p * 3 + 2] + amp_jitter(rng_));
+      const float* ap = &a[p * kFeaturesPerPart];
+      float* vp = &v[p * kFeaturesPerPart];
+      for (int j = 0; j < kFeaturesPerPart; ++j) {
+        vp[j] = j < 2 ? ap[j] + jitter(rng_)
+                      : std::max(0.f, ap[j] + amp_jitter(rng_));
+      }
+      if (kFeaturesPerPart >= 2 && vp[1] < vp[0]) std::swap(vp[0], vp[1]);
     }
     return v;
   }
@@ -131,6 +137,8 @@ Latency Summarise(std::vector<double> seconds) {
 }
 
 constexpr int kSegmentsPerMotion = 4;
+// --query-rounds R: the 2000 timed queries run R times (e.g. under perf).
+int g_query_rounds = 1;
 
 struct Row {
   int64_t n = 0;
@@ -212,10 +220,11 @@ bool RunOne(int64_t n, Row* row) {
   std::vector<std::vector<SegmentHit>> kd_hits(kQueries);
   t.clear();
   std::vector<double> cpu;
-  for (int i = 0; i < kQueries; ++i) {
+  for (int i = 0; i < kQueries * g_query_rounds; ++i) {
+    const int q = i % kQueries;
     const auto a = Clock::now();
     const double ca = ThreadCpuSeconds();
-    if (Fail(kd->Search(queries[i], params[i], &kd_hits[i]), "search")) return false;
+    if (Fail(kd->Search(queries[q], params[q], &kd_hits[q]), "search")) return false;
     cpu.push_back(ThreadCpuSeconds() - ca);
     t.push_back(Seconds(a, Clock::now()));
   }
@@ -264,18 +273,23 @@ bool RunOne(int64_t n, Row* row) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int64_t max_n = 1000000;
+  int64_t max_n = 1000000, only_n = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--max") == 0 && i + 1 < argc) {
       max_n = std::atoll(argv[++i]);
+    } else if (std::strcmp(argv[i], "--query-rounds") == 0 && i + 1 < argc) {
+      g_query_rounds = std::max(1, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
+      only_n = std::atoll(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s [--max N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R]\n", argv[0]);
       return 2;
     }
   }
-  std::printf("FeatureIndex (kd-tree, exact) on synthetic 18-dim segment features\n");
-  std::printf("(6 parts x 3, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
-              kSegmentsPerMotion);
+  std::printf("FeatureIndex (kd-tree, exact) on synthetic %d-dim segment features\n",
+              kFeatureDims);
+  std::printf("(%d parts x %d, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
+              kNumBodyParts, kFeaturesPerPart, kSegmentsPerMotion);
   std::printf("build: N single Add() calls. add/remove: 2000 single ops after the build.\n");
   std::printf("query: 2000 searches, k=10, random part weights (20%% zero), one motion\n");
   std::printf("excluded; wall and thread-CPU time (CPU ignores other load on the host).\n");
@@ -283,6 +297,7 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   for (int64_t n : {int64_t{10000}, int64_t{100000}, int64_t{1000000}}) {
     if (n > max_n) break;
+    if (only_n > 0 && n != only_n) continue;
     std::fprintf(stderr, "running N = %lld ...\n", static_cast<long long>(n));
     Row r;
     if (!RunOne(n, &r)) return 1;

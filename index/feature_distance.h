@@ -27,12 +27,42 @@ using PartWeights = std::array<double, kNumBodyParts>;
 // Unweighted squared Euclidean distance of every part, in double.
 void PartDistances(const float* a, const float* b, double* part_distances);
 
-// sum_p w[p] * d_p, accumulated over parts in ascending order; every index
-// computes distances with this function so the results are identical.
-// Stops early and returns a partial sum > `limit` once the sum exceeds it
-// (the partial sums are non-decreasing, so the true distance is > limit too).
-double WeightedDistance(const float* a, const float* b, const double* w,
-                        double limit = std::numeric_limits<double>::infinity());
+// One search's query, prepared once: the vector widened to double, the
+// weight of every dimension, and the parts whose weight is not zero. A
+// zero-weight part adds exactly +0.0 to a distance (features are finite),
+// so skipping it changes no result bit.
+struct PreparedQuery {
+  PreparedQuery(const float* query, const double* part_weights);
+  double q[kFeatureDims];
+  double dim_weight[kFeatureDims];  // part_weights[FeaturePart(d)]
+  double w[kNumBodyParts];
+  // Parts with w > 0, by descending weight (ties: ascending part).
+  int active[kNumBodyParts];
+  int num_active = 0;
+};
+
+// sum_p w[p] * d_p over the parts with w[p] > 0, accumulated in the order
+// of pq.active, each d_p summed over its dimensions in order, in double.
+// Every index computes distances with this function, so the results are
+// bit-identical. Stops early and returns a partial sum > `limit` once the
+// sum exceeds it (partial sums are non-decreasing, so the true distance is
+// > limit too).
+inline double WeightedDistance(
+    const PreparedQuery& pq, const float* row,
+    double limit = std::numeric_limits<double>::infinity()) {
+  double total = 0.0;
+  for (int a = 0; a < pq.num_active; ++a) {
+    const int base = pq.active[a] * kFeaturesPerPart;
+    double sum = 0.0;
+    for (int j = 0; j < kFeaturesPerPart; ++j) {
+      const double diff = pq.q[base + j] - static_cast<double>(row[base + j]);
+      sum += diff * diff;
+    }
+    total += pq.w[pq.active[a]] * sum;
+    if (total > limit) return total;
+  }
+  return total;
+}
 
 // Total order of results: ascending distance, then motion id, then segment.
 inline bool HitLess(double da, const SegmentKey& a, double db,

@@ -25,20 +25,19 @@ void PartDistances(const float* a, const float* b, double* part_distances) {
   }
 }
 
-double WeightedDistance(const float* a, const float* b, const double* w,
-                        double limit) {
-  double total = 0.0;
-  for (int p = 0; p < kNumBodyParts; ++p) {
-    double sum = 0.0;
-    for (int j = 0; j < kFeaturesPerPart; ++j) {
-      const int d = p * kFeaturesPerPart + j;
-      const double diff = static_cast<double>(a[d]) - static_cast<double>(b[d]);
-      sum += diff * diff;
-    }
-    total += w[p] * sum;
-    if (total > limit) return total;
+PreparedQuery::PreparedQuery(const float* query, const double* part_weights) {
+  for (int d = 0; d < kFeatureDims; ++d) {
+    q[d] = static_cast<double>(query[d]);
+    dim_weight[d] = part_weights[FeaturePart(d)];
   }
-  return total;
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    w[p] = part_weights[p];
+    active[p] = 0;
+    if (w[p] > 0) active[num_active++] = p;
+  }
+  // Heaviest part first: the partial sum passes a search's limit sooner.
+  std::stable_sort(active, active + num_active,
+                   [&](int a, int b) { return w[a] > w[b]; });
 }
 
 namespace {
@@ -176,12 +175,13 @@ class BruteForceIndex : public FeatureIndex {
   Status Search(const std::vector<float>& query, const SearchParams& params,
                 std::vector<SegmentHit>* hits) const override {
     MOTIONDB_RETURN_IF_ERROR(feature_internal::ValidateSearch(query, params));
-    const double* w = params.part_weights.data();
+    const feature_internal::PreparedQuery pq(query.data(),
+                                             params.part_weights.data());
     TopK top(params.k);
     for (size_t i = 0; i < keys_.size(); ++i) {
       if (keys_[i].motion_id == params.exclude_motion_id) continue;
       const double d = feature_internal::WeightedDistance(
-          query.data(), &feats_[i * kFeatureDims], w, top.worst());
+          pq, &feats_[i * kFeatureDims], top.worst());
       top.Offer(d, keys_[i], &feats_[i * kFeatureDims]);
     }
     *hits = top.Take(query.data());

@@ -56,10 +56,10 @@ class FeatureIndex {
 
 // Linear scan; the reference every other index is tested against.
 std::unique_ptr<FeatureIndex> NewBruteForceIndex();
-// FLANN kd-tree with a part-weighted distance functor; exact (eps = 0):
-// hits, order and distances equal NewBruteForceIndex's. Adds and removes
-// are incremental (see index/kdtree_index.cc); weights above 1e100 are
-// rejected so that no distance can overflow.
+// Log-structured kd-trees searched under the part-weighted distance; exact:
+// hits, order and distances equal NewBruteForceIndex's bit for bit. Adds
+// and removes are incremental (see index/kdtree_index.cc); weights above
+// 1e100 are rejected so that no distance can overflow.
 // Not thread-safe by itself: MotionStore serialises writers against readers.
 // Concurrent Search calls (with any weights) are safe, for both indexes.
 std::unique_ptr<FeatureIndex> NewKdTreeIndex();

@@ -306,8 +306,8 @@ struct Fixture {
       for (size_t h = 0; h < n; ++h) {
         const SegmentHit& a = actual[h];
         const SegmentHit& e = expected[h];
-        const double tol = 1e-9 * std::max(1.0, std::abs(e.distance));
-        if (!(a.key == e.key) || std::abs(a.distance - e.distance) > tol ||
+        // Bit-equal: both indexes use one distance function.
+        if (!(a.key == e.key) || !(a.distance == e.distance) ||
             a.key.motion_id == params.exclude_motion_id) {
           all_equal = false;
           ADD_FAILURE() << context << ", hit " << h << ": kd-tree ("
