@@ -796,6 +796,11 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     f.mutable_features()->add_values(1.0f);
     cases.push_back({"short features", Query(f, &qr), grpc::StatusCode::INVALID_ARGUMENT,
                      "features"});
+    v1::QueryRequest amc;
+    amc.mutable_clip()->set_file_name("07_01.amc");
+    amc.mutable_clip()->set_data(":FULLY-SPECIFIED\n:DEGREES\n1\n");
+    cases.push_back({"amc clip without asf", Query(amc, &qr),
+                     grpc::StatusCode::INVALID_ARGUMENT, "needs its ASF skeleton"});
   }
   {
     auto ctx = Context();

@@ -524,6 +524,7 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"synth", "--out", tmp_ + "/s", "--count", "0"}, "--count"},
       {{"ingest"}, "PATH"},
       {{"ingest", tmp_ + "/nothing-here"}, "nothing-here"},
+      {{"ingest", tmp_, "--asf", tmp_ + "/none.asf"}, "none.asf"},
       {{"query", "--motion", "a", "--file", "b"}, "--file"},
       {{"query", "--motion", "a", "--weights", "left_arm"}, "left_arm"},
       {{"query", "--motion", "a", "--weights", "left_arm=-1"}, "left_arm"},
@@ -902,6 +903,19 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   EXPECT_EQ(Num(v, "ingested"), 1) << r.out;
   EXPECT_EQ(Num(v, "skipped"), clips - 1) << r.out;
   EXPECT_EQ(StopServer(), 0);
+}
+
+// An .amc without a skeleton beside it fails on its own (before any RPC),
+// naming the file and the folder searched; --asf supplies one.
+TEST_F(CliTest, IngestAmcWithoutSkeletonFailsThatFile) {
+  const std::string amc = tmp_ + "/lonely_01.amc";
+  std::ofstream(amc) << ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n";
+  RunResult r = Run({"ingest", amc, "--server", "127.0.0.1:1", "--json"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("lonely_01.amc: no ASF skeleton found"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--asf"), std::string::npos) << r.err;
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "failed"), 1) << r.out;
 }
 
 // --- CLI library units ------------------------------------------------------

@@ -519,8 +519,10 @@ int RunIngest(const Args& args) {
         case IngestItem::Outcome::kFailed: ++n_failed; break;
       }
       if (item.outcome == IngestItem::Outcome::kFailed) {
-        std::cerr << "motiondb ingest: " << item.path << ": " << item.message
-                  << "\n";
+        // Core messages already start with the path.
+        const bool named = item.message.rfind(item.path + ":", 0) == 0;
+        std::cerr << "motiondb ingest: " << (named ? "" : item.path + ": ")
+                  << item.message << "\n";
       } else if (!json) {
         std::cout << OutcomeName(item.outcome) << " " << item.motion << ": "
                   << item.frames << " frames, " << item.segments
