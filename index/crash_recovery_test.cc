@@ -93,7 +93,8 @@ Status IngestOne(MotionStore* store, const PlannedMotion& m, bool* skipped) {
   return Status::OK();
 }
 
-// Progress bytes the child writes to the parent's pipe.
+// Progress bytes the child writes to the parent's pipe: kIngestStarts
+// followed by the corpus index, then kIngestDone once Ingest returned.
 constexpr char kIngestStarts = 'i';
 constexpr char kIngestDone = 'I';
 
@@ -108,7 +109,9 @@ constexpr char kIngestDone = 'I';
   std::mt19937 rng(seed);
   std::uniform_int_distribution<size_t> pick(0, corpus.size() - 1);
   while (true) {
-    const PlannedMotion& m = corpus[pick(rng)];
+    const size_t index = pick(rng);
+    const PlannedMotion& m = corpus[index];
+    const char start[2] = {kIngestStarts, static_cast<char>(index)};
     StoredMotion stored;
     const Status got = store->GetMotion(m.name, &stored);
     if (got.ok()) {
@@ -116,20 +119,46 @@ constexpr char kIngestDone = 'I';
     } else if (got.code() != Status::Code::kNotFound) {
       _exit(5);
     }
-    if (write(progress_fd, &kIngestStarts, 1) != 1) _exit(7);
+    if (write(progress_fd, start, 2) != 2) _exit(7);
     if (!IngestOne(store.get(), m, nullptr).ok()) _exit(6);
     if (write(progress_fd, &kIngestDone, 1) != 1) _exit(7);
   }
 }
 
-// Reads progress bytes until `want` arrives; false at EOF (child gone).
-bool AwaitByte(int fd, char want) {
-  char c = 0;
+// The child's progress as read from the pipe so far.
+struct Progress {
+  int last_started = -1;  // corpus index of the last ingest begun
+  bool last_done = false;  // ... and whether it returned
+};
+
+// Reads one progress event; false at EOF (child gone).
+bool ReadEvent(int fd, Progress* p, char* event) {
+  char c[2];
   while (true) {
-    const ssize_t n = read(fd, &c, 1);
-    if (n == 1 && c == want) return true;
-    if (n == 0 || (n < 0 && errno != EINTR)) return false;
+    ssize_t n = read(fd, &c[0], 1);
+    if (n < 0 && errno == EINTR) continue;
+    if (n != 1) return false;
+    if (c[0] == kIngestDone) {
+      p->last_done = true;
+    } else {
+      while ((n = read(fd, &c[1], 1)) < 0 && errno == EINTR) {
+      }
+      if (n != 1) return false;
+      p->last_started = c[1];
+      p->last_done = false;
+    }
+    *event = c[0];
+    return true;
   }
+}
+
+// Reads events until `want` arrives; false at EOF.
+bool AwaitEvent(int fd, Progress* p, char want) {
+  char e = 0;
+  while (ReadEvent(fd, p, &e)) {
+    if (e == want) return true;
+  }
+  return false;
 }
 
 void SleepSeconds(double s) {
@@ -346,7 +375,9 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
   std::uniform_real_distribution<double> anywhere(0.002, 0.120);
   std::uniform_real_distribution<double> near_commit(0.5, 2.0);
   int absent_after_kill = 0;  // rounds whose kill left some motion absent
-  int targeted_absent = 0, targeted_present = 0;
+  // Kills that hit an ingest in flight (begun, not returned), by whether
+  // that motion turned out committed.
+  int mid_ingest_absent = 0, mid_ingest_committed = 0;
   int fitted = 0;
   const auto start = std::chrono::steady_clock::now();
   for (int round = 0; round < kKills; ++round) {
@@ -364,14 +395,15 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
     close(fds[1]);
     const bool targeted = round % 2 == 1;
     bool alive = true;
+    Progress progress;
     if (targeted) {
-      alive = AwaitByte(fds[0], kIngestStarts);
+      alive = AwaitEvent(fds[0], &progress, kIngestStarts);
       const auto t0 = std::chrono::steady_clock::now();
-      alive = alive && AwaitByte(fds[0], kIngestDone);
+      alive = alive && AwaitEvent(fds[0], &progress, kIngestDone);
       const double ingest_s = std::chrono::duration<double>(
                                   std::chrono::steady_clock::now() - t0)
                                   .count();
-      alive = alive && AwaitByte(fds[0], kIngestStarts);
+      alive = alive && AwaitEvent(fds[0], &progress, kIngestStarts);
       if (alive) SleepSeconds(ingest_s * near_commit(rng));
     } else {
       SleepSeconds(anywhere(rng));
@@ -379,6 +411,9 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
     ASSERT_EQ(kill(pid, SIGKILL), 0) << std::strerror(errno);
     int wstatus = 0;
     ASSERT_EQ(waitpid(pid, &wstatus, 0), pid);
+    char event;
+    while (ReadEvent(fds[0], &progress, &event)) {
+    }
     close(fds[0]);
     ASSERT_TRUE(alive && WIFSIGNALED(wstatus) && WTERMSIG(wstatus) == SIGKILL)
         << "child ended on its own with status " << wstatus;
@@ -387,7 +422,10 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
     ASSERT_TRUE(report.problems.empty()) << Join(report.problems);
     const bool absent = report.motions.size() < corpus.size();
     absent_after_kill += absent ? 1 : 0;
-    if (targeted) (absent ? targeted_absent : targeted_present)++;
+    if (progress.last_started >= 0 && !progress.last_done) {
+      const std::string& name = corpus[progress.last_started].name;
+      (report.motions.count(name) ? mid_ingest_committed : mid_ingest_absent)++;
+    }
     int fresh = 0;
     RecoverAndReingest(db, corpus, report, &fresh);
     if (HasFatalFailure()) return;
@@ -396,10 +434,12 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
   const double seconds = std::chrono::duration<double>(
                              std::chrono::steady_clock::now() - start)
                              .count();
-  std::printf("[ crash    ] %d kills in %.1f s; %d left a motion absent "
-              "(near commit: %d absent, %d committed); %d re-fitted\n",
-              kKills, seconds, absent_after_kill, targeted_absent,
-              targeted_present, fitted);
+  std::printf("[ crash    ] %d kills in %.1f s; %d left a motion absent; "
+              "%d hit an ingest in flight (%d of those already committed); "
+              "%d re-fitted\n",
+              kKills, seconds, absent_after_kill,
+              mid_ingest_absent + mid_ingest_committed, mid_ingest_committed,
+              fitted);
   // The first round starts from an empty database and a targeted kill
   // always lands after a delete or a committed ingest: if no kill but the
   // first left anything absent, the child never got to write.
@@ -449,7 +489,8 @@ class CheckDatabaseTest : public ::testing::Test {
 TEST_F(CheckDatabaseTest, DetectsOrphanSegment) {
   Tamper("INSERT INTO segments SELECT 999, idx, start, \"end\", frequencies, "
          "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-         "relative_error, rmse_mm, mpjpe_mm, origin FROM segments LIMIT 1");
+         "relative_error, rmse_mm, mpjpe_mm, origin, features_version "
+         "FROM segments LIMIT 1");
   EXPECT_TRUE(Reports("orphan"));
 }
 
