@@ -25,6 +25,9 @@ constexpr int kFeaturesPerPart = 3;
 constexpr double kRhythmScale = 0.5;
 constexpr double kPostureScale = 10.0;
 constexpr int kFeatureDims = kNumBodyParts * kFeaturesPerPart;
+// Version of the layout above, stored with every segment's features.
+// 1: per part log2 f1, log2 f2, amplitude (before posture was added).
+constexpr int kFeaturesVersion = 2;
 
 // The body part (0..5) that feature dimension `dim` belongs to.
 inline int FeaturePart(int dim) { return dim / kFeaturesPerPart; }

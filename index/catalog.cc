@@ -37,7 +37,7 @@ namespace {
 // ---------------------------------------------------------------------------
 // Schema and migrations.
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -102,9 +102,20 @@ Status MigrateToV2(sqlite3* db) {
               "migrating to schema version 2");
 }
 
+// Version 3: the feature layout a segment's features were computed with
+// (kFeaturesVersion of core/features.h); version-2 rows hold layout 1.
+// MotionStore::Open recomputes stale features from the stored networks.
+Status MigrateToV3(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE segments ADD COLUMN features_version INTEGER NOT "
+              "NULL DEFAULT 1;",
+              "migrating to schema version 3");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
+    {3, MigrateToV3},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");
@@ -855,8 +866,8 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     MOTIONDB_RETURN_IF_ERROR(st.Prepare(
         "INSERT INTO segments (motion_id, idx, start, \"end\", frequencies, "
         "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-        "relative_error, rmse_mm, mpjpe_mm, origin) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "relative_error, rmse_mm, mpjpe_mm, origin, features_version) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         what + ": inserting segments"));
     for (size_t i = 0; i < model.segments.size(); ++i) {
       const SegmentModel& s = model.segments[i];
@@ -875,6 +886,7 @@ Status Catalog::PutMotion(StoredMotion* motion) {
       MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, s.rmse_mm));
       MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, s.mpjpe_mm));
       MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, s.origin));
+      MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, kFeaturesVersion));
       MOTIONDB_RETURN_IF_ERROR(st.Run());
       MOTIONDB_RETURN_IF_ERROR(st.Reset());
     }
@@ -1001,6 +1013,68 @@ Status Catalog::ForEachSegmentFeatures(
     fn(motion_id, idx, features);
   }
   return Status::OK();
+}
+
+Status Catalog::ListStaleFeatures(std::vector<int64_t>* motion_ids) {
+  std::lock_guard<std::mutex> lock(mu_);
+  motion_ids->clear();
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT DISTINCT motion_id FROM segments WHERE features_version != ? "
+      "ORDER BY motion_id",
+      "listing stale segment features in " + path_));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, kFeaturesVersion));
+  for (;;) {
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (!row) break;
+    motion_ids->push_back(st.Int(0));
+  }
+  return Status::OK();
+}
+
+Status Catalog::ReplaceSegmentFeatures(
+    int64_t motion_id, const std::vector<std::vector<float>>& features) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string what = "replacing features of motion id " +
+                           std::to_string(motion_id) + " in " + path_;
+  for (const std::vector<float>& f : features)
+    if (f.size() != static_cast<size_t>(kFeatureDims))
+      return Status::InvalidArgument(what + ": a vector has " +
+                                     std::to_string(f.size()) +
+                                     " values, expected " +
+                                     std::to_string(kFeatureDims));
+  Transaction txn(db_);
+  MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
+  int64_t segments = 0;
+  {
+    Stmt st(db_);
+    MOTIONDB_RETURN_IF_ERROR(
+        st.Prepare("SELECT COUNT(*) FROM segments WHERE motion_id = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, motion_id));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (row) segments = st.Int(0);
+  }
+  if (segments == 0) return Status::NotFound(what + ": no such motion");
+  if (segments != static_cast<int64_t>(features.size()))
+    return Status::InvalidArgument(what + ": " + std::to_string(features.size()) +
+                                   " vectors for " + std::to_string(segments) +
+                                   " segments");
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "UPDATE segments SET features = ?, features_version = ? "
+      "WHERE motion_id = ? AND idx = ?",
+      what));
+  for (size_t i = 0; i < features.size(); ++i) {
+    MOTIONDB_RETURN_IF_ERROR(st.BindBlob(1, EncodeFloats(features[i])));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, kFeaturesVersion));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(3, motion_id));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(4, static_cast<int64_t>(i)));
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
+    MOTIONDB_RETURN_IF_ERROR(st.Reset());
+  }
+  return txn.Commit(what);
 }
 
 Status Catalog::Stats(CatalogStats* stats) {

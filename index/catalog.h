@@ -95,6 +95,15 @@ class Catalog {
   // internal mutex is held). Corruption stops the walk part way.
   Status ForEachSegmentFeatures(
       const std::function<void(int64_t, int, const std::vector<float>&)>& fn);
+  // Ids (ascending) of motions with a segment whose features were computed
+  // with another layout than kFeaturesVersion (e.g. rows migrated from
+  // schema version 2, which hold layout 1).
+  Status ListStaleFeatures(std::vector<int64_t>* motion_ids);
+  // Replaces every segment's features of the motion (one vector per
+  // segment, in order) and marks them kFeaturesVersion, atomically.
+  // NotFound for an unknown id; InvalidArgument for a wrong count or size.
+  Status ReplaceSegmentFeatures(int64_t motion_id,
+                                const std::vector<std::vector<float>>& features);
   // Counts, size (pages plus WAL), PRAGMA integrity_check and user_version.
   Status Stats(CatalogStats* stats);
 

@@ -225,7 +225,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 2);
+  EXPECT_EQ(stats.schema_version, 3);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -371,7 +371,7 @@ TEST(CatalogTest, ReopenFindsEverything) {
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 2);
+  EXPECT_EQ(stats.schema_version, 3);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
 }
@@ -392,6 +392,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
     ASSERT_EQ(sqlite3_exec(db,
                            "ALTER TABLE segments DROP COLUMN origin;"
                            "ALTER TABLE motions DROP COLUMN blend_frames;"
+                           "ALTER TABLE segments DROP COLUMN features_version;"
                            "PRAGMA user_version = 1;",
                            nullptr, nullptr, &err),
               SQLITE_OK)
@@ -401,7 +402,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 2);
+  EXPECT_EQ(stats.schema_version, 3);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -414,6 +415,52 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   EXPECT_EQ(std::memcmp(w.data(), m.model.segments[1].weights.data(),
                         sizeof(double) * w.size()),
             0);
+}
+
+TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
+  // A version-2 file: the current schema minus features_version.
+  const std::string dir = testing_util::MakeTempDir("catalog-v2");
+  const std::string path = dir + "/motions.db";
+  StoredMotion a = MakeMotion("old_a", "h-a", 2, 5);
+  StoredMotion b = MakeMotion("old_b", "h-b", 1, 5);
+  {
+    auto c = OpenOrDie(path);
+    ASSERT_TRUE(c->PutMotion(&a).ok());
+    ASSERT_TRUE(c->PutMotion(&b).ok());
+    std::vector<int64_t> stale;
+    ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
+    EXPECT_TRUE(stale.empty());  // written with the current layout
+  }
+  RawExec(path,
+          "ALTER TABLE segments DROP COLUMN features_version;"
+          "PRAGMA user_version = 2;");
+  auto c = OpenOrDie(path);
+  CatalogStats stats;
+  ASSERT_TRUE(c->Stats(&stats).ok());
+  EXPECT_EQ(stats.schema_version, 3);
+  EXPECT_EQ(stats.integrity, "ok");
+  std::vector<int64_t> stale;
+  ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
+  EXPECT_EQ(stale, (std::vector<int64_t>{a.id, b.id}));
+
+  // Replacing needs one vector per segment, of kFeatureDims values.
+  std::vector<std::vector<float>> f(2, std::vector<float>(kFeatureDims, 0.5f));
+  EXPECT_EQ(c->ReplaceSegmentFeatures(a.id, {f[0]}).code(),
+            Status::Code::kInvalidArgument);
+  EXPECT_EQ(c->ReplaceSegmentFeatures(a.id, {f[0], {1.0f}}).code(),
+            Status::Code::kInvalidArgument);
+  EXPECT_EQ(c->ReplaceSegmentFeatures(999, f).code(), Status::Code::kNotFound);
+  f[1][3] = 7.0f;
+  ASSERT_TRUE(c->ReplaceSegmentFeatures(a.id, f).ok());
+  ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
+  EXPECT_EQ(stale, (std::vector<int64_t>{b.id}));
+  StoredMotion got;
+  ASSERT_TRUE(c->GetMotion("old_a", &got).ok());
+  ASSERT_EQ(got.segment_features.size(), 2u);
+  EXPECT_EQ(got.segment_features[1], f[1]);
+  // The untouched motion keeps its bytes.
+  ASSERT_TRUE(c->GetMotion("old_b", &got).ok());
+  EXPECT_EQ(got.segment_features, b.segment_features);
 }
 
 TEST(CatalogTest, WrongSizedBlobIsCorruption) {

@@ -56,6 +56,7 @@ Status MotionStore::Open(const std::string& db_path,
                          std::unique_ptr<MotionStore>* out) {
   std::unique_ptr<MotionStore> store(new MotionStore());
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
+  MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
   store->index_ = NewKdTreeIndex();
   std::vector<MotionSummary> all;
   MOTIONDB_RETURN_IF_ERROR(store->catalog_->ListMotions(&all));
@@ -71,6 +72,30 @@ Status MotionStore::Open(const std::string& db_path,
     return Status::Corruption("rebuilding the index from " + db_path + ": " +
                               add_status.message());
   *out = std::move(store);
+  return Status::OK();
+}
+
+Status MotionStore::RecomputeStaleFeatures() {
+  std::vector<int64_t> stale;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->ListStaleFeatures(&stale));
+  for (int64_t id : stale) {
+    StoredMotion m;
+    MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
+    // The recording itself is not stored: features come from the network's
+    // reconstruction of it.
+    Motion motion;
+    motion.name = m.name;
+    motion.fps = m.fps;
+    motion.point_names = m.point_names;
+    motion.point_parts = m.point_parts;
+    if (motion.point_parts.empty()) motion.point_parts.assign(m.point_names.size(), -1);
+    MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &motion.positions));
+    std::vector<std::vector<float>> features(m.model.segments.size());
+    for (size_t i = 0; i < features.size(); ++i)
+      MOTIONDB_RETURN_IF_ERROR(
+          ComputeSegmentFeatures(motion, m.model.segments[i], &features[i]));
+    MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceSegmentFeatures(id, features));
+  }
   return Status::OK();
 }
 

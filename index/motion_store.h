@@ -55,7 +55,9 @@ struct StoreStats {
 
 class MotionStore {
  public:
-  // Opens the catalog at `db_path` and rebuilds the index from it.
+  // Opens the catalog at `db_path` and rebuilds the index from it. Features
+  // stored with an older layout (core/features.h kFeaturesVersion) are first
+  // recomputed from each motion's stored networks and written back.
   static Status Open(const std::string& db_path,
                      std::unique_ptr<MotionStore>* out);
   MotionStore(const MotionStore&) = delete;
@@ -91,6 +93,7 @@ class MotionStore {
 
  private:
   MotionStore() = default;
+  Status RecomputeStaleFeatures();
   Status SearchIndex(const std::vector<std::vector<float>>& queries,
                       int64_t exclude_id, const QueryOptions& options,
                       std::vector<QueryHit>* hits);

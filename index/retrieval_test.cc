@@ -2,6 +2,7 @@
 // and mean average precision on small labelled sets stays above a floor
 // (bench/retrieval_bench measures the full labelled set).
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <array>
@@ -209,6 +210,50 @@ TEST(RetrievalTest, RealCmuClipsMapFloor) {
   const double map = MeanAveragePrecision(store.get(), labels);
   std::printf("real CMU clips mAP = %.3f\n", map);
   EXPECT_GE(map, kRealMapFloor);
+}
+
+TEST(RetrievalTest, OpenRecomputesFeaturesOfAnOlderLayoutFromTheNetworks) {
+  const std::string path = testing_util::MakeTempDir("retrieval-v2") + "/m.db";
+  StoredMotion fresh;
+  {
+    std::unique_ptr<MotionStore> store;
+    ASSERT_TRUE(MotionStore::Open(path, &store).ok());
+    Ingest(store.get(), Synth("wave", 4, 5, "wave_a"), "wave");
+    Ingest(store.get(), Synth("walk", 4, 6, "walk_a"), "walk");
+    ASSERT_TRUE(store->GetMotion("wave_a", &fresh).ok());
+  }
+  {
+    // What a version-2 database holds: no features_version, and features in
+    // another layout (here: all zero).
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    char* err = nullptr;
+    const std::string sql = "ALTER TABLE segments DROP COLUMN features_version;"
+                            "UPDATE segments SET features = zeroblob(" +
+                            std::to_string(4 * kFeatureDims) +
+                            ");"
+                            "PRAGMA user_version = 2;";
+    ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK)
+        << (err ? err : "");
+    sqlite3_close(db);
+  }
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(path, &store).ok());
+  StoredMotion got;
+  ASSERT_TRUE(store->GetMotion("wave_a", &got).ok());
+  ASSERT_EQ(got.segment_features.size(), fresh.segment_features.size());
+  // Recomputed from the reconstruction, which is within a few mm of the
+  // recording: the features agree closely with those of the ingest.
+  for (int d = 0; d < kFeatureDims; ++d)
+    EXPECT_NEAR(got.segment_features[0][d], fresh.segment_features[0][d], 0.15)
+        << "dim " << d;
+  // And the index was rebuilt from the recomputed vectors.
+  QueryOptions q;
+  std::vector<QueryHit> hits;
+  ASSERT_TRUE(store->QueryByFeatures(fresh.segment_features[0], q, &hits).ok());
+  ASSERT_FALSE(hits.empty());
+  EXPECT_EQ(hits[0].motion, "wave_a");
+  EXPECT_GT(hits[0].distance, 0.0);
 }
 
 }  // namespace
