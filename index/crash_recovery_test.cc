@@ -370,8 +370,10 @@ TEST(CrashRecoveryTest, SigkillDuringIngestLeavesCompleteMotionsOnly) {
   constexpr int kKills = 12;
   // Even rounds kill after a random delay (anywhere: opening, deleting,
   // fitting, committing). Odd rounds time one ingest of the child, then
-  // kill the next one at 0.5-2 times that duration, i.e. around the
-  // moment its transaction commits.
+  // kill the next one at 0.5-2 times that duration, i.e. late in its fit
+  // or in its commit (or in the delete that follows; ingests differ in
+  // length). The commit itself is a small window, so most kills still land
+  // in a fit; the printed line says where they landed.
   std::uniform_real_distribution<double> anywhere(0.002, 0.120);
   std::uniform_real_distribution<double> near_commit(0.5, 2.0);
   int absent_after_kill = 0;  // rounds whose kill left some motion absent
