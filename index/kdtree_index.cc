@@ -42,7 +42,9 @@
 // pruned and ties at the k-th boundary are resolved by key exactly as the
 // linear scan does. Excluded and dead rows are simply not offered.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -208,13 +210,77 @@ std::unique_ptr<Level> BuildLevel(std::vector<float> feats,
   return level;
 }
 
+// A cheap float lower bound of WeightedDistance, to skip most leaf rows
+// without the exact double sum. With weights scaled by 1 / max weight
+// (rounded down), the float sum of weighted squared differences is within
+// a relative 2e-6 of the exact distance / max weight, plus ~1e-37 absolute
+// from underflow; so a row whose float sum, shrunk by kFilterRelative and
+// kFilterAbsolute, still exceeds the k-th distance is farther than it.
+// Only such rows are skipped; every other row gets the exact distance, so
+// results stay bit-identical to brute force. A non-finite float sum (huge
+// features) skips nothing.
+constexpr double kFilterRelative = 1e-5;
+constexpr double kFilterAbsolute = 1e-35;
+
+class FloatFilter {
+ public:
+  explicit FloatFilter(const float* query, const double* dim_weight) {
+    double wmax = 0.0;
+    for (int d = 0; d < kFeatureDims; ++d) wmax = std::max(wmax, dim_weight[d]);
+    enabled_ = wmax > 0;
+    for (int d = 0; d < kPadded; ++d) {
+      q_[d] = d < kFeatureDims ? query[d] : 0.f;
+      w_[d] = 0.f;
+      if (d < kFeatureDims && enabled_) {
+        const double exact = dim_weight[d] / wmax;
+        float f = static_cast<float>(exact);
+        if (static_cast<double>(f) > exact) f = std::nextafter(f, 0.f);
+        w_[d] = f;
+      }
+    }
+    scale_ = wmax * (1.0 - kFilterRelative);
+    slack_ = wmax * kFilterAbsolute;
+  }
+
+  // True if the row is certainly farther than `worst`.
+  bool Farther(const float* row, double worst) const {
+    if (!enabled_) return false;
+    typedef float V4 __attribute__((vector_size(16)));
+    V4 acc = {0.f, 0.f, 0.f, 0.f};
+    constexpr int kVec = kFeatureDims / 4 * 4;
+    for (int d = 0; d < kVec; d += 4) {
+      V4 x, q, w;
+      std::memcpy(&x, row + d, sizeof(x));
+      std::memcpy(&q, q_ + d, sizeof(q));
+      std::memcpy(&w, w_ + d, sizeof(w));
+      const V4 diff = q - x;
+      acc += w * (diff * diff);
+    }
+    float sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (int d = kVec; d < kFeatureDims; ++d) {
+      const float diff = q_[d] - row[d];
+      sum += w_[d] * (diff * diff);
+    }
+    if (!(sum < std::numeric_limits<float>::infinity())) return false;
+    return static_cast<double>(sum) * scale_ - slack_ > worst;
+  }
+
+ private:
+  static constexpr int kPadded = (kFeatureDims + 3) / 4 * 4;
+  float q_[kPadded];
+  float w_[kPadded];
+  double scale_ = 0.0, slack_ = 0.0;
+  bool enabled_ = false;
+};
+
 // One search over the levels: the prepared query, the result set and the
 // row filter (dead rows, the excluded motion).
 class LevelSearch {
  public:
-  LevelSearch(const feature_internal::PreparedQuery& pq, TopK* top,
-              int64_t exclude_motion_id)
-      : pq_(pq), top_(top), exclude_(exclude_motion_id) {}
+  LevelSearch(const feature_internal::PreparedQuery& pq, const float* query,
+              TopK* top, int64_t exclude_motion_id)
+      : pq_(pq), filter_(query, pq.dim_weight), top_(top),
+        exclude_(exclude_motion_id) {}
 
   void Run(const Level& level) {
     level_ = &level;
@@ -251,7 +317,9 @@ class LevelSearch {
         const SegmentKey& key = level_->keys[r];
         if (key.motion_id == exclude_) continue;
         const float* row = level_->row(r);
-        top_->Offer(WeightedDistance(pq_, row, top_->worst()), key, row);
+        const double worst = top_->worst();
+        if (filter_.Farther(row, worst)) continue;
+        top_->Offer(WeightedDistance(pq_, row, worst), key, row);
       }
       return;
     }
@@ -281,6 +349,7 @@ class LevelSearch {
   }
 
   const feature_internal::PreparedQuery& pq_;
+  const FloatFilter filter_;
   TopK* top_;
   int64_t exclude_;
   const Level* level_ = nullptr;
@@ -383,7 +452,7 @@ class KdTreeIndex : public FeatureIndex {
         const float* row = &buffer_feats_[r * kFeatureDims];
         top.Offer(WeightedDistance(pq, row, top.worst()), key, row);
       }
-      LevelSearch search(pq, &top, params.exclude_motion_id);
+      LevelSearch search(pq, q, &top, params.exclude_motion_id);
       // Largest level first: it tightens the bound for the others.
       for (size_t i = levels_.size(); i-- > 0;) {
         const Level* level = levels_[i].get();
