@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
@@ -406,6 +407,63 @@ TEST(KdTreeProperty, ZeroWeightOnTheSplitDimensions) {
     for (size_t h = 0; h < e.size(); ++h) {
       ASSERT_EQ(a[h].key, e[h].key) << "query " << i << " hit " << h;
       ASSERT_EQ(a[h].distance, e[h].distance);
+    }
+  }
+}
+
+// Values and weights at the ends of the float and double ranges: the
+// kd-tree's float pre-filter must never reject a true neighbour (float
+// overflow, underflow to denormals, rows one ulp from the query, weights
+// 1e-100 .. 1e100 in one query).
+TEST(KdTreeProperty, ExtremeMagnitudesAndWeights) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> expo(-38.f, 38.f), unit(-1.f, 1.f);
+  std::uniform_int_distribution<int> kind(0, 5);
+  const float big = std::numeric_limits<float>::max() / 2;
+  auto value = [&]() -> float {
+    switch (kind(rng)) {
+      case 0: return unit(rng) * big;  // diffs overflow float
+      case 1: return unit(rng) * 1e-40f;  // denormal
+      case 2: return 0.f;
+      default: return unit(rng) * std::pow(10.f, expo(rng));
+    }
+  };
+  auto brute = NewBruteForceIndex();
+  auto kd = NewKdTreeIndex();
+  std::vector<std::vector<float>> queries;
+  int64_t id = 0;
+  for (int c = 0; c < 60; ++c) {
+    std::vector<float> center(kFeatureDims);
+    for (float& x : center) x = value();
+    queries.push_back(center);
+    for (int i = 0; i < 60; ++i) {  // rows a few ulps from the center
+      std::vector<float> v = center;
+      for (float& x : v) {
+        for (int u = std::uniform_int_distribution<int>(-3, 3)(rng); u != 0;
+             u += u > 0 ? -1 : 1) {
+          x = std::nextafter(x, u > 0 ? big * 2 : -big * 2);
+        }
+      }
+      ASSERT_TRUE(brute->Add({id, 0}, v).ok());
+      ASSERT_TRUE(kd->Add({id, 0}, v).ok());
+      ++id;
+    }
+  }
+  const double choices[] = {0, 1e-100, 1e-30, 1e-3, 1, 1e30, 1e100};
+  std::uniform_int_distribution<int> pick(0, 6);
+  for (int i = 0; i < 600; ++i) {
+    SearchParams params;
+    params.k = i % 3 == 0 ? 1 : i % 3 == 1 ? 10 : 100;
+    for (double& w : params.part_weights) w = choices[pick(rng)];
+    std::vector<float> q = queries[i % queries.size()];
+    if (i % 2) q[i % kFeatureDims] = value();
+    std::vector<SegmentHit> e, a;
+    ASSERT_TRUE(brute->Search(q, params, &e).ok());
+    ASSERT_TRUE(kd->Search(q, params, &a).ok());
+    ASSERT_EQ(a.size(), e.size());
+    for (size_t h = 0; h < e.size(); ++h) {
+      ASSERT_EQ(a[h].key, e[h].key) << "query " << i << " hit " << h;
+      ASSERT_EQ(a[h].distance, e[h].distance) << "query " << i << " hit " << h;
     }
   }
 }
