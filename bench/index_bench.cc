@@ -6,6 +6,7 @@
 // Reproduce:  cmake --build build --target index_bench && build/index_bench
 //             build/index_bench --max 100000   (stop after N = 100k)
 //             build/index_bench --only 1000000 (one size, e.g. under perf)
+//             build/index_bench --index flann  (FLANN trees; default kdtree)
 #include <malloc.h>
 #include <time.h>
 
@@ -139,6 +140,7 @@ Latency Summarise(std::vector<double> seconds) {
 constexpr int kSegmentsPerMotion = 4;
 // --query-rounds R: the 2000 timed queries run R times (e.g. under perf).
 int g_query_rounds = 1;
+bool g_flann = false;  // --index flann: NewFlannIndex instead of NewKdTreeIndex
 
 struct Row {
   int64_t n = 0;
@@ -159,7 +161,8 @@ bool RunOne(int64_t n, Row* row) {
   malloc_trim(0);
   const int64_t rss0 = RssBytes();
   FeatureGen gen(static_cast<uint32_t>(n));
-  std::unique_ptr<FeatureIndex> kd = motiondb::NewKdTreeIndex();
+  std::unique_ptr<FeatureIndex> kd =
+      g_flann ? motiondb::NewFlannIndex() : motiondb::NewKdTreeIndex();
   std::unique_ptr<FeatureIndex> brute = motiondb::NewBruteForceIndex();
 
   // Build: n single adds, grouped into motions as MotionStore::Open does.
@@ -281,13 +284,15 @@ int main(int argc, char** argv) {
       g_query_rounds = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
       only_n = std::atoll(argv[++i]);
+    } else if (std::strcmp(argv[i], "--index") == 0 && i + 1 < argc) {
+      g_flann = std::strcmp(argv[++i], "flann") == 0;
     } else {
-      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R] [--index flann|kdtree]\n", argv[0]);
       return 2;
     }
   }
-  std::printf("FeatureIndex (kd-tree, exact) on synthetic %d-dim segment features\n",
-              kFeatureDims);
+  std::printf("FeatureIndex (%s, exact) on synthetic %d-dim segment features\n",
+              g_flann ? "FLANN kd-trees" : "own kd-tree", kFeatureDims);
   std::printf("(%d parts x %d, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
               kNumBodyParts, kFeaturesPerPart, kSegmentsPerMotion);
   std::printf("build: N single Add() calls. add/remove: 2000 single ops after the build.\n");

@@ -63,6 +63,12 @@ std::unique_ptr<FeatureIndex> NewBruteForceIndex();
 // Not thread-safe by itself: MotionStore serialises writers against readers.
 // Concurrent Search calls (with any weights) are safe, for both indexes.
 std::unique_ptr<FeatureIndex> NewKdTreeIndex();
+// The same log-structured levels with FLANN KDTreeSingleIndex trees and a
+// part-weighted FLANN distance functor (is_kdtree_distance, accum_dist);
+// exact at eps = 0, bit-equal to NewBruteForceIndex. Measured against
+// NewKdTreeIndex in bench/index_bench (same queries, slower build, more
+// memory); selectable with MotionStore's index option.
+std::unique_ptr<FeatureIndex> NewFlannIndex();
 
 }  // namespace motiondb
 

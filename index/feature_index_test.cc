@@ -28,12 +28,16 @@ std::vector<float> Vec(float base) {
   return v;
 }
 
-// Both implementations, for tests that must hold for each.
-class EachIndexTest : public ::testing::TestWithParam<bool> {
+std::unique_ptr<FeatureIndex> NewIndex(const std::string& kind) {
+  if (kind == "Flann") return NewFlannIndex();
+  if (kind == "KdTree") return NewKdTreeIndex();
+  return NewBruteForceIndex();
+}
+
+// Every implementation, for tests that must hold for each.
+class EachIndexTest : public ::testing::TestWithParam<std::string> {
  protected:
-  std::unique_ptr<FeatureIndex> Make() const {
-    return GetParam() ? NewKdTreeIndex() : NewBruteForceIndex();
-  }
+  std::unique_ptr<FeatureIndex> Make() const { return NewIndex(GetParam()); }
 };
 
 TEST_P(EachIndexTest, RejectsBadInput) {
@@ -136,10 +140,21 @@ TEST_P(EachIndexTest, SearchOrderPartDistancesAndExclusion) {
   EXPECT_EQ(index->size(), 3);
 }
 
-INSTANTIATE_TEST_SUITE_P(BruteAndKdTree, EachIndexTest, ::testing::Bool(),
-                         [](const ::testing::TestParamInfo<bool>& info) {
-                           return info.param ? "KdTree" : "BruteForce";
+INSTANTIATE_TEST_SUITE_P(AllIndexes, EachIndexTest,
+                         ::testing::Values("BruteForce", "Flann", "KdTree"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
                          });
+
+// The tree the running property test checks against brute force (set by
+// KdTreeProperty::SetUp; both trees must match brute force bit for bit).
+std::string g_tree = "KdTree";
+std::unique_ptr<FeatureIndex> NewTree() { return NewIndex(g_tree); }
+
+class KdTreeProperty : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override { g_tree = GetParam(); }
+};
 
 // ---------------------------------------------------------------------------
 // Property test: kd-tree == brute force.
@@ -224,7 +239,7 @@ class Generator {
 
 struct Fixture {
   std::unique_ptr<FeatureIndex> brute = NewBruteForceIndex();
-  std::unique_ptr<FeatureIndex> kd = NewKdTreeIndex();
+  std::unique_ptr<FeatureIndex> kd = NewTree();
   std::map<int64_t, std::vector<std::vector<float>>> motions;
   int64_t next_id = 1;
 
@@ -366,13 +381,13 @@ void RunProperty(bool clustered, uint32_t seed, int* total_queries) {
   ASSERT_EQ(f.brute->size(), f.kd->size());
 }
 
-TEST(KdTreeProperty, MatchesBruteForceUniform) {
+TEST_P(KdTreeProperty, MatchesBruteForceUniform) {
   int queries = 0;
   RunProperty(/*clustered=*/false, 1234, &queries);
   EXPECT_GE(queries, 1000);
 }
 
-TEST(KdTreeProperty, MatchesBruteForceClustered) {
+TEST_P(KdTreeProperty, MatchesBruteForceClustered) {
   int queries = 0;
   RunProperty(/*clustered=*/true, 99, &queries);
   EXPECT_GE(queries, 1000);
@@ -380,11 +395,11 @@ TEST(KdTreeProperty, MatchesBruteForceClustered) {
 
 // A zero-weighted part with a huge spread: the tree splits almost only on
 // its dimensions, so pruning must treat them as contributing nothing.
-TEST(KdTreeProperty, ZeroWeightOnTheSplitDimensions) {
+TEST_P(KdTreeProperty, ZeroWeightOnTheSplitDimensions) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> small(-1.f, 1.f), huge(-1e4f, 1e4f);
   auto brute = NewBruteForceIndex();
-  auto kd = NewKdTreeIndex();
+  auto kd = NewTree();
   for (int i = 0; i < 3000; ++i) {
     std::vector<float> v(kFeatureDims);
     for (int d = 0; d < kFeatureDims; ++d)
@@ -415,7 +430,7 @@ TEST(KdTreeProperty, ZeroWeightOnTheSplitDimensions) {
 // kd-tree's float pre-filter must never reject a true neighbour (float
 // overflow, underflow to denormals, rows one ulp from the query, weights
 // 1e-100 .. 1e100 in one query).
-TEST(KdTreeProperty, ExtremeMagnitudesAndWeights) {
+TEST_P(KdTreeProperty, ExtremeMagnitudesAndWeights) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> expo(-38.f, 38.f), unit(-1.f, 1.f);
   std::uniform_int_distribution<int> kind(0, 5);
@@ -429,7 +444,7 @@ TEST(KdTreeProperty, ExtremeMagnitudesAndWeights) {
     }
   };
   auto brute = NewBruteForceIndex();
-  auto kd = NewKdTreeIndex();
+  auto kd = NewTree();
   std::vector<std::vector<float>> queries;
   int64_t id = 0;
   for (int c = 0; c < 60; ++c) {
@@ -469,9 +484,9 @@ TEST(KdTreeProperty, ExtremeMagnitudesAndWeights) {
 }
 
 // Many exact duplicates around the k-th place: the smallest keys win.
-TEST(KdTreeProperty, TiesAtTheKthBoundary) {
+TEST_P(KdTreeProperty, TiesAtTheKthBoundary) {
   auto brute = NewBruteForceIndex();
-  auto kd = NewKdTreeIndex();
+  auto kd = NewTree();
   std::mt19937 rng(3);
   std::vector<int64_t> ids(2000);
   for (int i = 0; i < 2000; ++i) ids[i] = i;
@@ -501,10 +516,10 @@ TEST(KdTreeProperty, TiesAtTheKthBoundary) {
 }
 
 // Concurrent searches with different weights (thread-local weights).
-TEST(KdTreeProperty, ConcurrentSearchesWithDifferentWeights) {
+TEST_P(KdTreeProperty, ConcurrentSearchesWithDifferentWeights) {
   Generator g(11);
   auto brute = NewBruteForceIndex();
-  auto kd = NewKdTreeIndex();
+  auto kd = NewTree();
   for (int i = 0; i < 3000; ++i) {
     const std::vector<float> v = g.Clustered();
     ASSERT_TRUE(brute->Add({i, 0}, v).ok());
@@ -548,7 +563,7 @@ TEST(KdTreeProperty, ConcurrentSearchesWithDifferentWeights) {
 }
 
 // Removing most of the index and adding again keeps it exact and sized.
-TEST(KdTreeProperty, MassRemovalThenRefill) {
+TEST_P(KdTreeProperty, MassRemovalThenRefill) {
   Generator g(5);
   Fixture f;
   for (int m = 0; m < 800; ++m) f.AddMotion(&g, true);
@@ -565,6 +580,12 @@ TEST(KdTreeProperty, MassRemovalThenRefill) {
   EXPECT_TRUE(f.kd->Search(Vec(0), params, &hits).ok());
   EXPECT_TRUE(hits.empty());
 }
+
+INSTANTIATE_TEST_SUITE_P(Trees, KdTreeProperty,
+                         ::testing::Values("Flann", "KdTree"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
 
 }  // namespace
 }  // namespace motiondb

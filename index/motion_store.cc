@@ -54,10 +54,24 @@ Status CheckPositions(const Motion& motion) {
 
 Status MotionStore::Open(const std::string& db_path,
                          std::unique_ptr<MotionStore>* out) {
+  return Open(db_path, StoreOptions(), out);
+}
+
+Status MotionStore::Open(const std::string& db_path, const StoreOptions& options,
+                         std::unique_ptr<MotionStore>* out) {
+  std::unique_ptr<FeatureIndex> index;
+  if (options.index == "flann") {
+    index = NewFlannIndex();
+  } else if (options.index == "kdtree") {
+    index = NewKdTreeIndex();
+  } else {
+    return Status::InvalidArgument("index: unknown index '" + options.index +
+                                   "' (expected flann or kdtree)");
+  }
   std::unique_ptr<MotionStore> store(new MotionStore());
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
   MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
-  store->index_ = NewKdTreeIndex();
+  store->index_ = std::move(index);
   std::vector<MotionSummary> all;
   MOTIONDB_RETURN_IF_ERROR(store->catalog_->ListMotions(&all));
   for (const MotionSummary& m : all)

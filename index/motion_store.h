@@ -53,12 +53,22 @@ struct StoreStats {
   int64_t indexed_segments = 0;
 };
 
+struct StoreOptions {
+  // The k-NN index: "flann" (FLANN kd-trees, the default) or "kdtree" (our
+  // own tree: same exact results, ~2x faster build, ~40% less memory; see
+  // bench/README index_bench).
+  std::string index = "flann";
+};
+
 class MotionStore {
  public:
   // Opens the catalog at `db_path` and rebuilds the index from it. Features
   // stored with an older layout (core/features.h kFeaturesVersion) are first
   // recomputed from each motion's stored networks and written back.
   static Status Open(const std::string& db_path,
+                     std::unique_ptr<MotionStore>* out);
+  // As above with `options`; InvalidArgument for an unknown index name.
+  static Status Open(const std::string& db_path, const StoreOptions& options,
                      std::unique_ptr<MotionStore>* out);
   MotionStore(const MotionStore&) = delete;
   MotionStore& operator=(const MotionStore&) = delete;

@@ -34,7 +34,7 @@ constexpr char kUsage[] =
     "usage: motiondb-server [--db PATH] [--listen HOST:PORT] [--token TOKEN]\n"
     "                       [--tls-cert FILE --tls-key FILE] [--threads N]\n"
     "                       [--max-upload-mb N] [--max-streams N] [--max-frames N]\n"
-    "                       [--help]\n"
+    "                       [--index flann|kdtree] [--help]\n"
     "\n"
     "Serves the MotionDB gRPC API (proto/motiondb.proto) over the database PATH.\n"
     "  --db PATH          SQLite database, created if missing (default ./motiondb.sqlite)\n"
@@ -47,6 +47,8 @@ constexpr char kUsage[] =
     "  --max-upload-mb N  largest accepted upload in MiB (default 256)\n"
     "  --max-streams N    Ingest/Reconstruct streams at once (default 64)\n"
     "  --max-frames N     most frames per uploaded motion (default 2000000)\n"
+    "  --index KIND       k-NN index: flann (FLANN kd-trees, default) or kdtree\n"
+    "                     (our own tree: same exact results, faster rebuild)\n"
     "Prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut down cleanly.\n";
 
 struct Flags {
@@ -59,6 +61,7 @@ struct Flags {
   int max_upload_mb = 256;
   int max_streams = 64;
   int max_frames = 2000000;
+  std::string index = "flann";
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -119,6 +122,11 @@ Flags ParseFlags(int argc, char** argv) {
       flags.max_streams = ParseInt(arg, take(), 1, 100000);
     } else if (arg == "--max-frames") {
       flags.max_frames = ParseInt(arg, take(), 1, 1000000000);
+    } else if (arg == "--index") {
+      flags.index = take();
+      if (flags.index != "flann" && flags.index != "kdtree") {
+        UsageError("--index must be flann or kdtree (got '" + flags.index + "')");
+      }
     } else {
       UsageError("unknown flag " + arg);
     }
@@ -245,7 +253,10 @@ int main(int argc, char** argv) {
   InstallSignalHandlers();
 
   std::unique_ptr<motiondb::MotionStore> store;
-  motiondb::Status st = motiondb::MotionStore::Open(flags.db, &store);
+  motiondb::StoreOptions store_options;
+  store_options.index = flags.index;
+  motiondb::Status st =
+      motiondb::MotionStore::Open(flags.db, store_options, &store);
   if (!st.ok()) {
     std::cerr << "motiondb-server: " << st.message() << std::endl;
     return 1;
