@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/body_part_map.h"
 #include "core/features.h"
 #include "core/fit.h"
 #include "core/motion_io.h"
@@ -184,11 +185,17 @@ grpc::Status MotionDbService::IngestImpl(grpc::ServerContext* ctx,
   Status st = FitOptionsFromProto(header.fit(), &ingest_options.fit);
   if (!st.ok()) return ToGrpcStatus(st);
   ingest_options.label = header.label();
+  // Checked before the upload is read: a bad map fails fast.
+  BodyPartMap body_part_map;
+  st = ParseBodyPartMap(header.body_part_map(), "header.body_part_map",
+                        &body_part_map);
+  if (!st.ok()) return ToGrpcStatus(st);
 
   Motion motion;
   std::string content_hash;
   grpc::Status received = ReceiveUpload(ctx, reader, header, &motion, &content_hash);
   if (!received.ok()) return received;
+  ApplyBodyPartMap(body_part_map, &motion);
   if (!header.name().empty()) motion.name = header.name();
   const std::string what =
       motion.source_file.empty() ? std::string("upload") : motion.source_file;

@@ -1010,6 +1010,47 @@ TEST_F(ServiceTest, AmcWithItsAsfOverTheWire) {
   EXPECT_EQ(stats.motions(), 1);
 }
 
+TEST_F(ServiceTest, BodyPartMapInTheHeaderOverridesTheGuess) {
+  MOTIONDB_REQUIRE_DATA();
+  Start();
+  std::string bvh;
+  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
+                                "cmu_bvh_bvh11_131/131_01.bvh"),
+                            &bvh)
+                  .ok());
+  v1::IngestHeader header;
+  header.set_file_name("131_01.bvh");
+  *header.mutable_fit() = FastFit();
+  // A bad map is named with its line; nothing is stored.
+  header.set_body_part_map("left_arm: lhand\nlefthand: LFingers\n");
+  v1::IngestReply reply;
+  grpc::Status st = Upload(header, bvh, 64 * 1024, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(),
+                  "header.body_part_map:2: unknown body part \"lefthand\"");
+  // Hands moved to the trunk, heads unassigned.
+  header.set_body_part_map("none: Head\ntrunk: ?hand\n");
+  st = Upload(header, bvh, 64 * 1024, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  const auto& parts = reply.motion().body_parts();
+  ASSERT_TRUE(parts.count("trunk"));
+  const auto& trunk = parts.at("trunk").names();
+  EXPECT_NE(std::find(trunk.begin(), trunk.end(), "lhand"), trunk.end());
+  EXPECT_NE(std::find(trunk.begin(), trunk.end(), "rhand"), trunk.end());
+  for (const auto& [part, list] : parts) {
+    for (const std::string& name : list.names()) {
+      EXPECT_NE(name, "Head") << part;
+      if (part != "trunk") {
+        EXPECT_NE(name, "lhand") << part;
+      }
+    }
+  }
+  auto ctx = Context();
+  v1::StatsReply stats;
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.motions(), 1);
+}
+
 TEST_F(ServiceTest, TooManyFramesIsResourceExhausted) {
   ServiceOptions options;
   options.max_frames = 100;

@@ -24,6 +24,7 @@
 #include "clients/cli/flags.h"
 #include "clients/cli/json.h"
 #include "clients/cli/position_output.h"
+#include "core/body_part_map.h"
 #include "core/fit.h"
 #include "core/motion.h"
 #include "core/motion_io.h"
@@ -399,6 +400,9 @@ int RunIngest(const Args& args) {
                  "extension)");
   flags.AddValue("--format", "FORMAT",
                  "input format (default: from the file extension)");
+  flags.AddValue("--body-parts", "MAP",
+                 "body-part map file sent with every upload (lines "
+                 "'left_arm: LELB LWR*'; see core/body_part_map.h)");
   flags.AddValue("--asf", "FILE",
                  "skeleton of every .amc (default: the subject's .asf beside "
                  "it)");
@@ -429,6 +433,17 @@ int RunIngest(const Args& args) {
     return UsageError("ingest", error);
   }
   plan.resume = !flags.Has("--no-resume");
+  if (flags.Has("--body-parts")) {
+    // Sent as text (the server never opens files); checked here first so a
+    // bad map fails before any upload.
+    const std::string map_path = flags.Get("--body-parts");
+    std::string map_text;
+    BodyPartMap map;
+    Status st = ReadFileBytes(map_path, &map_text);
+    if (st.ok()) st = ParseBodyPartMap(map_text, map_path, &map);
+    if (!st.ok()) return UsageError("ingest", "--body-parts: " + st.message());
+    header.set_body_part_map(map_text);
+  }
   if (flags.Has("--asf")) {
     plan.asf_override = flags.Get("--asf");
     std::error_code ec;
