@@ -817,13 +817,13 @@ int RunQuery(const Args& args) {
 int RunReconstruct(const Args& args) {
   FlagParser flags(
       "reconstruct",
-      "reconstruct --motion NAME [--segment I] --out FILE.csv|FILE.trc\n"
+      "reconstruct --motion NAME [--segment I] --out FILE.csv|FILE.trc|FILE.c3d\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Evaluates a stored motion's network at its original frames and "
       "writes the\npositions (mm) of every stored joint/marker.");
   flags.AddValue("--motion", "NAME", "stored motion");
   flags.AddValue("--segment", "I", "only segment I (default: whole motion)");
-  flags.AddValue("--out", "FILE", "output file (.csv or .trc)");
+  flags.AddValue("--out", "FILE", "output file (.csv, .trc or .c3d)");
   flags.AddValue("--frames-per-chunk", "N", "frames per streamed message");
   AddClientFlags(&flags);
   int rc = ParseFlags(&flags, args);
