@@ -1,0 +1,255 @@
+// LevelledIndex: the bookkeeping both kd-tree indexes share (internal to
+// index/). The logarithmic method (Bentley & Saxe): a write buffer of at
+// most kBufferRows rows scanned linearly, and levels 0, 1, ... where level
+// i holds at most kBufferRows * kGrowth^(i+1) rows in one immutable tree.
+// A full buffer is merged upwards into one new tree; removals tombstone
+// rows and a level more than half dead is rebuilt. `Level` is the tree
+// type (fields feats, keys, dead, live; rows(), row(r)); `BuildLevel`
+// builds one over all-live rows and may throw (nothing changes then).
+// Subclasses implement Search over ScanBuffer() and levels().
+#ifndef MOTIONDB_INDEX_LEVELLED_INDEX_H_
+#define MOTIONDB_INDEX_LEVELLED_INDEX_H_
+
+#include <algorithm>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "index/feature_distance.h"
+#include "index/feature_index.h"
+
+namespace motiondb {
+namespace levelled_internal {
+
+// Rows in the write buffer before it becomes a tree.
+constexpr size_t kBufferRows = 256;
+// Capacity ratio of consecutive levels.
+constexpr size_t kGrowth = 8;
+
+template <typename Level, std::unique_ptr<Level> (*BuildLevel)(
+                              std::vector<float>, std::vector<SegmentKey>)>
+class LevelledIndex : public FeatureIndex {
+ public:
+  Status Add(const SegmentKey& key,
+             const std::vector<float>& features) override {
+    MOTIONDB_RETURN_IF_ERROR(feature_internal::ValidateFeatures(features));
+    auto found = motions_.find(key.motion_id);
+    if (found != motions_.end()) {
+      for (const Loc& loc : found->second) {
+        if (loc.segment == key.segment) {
+          return Status::AlreadyExists(
+              "segment " + std::to_string(key.segment) + " of motion id " +
+              std::to_string(key.motion_id) + " is already indexed");
+        }
+      }
+    }
+    try {
+      std::vector<Loc>& locs = motions_[key.motion_id];
+      locs.reserve(locs.size() + 1);
+      buffer_feats_.reserve(buffer_feats_.size() + kFeatureDims);
+      buffer_keys_.reserve(buffer_keys_.size() + 1);
+      // No allocation below: the add is all or nothing.
+      locs.push_back(Loc{key.segment, kInBuffer,
+                         static_cast<uint32_t>(buffer_keys_.size())});
+      buffer_feats_.insert(buffer_feats_.end(), features.begin(),
+                           features.end());
+      buffer_keys_.push_back(key);
+      ++live_;
+    } catch (const std::exception& e) {
+      return Status::ResourceExhausted(std::string("kd-tree index add: ") +
+                                       e.what());
+    }
+    if (buffer_keys_.size() >= kBufferRows) {
+      // The row is stored and searchable either way; a failed merge
+      // (out of memory) leaves the buffer larger and is retried next add.
+      try {
+        FlushBuffer();
+      } catch (const std::exception&) {
+      }
+    }
+    return Status::OK();
+  }
+
+  Status RemoveMotion(int64_t motion_id) override {
+    auto found = motions_.find(motion_id);
+    if (found == motions_.end()) return Status::OK();
+    std::vector<int> touched;
+    try {
+      touched.reserve(found->second.size());
+    } catch (const std::exception& e) {
+      return Status::ResourceExhausted(std::string("kd-tree index remove: ") +
+                                       e.what());
+    }
+    // No allocation below.
+    std::vector<Loc> locs = std::move(found->second);
+    motions_.erase(found);
+    bool buffer_touched = false;
+    for (const Loc& loc : locs) {
+      if (loc.level == kInBuffer) {
+        buffer_touched = true;
+      } else {
+        Level& level = *levels_[loc.level];
+        level.dead[loc.row] = 1;
+        --level.live;
+        touched.push_back(loc.level);
+      }
+      --live_;
+    }
+    if (buffer_touched) CompactBuffer(motion_id);
+    for (int i : touched) {
+      std::unique_ptr<Level>& level = levels_[i];
+      if (level == nullptr) continue;  // already handled
+      if (level->live == 0) {
+        level.reset();
+      } else if (level->live * 2 < level->rows()) {
+        // More than half dead: rebuild from the live rows. On failure the
+        // tombstoned level stays, which is still correct.
+        try {
+          RebuildLevel(i);
+        } catch (const std::exception&) {
+        }
+      }
+    }
+    return Status::OK();
+  }
+
+  int64_t size() const override { return static_cast<int64_t>(live_); }
+
+ protected:
+  // Offers every buffered row (except `exclude_motion_id`'s) to `top`.
+  void ScanBuffer(const feature_internal::PreparedQuery& pq,
+                  int64_t exclude_motion_id,
+                  feature_internal::TopK* top) const {
+    for (size_t r = 0; r < buffer_keys_.size(); ++r) {
+      const SegmentKey& key = buffer_keys_[r];
+      if (key.motion_id == exclude_motion_id) continue;
+      const float* row = &buffer_feats_[r * kFeatureDims];
+      top->Offer(feature_internal::WeightedDistance(pq, row, top->worst()), key,
+                 row);
+    }
+  }
+  // levels_[i]: null or a tree of at most Capacity(i) rows.
+  const std::vector<std::unique_ptr<Level>>& levels() const { return levels_; }
+
+ private:
+  static constexpr int kInBuffer = -1;
+
+  // Where a live segment is: the buffer or (level, row).
+  struct Loc {
+    int segment;
+    int level;  // kInBuffer or an index into levels_
+    uint32_t row;
+  };
+
+  // Records a live segment's new place; does not allocate.
+  void SetLoc(const SegmentKey& key, int level, size_t row) {
+    auto found = motions_.find(key.motion_id);
+    if (found == motions_.end()) return;  // unreachable for live rows
+    for (Loc& loc : found->second) {
+      if (loc.segment == key.segment) {
+        loc.level = level;
+        loc.row = static_cast<uint32_t>(row);
+        return;
+      }
+    }
+  }
+
+  // Appends the live rows of `level` to feats/keys.
+  static void AppendLive(const Level& level, std::vector<float>* feats,
+                         std::vector<SegmentKey>* keys) {
+    for (size_t r = 0; r < level.rows(); ++r) {
+      if (level.dead[r]) continue;
+      feats->insert(feats->end(), level.row(r), level.row(r) + kFeatureDims);
+      keys->push_back(level.keys[r]);
+    }
+  }
+
+  // Rows level i may hold: kBufferRows * kGrowth^(i+1).
+  static size_t Capacity(size_t level) {
+    size_t cap = kBufferRows * kGrowth;
+    for (size_t i = 0; i < level; ++i) cap *= kGrowth;
+    return cap;
+  }
+
+  // Merges the buffer, and levels 0, 1, ... in turn, until the merged rows
+  // fit a level's capacity; that level gets a new tree over all of them and
+  // the levels below it become empty. Leaves everything unchanged if
+  // building throws.
+  void FlushBuffer() {
+    size_t target = 0;
+    size_t rows = buffer_keys_.size();
+    for (;; ++target) {
+      if (target < levels_.size() && levels_[target] != nullptr) {
+        rows += levels_[target]->live;
+      }
+      if (rows <= Capacity(target)) break;
+    }
+    std::vector<float> feats;
+    std::vector<SegmentKey> keys;
+    feats.reserve(rows * kFeatureDims);
+    keys.reserve(rows);
+    for (size_t i = 0; i <= target && i < levels_.size(); ++i) {
+      if (levels_[i] != nullptr) AppendLive(*levels_[i], &feats, &keys);
+    }
+    feats.insert(feats.end(), buffer_feats_.begin(), buffer_feats_.end());
+    keys.insert(keys.end(), buffer_keys_.begin(), buffer_keys_.end());
+    std::unique_ptr<Level> level =
+        BuildLevel(std::move(feats), std::move(keys));
+    if (target >= levels_.size()) levels_.resize(target + 1);  // before commit
+    // Commit (no allocation from here on).
+    for (size_t i = 0; i < target; ++i) levels_[i].reset();
+    buffer_feats_.clear();
+    buffer_keys_.clear();
+    for (size_t r = 0; r < level->rows(); ++r) {
+      SetLoc(level->keys[r], static_cast<int>(target), r);
+    }
+    levels_[target] = std::move(level);
+  }
+
+  void RebuildLevel(int i) {
+    std::vector<float> feats;
+    std::vector<SegmentKey> keys;
+    feats.reserve(levels_[i]->live * kFeatureDims);
+    keys.reserve(levels_[i]->live);
+    AppendLive(*levels_[i], &feats, &keys);
+    std::unique_ptr<Level> level =
+        BuildLevel(std::move(feats), std::move(keys));
+    for (size_t r = 0; r < level->rows(); ++r) SetLoc(level->keys[r], i, r);
+    levels_[i] = std::move(level);
+  }
+
+  // Drops the buffer rows of `motion_id`, keeping the others in order.
+  void CompactBuffer(int64_t motion_id) {
+    size_t out = 0;
+    for (size_t r = 0; r < buffer_keys_.size(); ++r) {
+      if (buffer_keys_[r].motion_id == motion_id) continue;
+      if (out != r) {
+        buffer_keys_[out] = buffer_keys_[r];
+        std::copy_n(&buffer_feats_[r * kFeatureDims], kFeatureDims,
+                    &buffer_feats_[out * kFeatureDims]);
+        SetLoc(buffer_keys_[out], kInBuffer, out);
+      }
+      ++out;
+    }
+    buffer_keys_.resize(out);
+    buffer_feats_.resize(out * kFeatureDims);
+  }
+
+  // Write buffer, linear scan.
+  std::vector<float> buffer_feats_;
+  std::vector<SegmentKey> buffer_keys_;
+  // levels_[i]: null or a tree of at most Capacity(i) rows.
+  std::vector<std::unique_ptr<Level>> levels_;
+  // Live segments by motion id.
+  std::unordered_map<int64_t, std::vector<Loc>> motions_;
+  size_t live_ = 0;
+};
+
+}  // namespace levelled_internal
+}  // namespace motiondb
+
+#endif  // MOTIONDB_INDEX_LEVELLED_INDEX_H_
