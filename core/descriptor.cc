@@ -49,21 +49,6 @@ bool Centroid(const Eigen::MatrixXd& x, const std::vector<int>& points,
   return true;
 }
 
-// Removes each column's least-squares line over time.
-void Detrend(Eigen::MatrixXd* x) {
-  const int n = static_cast<int>(x->rows());
-  if (n < 2) return;
-  const double tm = (n - 1) / 2.0;
-  double stt = 0.0;
-  for (int r = 0; r < n; ++r) stt += (r - tm) * (r - tm);
-  for (int c = 0; c < x->cols(); ++c) {
-    const double mean = x->col(c).mean();
-    double sty = 0.0;
-    for (int r = 0; r < n; ++r) sty += (r - tm) * ((*x)(r, c) - mean);
-    const double slope = sty / stt;
-    for (int r = 0; r < n; ++r) (*x)(r, c) -= mean + slope * (r - tm);
-  }
-}
 
 }  // namespace
 
@@ -166,7 +151,7 @@ Status ComputePartTrajectories(const Eigen::MatrixXd& positions,
     Eigen::MatrixXd rel;
     if (p == trunk) {
       rel = root;
-      Detrend(&rel);
+      DetrendColumns(&rel);
     } else {
       rel = centroid[p] - root;
     }
@@ -239,6 +224,21 @@ std::array<double, kNumBodyParts> PartDtwDistances(const PartTrajectories& a,
                        y.empty() ? 0 : b.samples, 3, band);
   }
   return d;
+}
+
+void DetrendColumns(Eigen::MatrixXd* x) {
+  const int n = static_cast<int>(x->rows());
+  if (n < 2) return;
+  const double tm = (n - 1) / 2.0;
+  double stt = 0.0;
+  for (int r = 0; r < n; ++r) stt += (r - tm) * (r - tm);
+  for (int c = 0; c < x->cols(); ++c) {
+    const double mean = x->col(c).mean();
+    double sty = 0.0;
+    for (int r = 0; r < n; ++r) sty += (r - tm) * ((*x)(r, c) - mean);
+    const double slope = sty / stt;
+    for (int r = 0; r < n; ++r) (*x)(r, c) -= mean + slope * (r - tm);
+  }
 }
 
 }  // namespace motiondb

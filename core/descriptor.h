@@ -58,6 +58,9 @@ std::array<double, kNumBodyParts> PartDtwDistances(const PartTrajectories& a,
                                                    const PartTrajectories& b,
                                                    int band = 0);
 
+// Removes each column's least-squares line over time (travel, drift).
+void DetrendColumns(Eigen::MatrixXd* x);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_DESCRIPTOR_H_

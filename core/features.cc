@@ -20,22 +20,6 @@ FitOptions PartSearchOptions() {
   return o;
 }
 
-// Removes each column's least-squares line over time (travel, drift).
-void Detrend(Eigen::MatrixXd* x) {
-  const int n = static_cast<int>(x->rows());
-  if (n < 2) return;
-  const double tm = (n - 1) / 2.0;
-  double stt = 0.0;
-  for (int r = 0; r < n; ++r) stt += (r - tm) * (r - tm);
-  for (int c = 0; c < x->cols(); ++c) {
-    const double mean = x->col(c).mean();
-    double sty = 0.0;
-    for (int r = 0; r < n; ++r) sty += (r - tm) * ((*x)(r, c) - mean);
-    const double slope = sty / stt;
-    for (int r = 0; r < n; ++r) (*x)(r, c) -= mean + slope * (r - tm);
-  }
-}
-
 }  // namespace
 
 Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
@@ -101,7 +85,7 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
       for (size_t i = 0; i < cols.size(); ++i) complete.col(i) = xp.col(cols[i]);
     }
     if (complete.cols() == 0) continue;
-    Detrend(&complete);
+    DetrendColumns(&complete);
     const double amp_mm =
         std::sqrt(complete.array().square().sum() / complete.size());
     std::vector<double> freqs;
