@@ -230,7 +230,12 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
   for (const std::string& f : failed) std::printf("  FAILED %s\n", f.c_str());
   for (const std::string& d : differing)
     std::printf("  DIFFERS %s\n", d.c_str());
+  // Sanitizer builds (scripts/sanitize.sh) run several times slower.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  EXPECT_LT(seconds, 120.0);
+#else
   EXPECT_LT(seconds, 30.0);
+#endif
 }
 
 }  // namespace
