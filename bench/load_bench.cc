@@ -75,6 +75,10 @@ struct Flags {
   int server_threads = 0;  // --threads of the server; 0 = its default
   double clip_seconds = 4;  // length of each ingested synthetic BVH
   uint64_t seed = 1;
+  // "motion": by stored motion + segment (the server reads the motion from
+  // SQLite); "features": the same segments' feature vectors sent as the
+  // query (index search only), to separate the two costs.
+  std::string query_by = "motion";
 };
 
 const char kUsage[] =
@@ -82,7 +86,7 @@ const char kUsage[] =
     "                  [--query-clients N] [-k N] [--prepopulate SEGMENTS]\n"
     "                  [--segments N] [--prepopulate-satellites N] [--db PATH]\n"
     "                  [--server-bin PATH] [--server-threads N]\n"
-    "                  [--clip-seconds S] [--seed N]\n"
+    "                  [--clip-seconds S] [--seed N] [--query-by motion|features]\n"
     "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
     "  100000 segments in motions of 10, 16 satellites, a temporary database,\n"
     "  motiondb-server beside this binary, 4 s clips.\n";
@@ -109,12 +113,13 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
     else if (a == "--server-threads") f->server_threads = std::atoi(v);
     else if (a == "--clip-seconds") f->clip_seconds = std::atof(v);
     else if (a == "--seed") f->seed = std::strtoull(v, nullptr, 10);
+    else if (a == "--query-by") f->query_by = v;
     else return false;
   }
   return f->seconds > 0 && f->warmup >= 0 && f->ingest_streams >= 0 &&
          f->query_clients >= 1 && f->k >= 1 && f->prepopulate >= 0 &&
          f->segments >= 1 && f->prepopulate_satellites >= 1 &&
-         f->clip_seconds >= 1;
+         f->clip_seconds >= 1 && (f->query_by == "motion" || f->query_by == "features");
 }
 
 double Since(Clock::time_point t) {
@@ -302,6 +307,7 @@ std::shared_ptr<grpc::Channel> NewChannel(int port) {
 struct Target {
   std::string motion;
   int segments = 0;
+  std::vector<std::vector<float>> features;  // --query-by features only
 };
 
 struct Errors {
@@ -334,9 +340,15 @@ void QueryClient(int id, int port, const Flags& flags, const std::vector<Target>
   while (!shared->stop.load(std::memory_order_relaxed)) {
     const Target& t = targets[pick(rng)];
     v1::QueryRequest request;
-    request.set_motion(t.motion);
-    request.set_has_segment(true);
-    request.set_segment(static_cast<int>(rng() % static_cast<uint64_t>(t.segments)));
+    const int segment = static_cast<int>(rng() % static_cast<uint64_t>(t.segments));
+    if (t.features.empty()) {
+      request.set_motion(t.motion);
+      request.set_has_segment(true);
+      request.set_segment(segment);
+    } else {
+      const std::vector<float>& f = t.features[static_cast<size_t>(segment)];
+      request.mutable_features()->mutable_values()->Add(f.begin(), f.end());
+    }
     request.set_k(flags.k);
     for (const char* part : kParts) (*request.mutable_weights())[part] = weight(rng);
     v1::QueryReply reply;
@@ -491,7 +503,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     for (const v1::MotionInfo& m : list.motions()) {
-      if (m.segment_count() > 0) targets.push_back({m.name(), m.segment_count()});
+      if (m.segment_count() > 0) targets.push_back({m.name(), m.segment_count(), {}});
       stored_segments += m.segment_count();
     }
   }
@@ -500,10 +512,33 @@ int main(int argc, char** argv) {
     StopServer(server);
     return 1;
   }
+  if (flags.query_by == "features") {
+    // 2000 random motions with their stored segment features.
+    auto stub = v1::MotionDb::NewStub(NewChannel(server.port));
+    std::mt19937_64 rng(flags.seed);
+    std::shuffle(targets.begin(), targets.end(), rng);
+    targets.resize(std::min<size_t>(targets.size(), 2000));
+    for (Target& t : targets) {
+      grpc::ClientContext ctx;
+      v1::GetMotionRequest request;
+      request.set_motion(t.motion);
+      v1::MotionInfo info;
+      const grpc::Status gs = stub->GetMotion(&ctx, request, &info);
+      if (!gs.ok() || info.segments_size() != t.segments) {
+        std::fprintf(stderr, "load_bench: GetMotion %s: %s\n", t.motion.c_str(),
+                     gs.error_message().c_str());
+        StopServer(server);
+        return 1;
+      }
+      for (const v1::SegmentInfo& seg : info.segments())
+        t.features.emplace_back(seg.features().begin(), seg.features().end());
+    }
+  }
   std::printf("%zu motions, %lld segments stored; %d ingest streams + %d query clients, "
-              "k=%d, %.0f s (+%.0f s warm-up), %u CPUs\n",
+              "k=%d, by %s, %.0f s (+%.0f s warm-up), %u CPUs\n",
               targets.size(), static_cast<long long>(stored_segments), flags.ingest_streams,
-              flags.query_clients, flags.k, flags.seconds, flags.warmup,
+              flags.query_clients, flags.k, flags.query_by.c_str(), flags.seconds,
+              flags.warmup,
               std::thread::hardware_concurrency());
   std::fflush(stdout);
 
@@ -542,14 +577,8 @@ int main(int argc, char** argv) {
   shared.stop = true;
   for (std::thread& t : threads) t.join();
 
-  // Stored segments at the end, as the server counts them.
-  int64_t end_segments = -1;
-  {
-    auto stub = v1::MotionDb::NewStub(NewChannel(server.port));
-    grpc::ClientContext ctx;
-    v1::StatsReply stats;
-    if (stub->Stats(&ctx, v1::StatsRequest(), &stats).ok()) end_segments = stats.indexed_segments();
-  }
+  // Not the Stats RPC: its integrity_check reads the whole database.
+  const int64_t end_segments = stored_segments + ingest.segments.load();
   StopServer(server);
 
   std::vector<double> all;
@@ -577,7 +606,7 @@ int main(int argc, char** argv) {
   std::printf("%-28s %12lld\n", "  segments stored", static_cast<long long>(ingested_segments));
   std::printf("%-28s %12.1f\n", "  MiB uploaded",
               static_cast<double>(ingested_bytes) / (1 << 20));
-  std::printf("%-28s %12lld\n", "segments at end (index)", static_cast<long long>(end_segments));
+  std::printf("%-28s %12lld\n", "segments stored at end", static_cast<long long>(end_segments));
   std::printf("%-28s %12.2f\n", "server CPU (cores)", server_cpu / elapsed);
   std::printf("%-28s %12.2f\n", "bench client CPU (cores)", client_cpu / elapsed);
   const size_t mid = rss.size() / 2;
