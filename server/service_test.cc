@@ -954,6 +954,8 @@ TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
   // Same motion up to float rounding: a fit of the same quality.
   EXPECT_NEAR(m.mpjpe_mm(), info_a_.mpjpe_mm(), 0.05 * info_a_.mpjpe_mm() + 0.05);
   EXPECT_EQ(m.content_hash().size(), 16u);
+  // A copy: `m` points into `reply`, which the next upload overwrites.
+  const std::string frames_hash = m.content_hash();
 
   // Identical positions are a skip; FindContent knows both hashes.
   header.set_name("walk_a_frames_again");
@@ -961,7 +963,7 @@ TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
   EXPECT_TRUE(reply.skipped());
   EXPECT_EQ(reply.motion().name(), "walk_a_frames");
   v1::FindContentReply found;
-  st = FindContent({m.content_hash(), ContentHash(bvh_a_), "0000000000000000", ""}, &found);
+  st = FindContent({frames_hash, ContentHash(bvh_a_), "0000000000000000", ""}, &found);
   ASSERT_TRUE(st.ok()) << st.error_message();
   ASSERT_EQ(found.motions_size(), 4);
   EXPECT_EQ(found.motions(0), "walk_a_frames");
