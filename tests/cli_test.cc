@@ -124,7 +124,12 @@ class CliTest : public ::testing::Test {
     RunResult r;
     const pid_t pid = Spawn(argv, out, err);
     if (pid < 0) return r;
+    // Sanitizer builds (scripts/sanitize.sh) run the CLI several times slower.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    r.code = WaitFor(pid, std::chrono::seconds(480));
+#else
     r.code = WaitFor(pid, std::chrono::seconds(120));
+#endif
     r.out = ReadAll(out);
     r.err = ReadAll(err);
     return r;
