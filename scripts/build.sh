@@ -14,6 +14,8 @@ if command -v ccache >/dev/null 2>&1; then
   # Paths relative to the checkout, so clones in other folders (CI's fresh
   # clone) reuse each other's cache.
   export CCACHE_BASEDIR="$PWD"
+  # -g puts the build dir in the hash unless told otherwise; clones share.
+  export CCACHE_NOHASHDIR=true
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -29,6 +29,8 @@ launcher=()
 if command -v ccache >/dev/null 2>&1; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   export CCACHE_BASEDIR="$PWD"
+  # -g puts the build dir in the hash unless told otherwise; clones share.
+  export CCACHE_NOHASHDIR=true
 fi
 
 configure() {  # DIR OPTION...
