@@ -411,23 +411,9 @@ Status ReadCsv(std::string_view text, std::string_view source_name,
         ": no frame rate (no time column and no '<rate> Hz' comment); pass "
         "one with ReadOptions::fps");
   }
-  double scale = options.unit_scale_mm;
-  if (!(scale > 0.0)) scale = reader_util::LengthUnitToMm(csv.units);
-  if (!(scale > 0.0)) {
-    scale = reader_util::InferMarkerUnitMm(
-        csv.positions.data(), static_cast<size_t>(csv.positions.size()));
-  }
-  motion->source_format = "csv";
-  motion->fps = reader_util::SnapRate(fps);
-  motion->point_names = std::move(csv.names);
-  motion->positions = std::move(csv.positions);
-  if (scale != 1.0) motion->positions *= scale;
-  if (motion->positions.array().isInf().any()) {
-    return Status::InvalidArgument(std::string(source_name) +
-                                   ": coordinates overflow in millimetres");
-  }
-  AssignBodyParts(motion);
-  return Status::OK();
+  return reader_util::FinishMarkerTable(
+      source_name, "csv", options.unit_scale_mm, csv.units, fps,
+      std::move(csv.names), std::move(csv.positions), motion);
 }
 
 }  // namespace csv

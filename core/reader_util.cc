@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 namespace motiondb {
@@ -217,6 +218,29 @@ double InferMarkerUnitMm(const double* values, size_t count) {
 double SnapRate(double fps) {
   const double rounded = std::round(fps);
   return std::fabs(fps - rounded) < 0.01 ? rounded : fps;
+}
+
+Status FinishMarkerTable(std::string_view source_name, const char* format,
+                         double unit_scale_mm, std::string_view units,
+                         double fps, std::vector<std::string> names,
+                         Eigen::MatrixXd positions, Motion* motion) {
+  double scale = unit_scale_mm;
+  if (!(scale > 0.0)) scale = LengthUnitToMm(units);
+  if (!(scale > 0.0)) {
+    scale = InferMarkerUnitMm(positions.data(),
+                              static_cast<size_t>(positions.size()));
+  }
+  motion->source_format = format;
+  motion->fps = SnapRate(fps);
+  motion->point_names = std::move(names);
+  motion->positions = std::move(positions);
+  if (scale != 1.0) motion->positions *= scale;
+  if (motion->positions.array().isInf().any()) {
+    return Status::InvalidArgument(std::string(source_name) +
+                                   ": coordinates overflow in millimetres");
+  }
+  AssignBodyParts(motion);
+  return Status::OK();
 }
 
 }  // namespace reader_util

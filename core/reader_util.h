@@ -8,6 +8,11 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "core/motion.h"
+#include "core/status.h"
+
 namespace motiondb {
 namespace reader_util {
 
@@ -80,6 +85,16 @@ double InferMarkerUnitMm(const double* values, size_t count);
 
 // Rounds rates within 0.01 of an integer ("59.9999" -> 60).
 double SnapRate(double fps);
+
+// Finishes a marker-table motion (TRC, CSV/TSV): scales `positions` to mm
+// (`unit_scale_mm` if > 0, else the stated `units`, else inferred from the
+// values), snaps `fps`, moves names and positions into `motion` with
+// `format` and assigns body parts. InvalidArgument names `source_name` when
+// a coordinate overflows in millimetres.
+Status FinishMarkerTable(std::string_view source_name, const char* format,
+                         double unit_scale_mm, std::string_view units,
+                         double fps, std::vector<std::string> names,
+                         Eigen::MatrixXd positions, Motion* motion);
 
 }  // namespace reader_util
 }  // namespace motiondb

@@ -240,23 +240,9 @@ Status ReadTrc(std::string_view text, std::string_view source_name,
         ": no frame rate (DataRate and CameraRate missing, Time column not "
         "increasing)");
   }
-  double scale = options.unit_scale_mm;
-  if (!(scale > 0.0)) scale = reader_util::LengthUnitToMm(trc.units);
-  if (!(scale > 0.0)) {
-    scale = reader_util::InferMarkerUnitMm(
-        trc.positions.data(), static_cast<size_t>(trc.positions.size()));
-  }
-  motion->source_format = "trc";
-  motion->fps = reader_util::SnapRate(fps);
-  motion->point_names = std::move(trc.names);
-  motion->positions = std::move(trc.positions);
-  if (scale != 1.0) motion->positions *= scale;
-  if (motion->positions.array().isInf().any()) {
-    return Status::InvalidArgument(std::string(source_name) +
-                                   ": coordinates overflow in millimetres");
-  }
-  AssignBodyParts(motion);
-  return Status::OK();
+  return reader_util::FinishMarkerTable(
+      source_name, "trc", options.unit_scale_mm, trc.units, fps,
+      std::move(trc.names), std::move(trc.positions), motion);
 }
 
 std::string FormatTrc(const std::string& file_name,
