@@ -52,6 +52,26 @@ class FeatureIndex {
                         const SearchParams& params,
                         std::vector<SegmentHit>* hits) const = 0;
   virtual int64_t size() const = 0;
+
+  // Tree maintenance (merging the write buffer into a tree, rebuilding a
+  // tree that is mostly tombstones) in two phases, so that a caller that
+  // serialises writers builds trees while searches go on and excludes
+  // them only for the swap. Off by default: Add and RemoveMotion then
+  // maintain inline. After SetDeferredMaintenance(true) they never build a
+  // tree, and the writer runs, with no Add/RemoveMotion in between,
+  //   while (auto plan = PlanMaintenance()) CommitMaintenance(move(plan));
+  // PlanMaintenance is const (safe alongside Search) and returns null when
+  // nothing is due; CommitMaintenance is cheap, needs exclusive access and
+  // ignores a plan made before a later Add/RemoveMotion.
+  class Maintenance {
+   public:
+    virtual ~Maintenance() = default;
+  };
+  virtual void SetDeferredMaintenance(bool /*deferred*/) {}
+  virtual std::unique_ptr<Maintenance> PlanMaintenance() const {
+    return nullptr;
+  }
+  virtual void CommitMaintenance(std::unique_ptr<Maintenance> /*plan*/) {}
 };
 
 // Linear scan; the reference every other index is tested against.

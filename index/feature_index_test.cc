@@ -581,6 +581,41 @@ TEST_P(KdTreeProperty, MassRemovalThenRefill) {
   EXPECT_TRUE(hits.empty());
 }
 
+// Deferred maintenance: adds and removes never build a tree, searches
+// stay exact while plans are pending, a stale plan is ignored, and running
+// the plans leaves the same exact index.
+TEST_P(KdTreeProperty, DeferredMaintenanceStaysExact) {
+  Generator g(11);
+  Fixture f;
+  f.kd->SetDeferredMaintenance(true);
+  for (int m = 0; m < 400; ++m) f.AddMotion(&g, true);  // ~1200 rows, no tree
+  EXPECT_GE(f.Compare(&g, true, 60), 60);
+  std::unique_ptr<FeatureIndex::Maintenance> plan = f.kd->PlanMaintenance();
+  ASSERT_NE(plan, nullptr) << "a full buffer must be due for a merge";
+  f.AddMotion(&g, true);  // the plan is now stale
+  f.kd->CommitMaintenance(std::move(plan));
+  EXPECT_EQ(f.kd->size(), f.brute->size());
+  EXPECT_GE(f.Compare(&g, true, 60), 60);
+  int plans = 0;
+  while (auto p = f.kd->PlanMaintenance()) {
+    f.kd->CommitMaintenance(std::move(p));
+    ASSERT_LT(++plans, 100) << "maintenance does not converge";
+  }
+  EXPECT_GE(plans, 1);
+  EXPECT_GE(f.Compare(&g, true, 60), 60);
+  // Removing most rows leaves half-dead levels for the planner to rebuild.
+  while (f.motions.size() > 60) f.RemoveRandomMotion(&g);
+  EXPECT_GE(f.Compare(&g, true, 60), 60);
+  plans = 0;
+  while (auto p = f.kd->PlanMaintenance()) {
+    f.kd->CommitMaintenance(std::move(p));
+    ASSERT_LT(++plans, 100) << "maintenance does not converge";
+  }
+  EXPECT_GE(plans, 1);
+  EXPECT_EQ(f.kd->size(), f.brute->size());
+  EXPECT_GE(f.Compare(&g, true, 60), 60);
+}
+
 INSTANTIATE_TEST_SUITE_P(Trees, KdTreeProperty,
                          ::testing::Values("Flann", "KdTree"),
                          [](const ::testing::TestParamInfo<std::string>& info) {

@@ -24,6 +24,9 @@
 // segment (no reordered copy of the rows, no per-point index
 // indirection), with the same query work: rows are stored in tree order,
 // so a leaf is a contiguous run of rows with their keys and tombstones.
+// Tight per-node bounding boxes (checked at every node, or only before a
+// leaf's rows) measured 1.2-1.7x slower at 1M rows than the incremental
+// cell bound below: they prune little more and cost a box read per node.
 // Each level owns its rows and is never modified while searchable except
 // for its tombstones; levels are replaced whole, never edited in place.
 //

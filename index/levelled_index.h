@@ -3,7 +3,11 @@
 // most kBufferRows rows scanned linearly, and levels 0, 1, ... where level
 // i holds at most kBufferRows * kGrowth^(i+1) rows in one immutable tree.
 // A full buffer is merged upwards into one new tree; removals tombstone
-// rows and a level more than half dead is rebuilt. `Level` is the tree
+// rows and a level more than half dead is rebuilt. Both are planned (the
+// tree built) by a const PlanFlush/PlanRebuild and swapped in by Commit;
+// with deferred maintenance (FeatureIndex::SetDeferredMaintenance) the
+// caller runs the two phases, and the buffer may exceed kBufferRows until
+// it does. `Level` is the tree
 // type (fields feats, keys, dead, live; rows(), row(r)); `BuildLevel`
 // builds one over all-live rows and may throw (nothing changes then).
 // Subclasses implement Search over ScanBuffer() and levels().
@@ -63,11 +67,12 @@ class LevelledIndex : public FeatureIndex {
       return Status::ResourceExhausted(std::string("kd-tree index add: ") +
                                        e.what());
     }
-    if (buffer_keys_.size() >= kBufferRows) {
+    ++version_;
+    if (!deferred_ && buffer_keys_.size() >= kBufferRows) {
       // The row is stored and searchable either way; a failed merge
       // (out of memory) leaves the buffer larger and is retried next add.
       try {
-        FlushBuffer();
+        Commit(PlanFlush());
       } catch (const std::exception&) {
       }
     }
@@ -99,22 +104,47 @@ class LevelledIndex : public FeatureIndex {
       }
       --live_;
     }
+    ++version_;
     if (buffer_touched) CompactBuffer(motion_id);
     for (int i : touched) {
       std::unique_ptr<Level>& level = levels_[i];
       if (level == nullptr) continue;  // already handled
       if (level->live == 0) {
         level.reset();
-      } else if (level->live * 2 < level->rows()) {
+      } else if (!deferred_ && level->live * 2 < level->rows()) {
         // More than half dead: rebuild from the live rows. On failure the
         // tombstoned level stays, which is still correct.
         try {
-          RebuildLevel(i);
+          Commit(PlanRebuild(i));
         } catch (const std::exception&) {
         }
       }
     }
     return Status::OK();
+  }
+
+  void SetDeferredMaintenance(bool deferred) override { deferred_ = deferred; }
+
+  // A due buffer merge first, else the rebuild of one half-dead level.
+  // A plan that cannot be built (out of memory) is skipped: the index stays
+  // correct, only larger, and the next call tries again.
+  std::unique_ptr<FeatureIndex::Maintenance> PlanMaintenance() const override {
+    try {
+      if (buffer_keys_.size() >= kBufferRows) return PlanFlush();
+      for (size_t i = 0; i < levels_.size(); ++i) {
+        if (levels_[i] != nullptr && levels_[i]->live * 2 < levels_[i]->rows())
+          return PlanRebuild(static_cast<int>(i));
+      }
+    } catch (const std::exception&) {
+    }
+    return nullptr;
+  }
+
+  void CommitMaintenance(std::unique_ptr<FeatureIndex::Maintenance> plan) override {
+    auto* p = dynamic_cast<Plan*>(plan.get());
+    if (p == nullptr || p->version != version_) return;  // stale or foreign
+    plan.release();
+    Commit(std::unique_ptr<Plan>(p));
   }
 
   int64_t size() const override { return static_cast<int64_t>(live_); }
@@ -175,11 +205,21 @@ class LevelledIndex : public FeatureIndex {
     return cap;
   }
 
-  // Merges the buffer, and levels 0, 1, ... in turn, until the merged rows
-  // fit a level's capacity; that level gets a new tree over all of them and
-  // the levels below it become empty. Leaves everything unchanged if
-  // building throws.
-  void FlushBuffer() {
+  // A tree built for levels_[target], replacing levels_[0..clear_below)
+  // and, when `takes_buffer`, the write buffer; valid while version_ is.
+  struct Plan : FeatureIndex::Maintenance {
+    uint64_t version = 0;
+    size_t target = 0;
+    size_t clear_below = 0;
+    bool takes_buffer = false;
+    std::unique_ptr<Level> level;
+  };
+
+  // Plans merging the buffer, and levels 0, 1, ... in turn, until the
+  // merged rows fit a level's capacity; that level gets a new tree over
+  // all of them and the levels below it become empty. Throws on
+  // allocation failure (nothing has changed then).
+  std::unique_ptr<Plan> PlanFlush() const {
     size_t target = 0;
     size_t rows = buffer_keys_.size();
     for (;; ++target) {
@@ -197,29 +237,44 @@ class LevelledIndex : public FeatureIndex {
     }
     feats.insert(feats.end(), buffer_feats_.begin(), buffer_feats_.end());
     keys.insert(keys.end(), buffer_keys_.begin(), buffer_keys_.end());
-    std::unique_ptr<Level> level =
-        BuildLevel(std::move(feats), std::move(keys));
-    if (target >= levels_.size()) levels_.resize(target + 1);  // before commit
-    // Commit (no allocation from here on).
-    for (size_t i = 0; i < target; ++i) levels_[i].reset();
-    buffer_feats_.clear();
-    buffer_keys_.clear();
-    for (size_t r = 0; r < level->rows(); ++r) {
-      SetLoc(level->keys[r], static_cast<int>(target), r);
-    }
-    levels_[target] = std::move(level);
+    auto plan = std::make_unique<Plan>();
+    plan->version = version_;
+    plan->target = target;
+    plan->clear_below = target;
+    plan->takes_buffer = true;
+    plan->level = BuildLevel(std::move(feats), std::move(keys));
+    return plan;
   }
 
-  void RebuildLevel(int i) {
+  // Plans rebuilding level i from its live rows. Throws like PlanFlush.
+  std::unique_ptr<Plan> PlanRebuild(int i) const {
     std::vector<float> feats;
     std::vector<SegmentKey> keys;
     feats.reserve(levels_[i]->live * kFeatureDims);
     keys.reserve(levels_[i]->live);
     AppendLive(*levels_[i], &feats, &keys);
-    std::unique_ptr<Level> level =
-        BuildLevel(std::move(feats), std::move(keys));
-    for (size_t r = 0; r < level->rows(); ++r) SetLoc(level->keys[r], i, r);
-    levels_[i] = std::move(level);
+    auto plan = std::make_unique<Plan>();
+    plan->version = version_;
+    plan->target = static_cast<size_t>(i);
+    plan->level = BuildLevel(std::move(feats), std::move(keys));
+    return plan;
+  }
+
+  // Swaps a plan's tree in. Throws only before changing anything.
+  void Commit(std::unique_ptr<Plan> plan) {
+    if (plan->target >= levels_.size()) levels_.resize(plan->target + 1);
+    // No allocation from here on.
+    for (size_t i = 0; i < plan->clear_below; ++i) levels_[i].reset();
+    if (plan->takes_buffer) {
+      buffer_feats_.clear();
+      buffer_keys_.clear();
+    }
+    const int target = static_cast<int>(plan->target);
+    for (size_t r = 0; r < plan->level->rows(); ++r) {
+      SetLoc(plan->level->keys[r], target, r);
+    }
+    levels_[plan->target] = std::move(plan->level);
+    ++version_;
   }
 
   // Drops the buffer rows of `motion_id`, keeping the others in order.
@@ -247,6 +302,9 @@ class LevelledIndex : public FeatureIndex {
   // Live segments by motion id.
   std::unordered_map<int64_t, std::vector<Loc>> motions_;
   size_t live_ = 0;
+  // Bumped by every change, so a stale Plan is never committed.
+  uint64_t version_ = 0;
+  bool deferred_ = false;
 };
 
 }  // namespace levelled_internal
