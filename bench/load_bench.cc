@@ -5,6 +5,21 @@
 // time. Prints query QPS and latency percentiles, ingest throughput, every
 // error, and the server's RSS sampled once a second (start/middle/end/max).
 //
+// Queries run open loop by default (--rate QPS, as wrk2 does): each client
+// sends rate/clients queries per second on a fixed schedule (evenly spaced,
+// a random phase per client) through the async callback API, so requests
+// pile up instead of slowing the sender when the server lags, and a
+// query's latency runs from its scheduled send time to its completion (no
+// coordinated omission). Latency, errors and drops cover the queries
+// scheduled inside the measured window (the ones still in flight at its
+// end are waited for, each bounded by its 10 s deadline); achieved QPS and
+// its per-second min/max count OK replies completed inside the window. A
+// client with --max-outstanding queries in flight skips a slot ("dropped",
+// which fails the run like an error). --rate 0 is the closed loop: each
+// client waits for its reply before the next query, which measures
+// saturation (latency = clients / QPS by Little's law), not latency at a
+// given rate.
+//
 // The server is a separate process (motiondb-server, by default the one
 // beside this binary) started on 127.0.0.1 with port 0 and a database that
 // is pre-populated first, so the run starts at --prepopulate stored
@@ -21,7 +36,9 @@
 //   cmake --build build --target load_bench motiondb-server
 //   build/load_bench --db /tmp/load.sqlite                # 100k, 8+32, 60 s
 //   build/load_bench --db /tmp/load.sqlite --ingest-streams 0 --seconds 20
-// Exit status: 0 when no request failed, 1 otherwise, 2 on bad flags.
+//   build/load_bench --db /tmp/load.sqlite --rate 0       # closed loop
+// Exit status: 0 when no request failed and none was dropped, 1 otherwise,
+// 2 on bad flags.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -34,6 +51,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -79,6 +97,9 @@ struct Flags {
   // SQLite); "features": the same segments' feature vectors sent as the
   // query (index search only), to separate the two costs.
   std::string query_by = "motion";
+  // Aggregate target over all query clients, queries/s; 0 = closed loop.
+  double rate = 10000;
+  int max_outstanding = 1000;  // per query client, open loop only
 };
 
 const char kUsage[] =
@@ -87,9 +108,12 @@ const char kUsage[] =
     "                  [--segments N] [--prepopulate-satellites N] [--db PATH]\n"
     "                  [--server-bin PATH] [--server-threads N]\n"
     "                  [--clip-seconds S] [--seed N] [--query-by motion|features]\n"
+    "                  [--rate QPS] [--max-outstanding N]\n"
     "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
     "  100000 segments in motions of 10, 16 satellites, a temporary database,\n"
-    "  motiondb-server beside this binary, 4 s clips.\n";
+    "  motiondb-server beside this binary, 4 s clips, open loop at 10000\n"
+    "  queries/s over all clients (--rate 0: closed loop), at most 1000\n"
+    "  queries in flight per client.\n";
 
 bool ParseFlags(int argc, char** argv, Flags* f) {
   for (int i = 1; i < argc; ++i) {
@@ -114,12 +138,15 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
     else if (a == "--clip-seconds") f->clip_seconds = std::atof(v);
     else if (a == "--seed") f->seed = std::strtoull(v, nullptr, 10);
     else if (a == "--query-by") f->query_by = v;
+    else if (a == "--rate") f->rate = std::atof(v);
+    else if (a == "--max-outstanding") f->max_outstanding = std::atoi(v);
     else return false;
   }
   return f->seconds > 0 && f->warmup >= 0 && f->ingest_streams >= 0 &&
          f->query_clients >= 1 && f->k >= 1 && f->prepopulate >= 0 &&
          f->segments >= 1 && f->prepopulate_satellites >= 1 &&
-         f->clip_seconds >= 1 && (f->query_by == "motion" || f->query_by == "features");
+         f->clip_seconds >= 1 && (f->query_by == "motion" || f->query_by == "features") &&
+         f->rate >= 0 && f->max_outstanding >= 1;
 }
 
 double Since(Clock::time_point t) {
@@ -321,51 +348,209 @@ struct Errors {
   }
 };
 
+// The measured window, fixed before any client starts so that every thread
+// and completion callback classifies a time point without synchronising.
+struct Window {
+  Clock::time_point start;
+  Clock::time_point end;
+  int full_seconds = 0;
+  // OK replies completed in each full second of the window.
+  std::unique_ptr<std::atomic<int64_t>[]> per_second;
+
+  Window(Clock::time_point s, double seconds)
+      : start(s),
+        end(s + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>(seconds))),
+        full_seconds(static_cast<int>(seconds)),
+        per_second(new std::atomic<int64_t>[static_cast<size_t>(full_seconds) + 1]) {
+    for (int i = 0; i <= full_seconds; ++i) per_second[i].store(0);
+  }
+  bool Contains(Clock::time_point t) const { return t >= start && t < end; }
+  void CountOk(Clock::time_point done) {
+    const auto second = std::chrono::duration_cast<std::chrono::seconds>(done - start).count();
+    if (second >= 0 && second < full_seconds) per_second[second].fetch_add(1);
+  }
+};
+
 struct Shared {
-  std::atomic<bool> measuring{false};
+  explicit Shared(Window w) : window(std::move(w)) {}
+  Window window;
   std::atomic<bool> stop{false};
   Errors errors;
 };
 
-// One query client: a blocking loop of unary Query calls.
-void QueryClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
-                 Shared* shared, std::vector<double>* latencies_us, int64_t* short_replies) {
-  auto stub = v1::MotionDb::NewStub(NewChannel(port));
-  std::mt19937_64 rng(flags.seed * 1000003 + static_cast<uint64_t>(id));
-  std::uniform_int_distribution<size_t> pick(0, targets.size() - 1);
-  std::uniform_real_distribution<double> weight(0.0, 2.0);
-  static const char* kParts[] = {"head", "trunk", "left_arm", "right_arm", "left_leg",
-                                 "right_leg"};
-  latencies_us->reserve(1 << 20);
-  while (!shared->stop.load(std::memory_order_relaxed)) {
-    const Target& t = targets[pick(rng)];
-    v1::QueryRequest request;
-    const int segment = static_cast<int>(rng() % static_cast<uint64_t>(t.segments));
+// What one query client measured. Open-loop completion callbacks of one
+// client run on several gRPC threads, hence the mutex.
+struct QueryStats {
+  std::mutex mu;
+  std::vector<double> latencies_us;  // OK replies
+  int64_t ok_in_window = 0;          // OK replies completed inside the window
+  int64_t sent = 0;                  // open loop: scheduled inside the window and sent
+  int64_t dropped = 0;               // open loop: scheduled inside, not sent
+  int64_t errors = 0;
+  int64_t short_replies = 0;  // fewer than k hits
+};
+
+// Random queries: a random stored motion's random segment (or its stored
+// features), k = flags.k, six random part weights in [0, 2).
+class QueryMaker {
+ public:
+  QueryMaker(int id, const Flags& flags, const std::vector<Target>& targets)
+      : flags_(flags),
+        targets_(targets),
+        rng_(flags.seed * 1000003 + static_cast<uint64_t>(id)),
+        pick_(0, targets.size() - 1),
+        weight_(0.0, 2.0) {}
+
+  // Fills *request; returns the queried motion's name (for error messages).
+  const std::string& Next(v1::QueryRequest* request) {
+    static const char* kParts[] = {"head",      "trunk",    "left_arm",
+                                   "right_arm", "left_leg", "right_leg"};
+    const Target& t = targets_[pick_(rng_)];
+    const int segment = static_cast<int>(rng_() % static_cast<uint64_t>(t.segments));
     if (t.features.empty()) {
-      request.set_motion(t.motion);
-      request.set_has_segment(true);
-      request.set_segment(segment);
+      request->set_motion(t.motion);
+      request->set_has_segment(true);
+      request->set_segment(segment);
     } else {
       const std::vector<float>& f = t.features[static_cast<size_t>(segment)];
-      request.mutable_features()->mutable_values()->Add(f.begin(), f.end());
+      request->mutable_features()->mutable_values()->Add(f.begin(), f.end());
     }
-    request.set_k(flags.k);
-    for (const char* part : kParts) (*request.mutable_weights())[part] = weight(rng);
+    request->set_k(flags_.k);
+    for (const char* part : kParts) (*request->mutable_weights())[part] = weight_(rng_);
+    return t.motion;
+  }
+
+  std::mt19937_64& rng() { return rng_; }
+
+ private:
+  const Flags& flags_;
+  const std::vector<Target>& targets_;
+  std::mt19937_64 rng_;
+  std::uniform_int_distribution<size_t> pick_;
+  std::uniform_real_distribution<double> weight_;
+};
+
+constexpr auto kQueryDeadline = std::chrono::seconds(10);
+
+std::string QueryError(const std::string& motion, const grpc::Status& st) {
+  return "query " + motion + ": " + std::to_string(st.error_code()) + " " + st.error_message();
+}
+
+// Closed loop (--rate 0): blocking unary Query calls, one after another.
+// A reply counts when it completes inside the window.
+void ClosedLoopClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
+                      Shared* shared, QueryStats* stats) {
+  auto stub = v1::MotionDb::NewStub(NewChannel(port));
+  QueryMaker maker(id, flags, targets);
+  stats->latencies_us.reserve(1 << 20);
+  while (!shared->stop.load(std::memory_order_relaxed)) {
+    v1::QueryRequest request;
+    const std::string& motion = maker.Next(&request);
     v1::QueryReply reply;
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
     const auto t0 = Clock::now();
     const grpc::Status st = stub->Query(&ctx, request, &reply);
-    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-    if (!shared->measuring.load(std::memory_order_relaxed)) continue;
+    const auto done = Clock::now();
+    if (!shared->window.Contains(done)) continue;
     if (!st.ok()) {
-      shared->errors.Add("query " + t.motion + ": " + std::to_string(st.error_code()) +
-                         " " + st.error_message());
+      ++stats->errors;
+      shared->errors.Add(QueryError(motion, st));
       continue;
     }
-    if (reply.hits_size() != flags.k) ++*short_replies;
-    latencies_us->push_back(us);
+    if (reply.hits_size() != flags.k) ++stats->short_replies;
+    stats->latencies_us.push_back(std::chrono::duration<double, std::micro>(done - t0).count());
+    ++stats->ok_in_window;
+    shared->window.CountOk(done);
   }
+}
+
+// Queries of one open-loop client that are in flight; shared with the
+// completion callbacks so that the last one may finish after the client's
+// thread stopped waiting.
+struct InFlight {
+  std::mutex mu;
+  std::condition_variable idle;
+  int count = 0;
+};
+
+struct PendingQuery {
+  grpc::ClientContext ctx;
+  v1::QueryRequest request;
+  v1::QueryReply reply;
+  Clock::time_point scheduled;
+  std::string motion;
+};
+
+// Open loop: flags.rate / flags.query_clients queries per second on a fixed
+// schedule from schedule_start (random phase), sent with the callback API so
+// that up to flags.max_outstanding can be in flight. Latency runs from the
+// scheduled send time; a sender that fell behind catches up at once, so its
+// lateness is part of the latency. Returns when every sent query finished.
+void OpenLoopClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
+                    Clock::time_point schedule_start, Shared* shared, QueryStats* stats) {
+  auto stub = v1::MotionDb::NewStub(NewChannel(port));
+  QueryMaker maker(id, flags, targets);
+  const double interval_s = flags.query_clients / flags.rate;
+  const double phase = std::uniform_real_distribution<double>(0.0, 1.0)(maker.rng());
+  stats->latencies_us.reserve(
+      static_cast<size_t>(flags.seconds / interval_s * 1.1) + 1024);
+  const Window& window = shared->window;
+  auto in_flight = std::make_shared<InFlight>();
+  for (int64_t n = 0;; ++n) {
+    const Clock::time_point scheduled =
+        schedule_start + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(interval_s * (n + phase)));
+    if (scheduled >= window.end) break;
+    std::this_thread::sleep_until(scheduled);
+    const bool measured = window.Contains(scheduled);
+    {
+      std::lock_guard<std::mutex> lock(in_flight->mu);
+      if (in_flight->count >= flags.max_outstanding) {
+        if (measured) {
+          std::lock_guard<std::mutex> stats_lock(stats->mu);
+          ++stats->dropped;
+        }
+        continue;
+      }
+      ++in_flight->count;
+    }
+    if (measured) {
+      std::lock_guard<std::mutex> stats_lock(stats->mu);
+      ++stats->sent;
+    }
+    auto* call = new PendingQuery;
+    call->scheduled = scheduled;
+    call->motion = maker.Next(&call->request);
+    call->ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
+    stub->async()->Query(
+        &call->ctx, &call->request, &call->reply,
+        [call, in_flight, shared, stats, k = flags.k](grpc::Status st) {
+          const auto done = Clock::now();
+          if (st.ok() && shared->window.Contains(done)) shared->window.CountOk(done);
+          {
+            std::lock_guard<std::mutex> lock(stats->mu);
+            if (st.ok() && shared->window.Contains(done)) ++stats->ok_in_window;
+            if (shared->window.Contains(call->scheduled)) {
+              if (!st.ok()) {
+                ++stats->errors;
+              } else {
+                if (call->reply.hits_size() != k) ++stats->short_replies;
+                stats->latencies_us.push_back(
+                    std::chrono::duration<double, std::micro>(done - call->scheduled).count());
+              }
+            }
+          }
+          if (!st.ok() && shared->window.Contains(call->scheduled))
+            shared->errors.Add(QueryError(call->motion, st));
+          delete call;
+          std::lock_guard<std::mutex> lock(in_flight->mu);
+          if (--in_flight->count == 0) in_flight->idle.notify_all();
+        });
+  }
+  std::unique_lock<std::mutex> lock(in_flight->mu);
+  in_flight->idle.wait(lock, [&] { return in_flight->count == 0; });
 }
 
 struct IngestCounters {
@@ -379,14 +564,18 @@ void IngestStream(int id, int port, const Flags& flags, Shared* shared,
                   IngestCounters* counters) {
   auto stub = v1::MotionDb::NewStub(NewChannel(port));
   const std::vector<std::string>& styles = motiondb::SynthStyles();
-  const std::string run_tag = std::to_string(static_cast<long long>(
-      std::chrono::system_clock::now().time_since_epoch().count() % 1000000007));
+  // Per run: a database reused from an earlier run must not already hold
+  // these files' bytes, or the server skips them as duplicates.
+  const uint64_t run_nonce = static_cast<uint64_t>(
+      std::chrono::system_clock::now().time_since_epoch().count());
+  const std::string run_tag = std::to_string(run_nonce % 1000000007);
   for (int64_t n = 0; !shared->stop.load(); ++n) {
     const std::string& style = styles[static_cast<size_t>(n + id) % styles.size()];
     motiondb::SynthStyleInfo info;
     std::string bvh;
-    const uint64_t seed = flags.seed * 7919 + static_cast<uint64_t>(id) * 1000003 +
-                          static_cast<uint64_t>(n);
+    const uint64_t seed = (flags.seed * 7919 + static_cast<uint64_t>(id) * 1000003 +
+                           static_cast<uint64_t>(n)) ^
+                          (run_nonce * 0x9E3779B97F4A7C15ull);
     Status gen = motiondb::GetSynthStyleInfo(style, &info);
     if (gen.ok()) {
       const double tempo = info.min_tempo_hz +
@@ -542,30 +731,49 @@ int main(int argc, char** argv) {
               std::thread::hardware_concurrency());
   std::fflush(stdout);
 
-  Shared shared;
+  const bool open_loop = flags.rate > 0;
+  if (open_loop) {
+    std::printf("mode: open loop, target %.0f queries/s over %d clients (%.1f/s each, "
+                "fixed schedule, latency from the scheduled send time), at most %d in "
+                "flight per client\n",
+                flags.rate, flags.query_clients, flags.rate / flags.query_clients,
+                flags.max_outstanding);
+  } else {
+    std::printf("mode: closed loop (--rate 0), %d clients each waiting for its reply\n",
+                flags.query_clients);
+  }
+  std::fflush(stdout);
+
+  const auto schedule_start = Clock::now();
+  Shared shared(Window(schedule_start + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(flags.warmup)),
+                       flags.seconds));
+  const Window& window = shared.window;
   IngestCounters ingest;
-  std::vector<std::vector<double>> latencies(flags.query_clients);
-  std::vector<int64_t> short_replies(flags.query_clients, 0);
+  std::vector<QueryStats> query_stats(static_cast<size_t>(flags.query_clients));
   std::vector<std::thread> threads;
   for (int i = 0; i < flags.ingest_streams; ++i)
     threads.emplace_back(IngestStream, i, server.port, std::cref(flags), &shared, &ingest);
-  for (int i = 0; i < flags.query_clients; ++i)
-    threads.emplace_back(QueryClient, i, server.port, std::cref(flags), std::cref(targets),
-                         &shared, &latencies[i], &short_replies[i]);
+  for (int i = 0; i < flags.query_clients; ++i) {
+    if (open_loop) {
+      threads.emplace_back(OpenLoopClient, i, server.port, std::cref(flags),
+                           std::cref(targets), schedule_start, &shared, &query_stats[i]);
+    } else {
+      threads.emplace_back(ClosedLoopClient, i, server.port, std::cref(flags),
+                           std::cref(targets), &shared, &query_stats[i]);
+    }
+  }
 
-  std::this_thread::sleep_for(std::chrono::duration<double>(flags.warmup));
-  shared.measuring = true;
+  std::this_thread::sleep_until(window.start);
   const auto run_start = Clock::now();
   const double server_cpu0 = CpuSeconds(server.pid);
   rusage self0;
   getrusage(RUSAGE_SELF, &self0);
   std::vector<std::pair<double, int64_t>> rss;  // (seconds, kB)
-  while (Since(run_start) < flags.seconds) {
+  while (Clock::now() < window.end) {
     rss.emplace_back(Since(run_start), RssKb(server.pid));
-    std::this_thread::sleep_for(std::chrono::milliseconds(
-        static_cast<int>(std::min(1000.0, 1000 * (flags.seconds - Since(run_start))) + 1)));
+    std::this_thread::sleep_until(std::min(window.end, Clock::now() + std::chrono::seconds(1)));
   }
-  shared.measuring = false;
   const double elapsed = Since(run_start);
   const double server_cpu = CpuSeconds(server.pid) - server_cpu0;
   rusage self1;
@@ -574,32 +782,60 @@ int main(int argc, char** argv) {
   const int64_t ingested = ingest.ok.load();
   const int64_t ingested_segments = ingest.segments.load();
   const int64_t ingested_bytes = ingest.bytes.load();
+  // Open-loop clients return by themselves once their queries in flight
+  // finished (each within its deadline).
   shared.stop = true;
+  const auto drain_start = Clock::now();
   for (std::thread& t : threads) t.join();
+  const double drain_seconds = Since(drain_start);
 
   // Not the Stats RPC: its integrity_check reads the whole database.
   const int64_t end_segments = stored_segments + ingest.segments.load();
   StopServer(server);
 
   std::vector<double> all;
-  int64_t shorts = 0;
-  for (int i = 0; i < flags.query_clients; ++i) {
-    all.insert(all.end(), latencies[i].begin(), latencies[i].end());
-    shorts += short_replies[i];
+  int64_t shorts = 0, ok_in_window = 0, sent = 0, dropped = 0, query_errors = 0;
+  for (QueryStats& s : query_stats) {
+    all.insert(all.end(), s.latencies_us.begin(), s.latencies_us.end());
+    shorts += s.short_replies;
+    ok_in_window += s.ok_in_window;
+    sent += s.sent;
+    dropped += s.dropped;
+    query_errors += s.errors;
   }
   std::sort(all.begin(), all.end());
+  int64_t second_min = 0, second_max = 0;
+  for (int i = 0; i < window.full_seconds; ++i) {
+    const int64_t n = window.per_second[i].load();
+    second_min = i == 0 ? n : std::min(second_min, n);
+    second_max = std::max(second_max, n);
+  }
   auto tv = [](const timeval& t) { return t.tv_sec + t.tv_usec * 1e-6; };
   const double client_cpu = tv(self1.ru_utime) - tv(self0.ru_utime) + tv(self1.ru_stime) -
                             tv(self0.ru_stime);
+  const double window_seconds = std::chrono::duration<double>(window.end - window.start).count();
 
-  std::printf("\n%-28s %12s\n", "query", "");
+  std::printf("\n%-28s %12s\n", open_loop ? "query (open loop)" : "query (closed loop)", "");
+  if (open_loop) {
+    std::printf("%-28s %12.0f\n", "  target rate (queries/s)", flags.rate);
+    std::printf("%-28s %12lld\n", "  sent", static_cast<long long>(sent));
+    std::printf("%-28s %12lld\n", "  dropped (too many queued)", static_cast<long long>(dropped));
+  }
   std::printf("%-28s %12lld\n", "  ok replies", static_cast<long long>(all.size()));
-  std::printf("%-28s %12.0f\n", "  QPS", static_cast<double>(all.size()) / elapsed);
+  std::printf("%-28s %12lld\n", "  errors", static_cast<long long>(query_errors));
+  std::printf("%-28s %12.0f\n", "  achieved QPS",
+              static_cast<double>(ok_in_window) / window_seconds);
+  if (window.full_seconds > 0) {
+    std::printf("%-28s %5lld / %lld\n", "  QPS per second min / max",
+                static_cast<long long>(second_min), static_cast<long long>(second_max));
+  }
   std::printf("%-28s %12.3f\n", "  p50 latency (ms)", Percentile(all, 50) / 1000);
   std::printf("%-28s %12.3f\n", "  p90 latency (ms)", Percentile(all, 90) / 1000);
   std::printf("%-28s %12.3f\n", "  p99 latency (ms)", Percentile(all, 99) / 1000);
+  std::printf("%-28s %12.3f\n", "  p99.9 latency (ms)", Percentile(all, 99.9) / 1000);
   std::printf("%-28s %12.3f\n", "  max latency (ms)", all.empty() ? 0.0 : all.back() / 1000);
   std::printf("%-28s %12lld\n", "  replies with < k hits", static_cast<long long>(shorts));
+  std::printf("%-28s %12.1f\n", "  drain after the window (s)", drain_seconds);
   std::printf("%-28s %12s\n", "ingest", "");
   std::printf("%-28s %12lld\n", "  motions stored", static_cast<long long>(ingested));
   std::printf("%-28s %12.2f\n", "  motions / s", static_cast<double>(ingested) / elapsed);
@@ -617,6 +853,7 @@ int main(int argc, char** argv) {
   std::printf("%-28s %12.1f\n", "server RSS end (MiB)", rss.back().second / 1024.0);
   std::printf("%-28s %12.1f\n", "server RSS max (MiB)", max_rss / 1024.0);
   std::printf("%-28s %12lld\n", "errors", static_cast<long long>(shared.errors.count));
+  if (open_loop) std::printf("%-28s %12lld\n", "dropped", static_cast<long long>(dropped));
   for (const std::string& e : shared.errors.first) std::printf("  %s\n", e.c_str());
   std::printf("server RSS every second (MiB):");
   for (size_t i = 0; i < rss.size(); ++i) std::printf(" %.0f", rss[i].second / 1024.0);
@@ -628,5 +865,5 @@ int main(int argc, char** argv) {
     unlink((flags.db + "-shm").c_str());
     rmdir(temp_dir.c_str());
   }
-  return shared.errors.count == 0 ? 0 : 1;
+  return shared.errors.count == 0 && dropped == 0 ? 0 : 1;
 }
