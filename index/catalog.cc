@@ -1077,27 +1077,32 @@ Status Catalog::ReplaceSegmentFeatures(
   return txn.Commit(what);
 }
 
-Status Catalog::Stats(CatalogStats* stats) {
-  std::lock_guard<std::mutex> lock(mu_);
+namespace {
+
+// Counts, page size and integrity_check of `db` in one read transaction (one
+// snapshot); db_bytes without the WAL.
+Status ReadStats(sqlite3* db, const std::string& path, CatalogStats* stats) {
   *stats = CatalogStats();
+  const std::string what = "reading stats of " + path;
+  MOTIONDB_RETURN_IF_ERROR(Exec(db, "BEGIN", what + ": starting a transaction"));
+  // Ends the read transaction on every path (nothing to roll back).
+  struct EndRead {
+    sqlite3* db;
+    ~EndRead() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
+  } end_read{db};
   MOTIONDB_RETURN_IF_ERROR(
-      QueryInt(db_, "SELECT COUNT(*) FROM motions", &stats->motions));
+      QueryInt(db, "SELECT COUNT(*) FROM motions", &stats->motions));
   MOTIONDB_RETURN_IF_ERROR(
-      QueryInt(db_, "SELECT COUNT(*) FROM segments", &stats->segments));
+      QueryInt(db, "SELECT COUNT(*) FROM segments", &stats->segments));
   int64_t page_count = 0, page_size = 0, version = 0;
-  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA page_count", &page_count));
-  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA page_size", &page_size));
-  MOTIONDB_RETURN_IF_ERROR(QueryInt(db_, "PRAGMA user_version", &version));
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA page_count", &page_count));
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA page_size", &page_size));
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA user_version", &version));
   stats->db_bytes = page_count * page_size;
-  if (path_ != ":memory:" && !path_.empty()) {
-    std::error_code ec;
-    const auto wal = std::filesystem::file_size(path_ + "-wal", ec);
-    if (!ec) stats->db_bytes += static_cast<int64_t>(wal);
-  }
   stats->schema_version = static_cast<int>(version);
-  Stmt st(db_);
+  Stmt st(db);
   MOTIONDB_RETURN_IF_ERROR(
-      st.Prepare("PRAGMA integrity_check", "checking integrity of " + path_));
+      st.Prepare("PRAGMA integrity_check", "checking integrity of " + path));
   for (;;) {
     bool row = false;
     MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
@@ -1105,6 +1110,36 @@ Status Catalog::Stats(CatalogStats* stats) {
     if (!stats->integrity.empty()) stats->integrity += '\n';
     stats->integrity += st.Text(0);
   }
+  return Status::OK();
+}
+
+}  // namespace
+
+Status Catalog::Stats(CatalogStats* stats) {
+  if (path_ == ":memory:" || path_.empty()) {
+    // A private database: no other connection can see it.
+    std::lock_guard<std::mutex> lock(mu_);
+    return ReadStats(db_, path_, stats);
+  }
+  // integrity_check reads every page (minutes on a big database), so it
+  // runs on a connection of its own, without mu_: under WAL a reader sees
+  // one snapshot and neither blocks nor is blocked by writers.
+  sqlite3* db = nullptr;
+  int rc = sqlite3_open_v2(path_.c_str(), &db,
+                           SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) {
+    Status st = FromSqlite(db, rc, "opening " + path_ + " to check it");
+    sqlite3_close_v2(db);
+    return st;
+  }
+  sqlite3_extended_result_codes(db, 1);
+  sqlite3_busy_timeout(db, 5000);  // a checkpoint or recovery in progress
+  Status st = ReadStats(db, path_, stats);
+  sqlite3_close_v2(db);
+  MOTIONDB_RETURN_IF_ERROR(st);
+  std::error_code ec;
+  const auto wal = std::filesystem::file_size(path_ + "-wal", ec);
+  if (!ec) stats->db_bytes += static_cast<int64_t>(wal);
   return Status::OK();
 }
 

@@ -59,9 +59,9 @@ struct CatalogStats {
   int schema_version = 0;
 };
 
-// Thread-safe: every call holds an internal mutex (the SQLite connection is
-// also opened SQLITE_OPEN_FULLMUTEX), so calls from several threads are
-// serialised. Several processes may open the same file (WAL, busy timeout).
+// Thread-safe: every call but Stats holds an internal mutex (the SQLite
+// connection is also opened SQLITE_OPEN_FULLMUTEX), so calls from several
+// threads are serialised. Several processes may open the same file (WAL, busy timeout).
 class Catalog {
  public:
   // Opens (creating if needed) the database at `path` in WAL mode and
@@ -104,12 +104,15 @@ class Catalog {
   // NotFound for an unknown id; InvalidArgument for a wrong count or size.
   Status ReplaceSegmentFeatures(int64_t motion_id,
                                 const std::vector<std::vector<float>>& features);
-  // Counts, size (pages plus WAL), PRAGMA integrity_check and user_version.
+  // Counts, size (pages plus WAL), PRAGMA integrity_check and user_version,
+  // all from one snapshot. A file database is read on a read-only
+  // connection of its own, without the internal mutex, so a long check
+  // blocks no other call (WAL readers and writers do not wait on each other).
   Status Stats(CatalogStats* stats);
 
  private:
   explicit Catalog(sqlite3* db, std::string path);
-  std::mutex mu_;  // held by every public call
+  std::mutex mu_;  // held by every public call but Stats on a file
   sqlite3* db_;
   std::string path_;
 };

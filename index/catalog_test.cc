@@ -496,6 +496,43 @@ TEST(CatalogTest, WrongSizedBlobIsCorruption) {
   }
 }
 
+// Stats reads a file database on a connection of its own: it sees commits
+// of the open catalog (still in the WAL) and reports what integrity_check
+// finds, here an index whose entries no longer match its declaration.
+TEST(CatalogTest, StatsOnItsOwnConnectionSeesCommitsAndCorruption) {
+  const std::string dir = testing_util::MakeTempDir("catalog-stats");
+  const std::string path = dir + "/motions.db";
+  {
+    auto c = OpenOrDie(path);
+    StoredMotion a = MakeMotion("first", "f", 2, 1);
+    ASSERT_TRUE(c->PutMotion(&a).ok());
+    CatalogStats stats;
+    ASSERT_TRUE(c->Stats(&stats).ok());
+    EXPECT_EQ(stats.motions, 1);
+    EXPECT_EQ(stats.segments, 2);
+    EXPECT_EQ(stats.integrity, "ok");
+    EXPECT_EQ(stats.schema_version, 3);
+    StoredMotion b = MakeMotion("second", "s", 3, 2);
+    ASSERT_TRUE(c->PutMotion(&b).ok());
+    ASSERT_TRUE(c->Stats(&stats).ok());
+    EXPECT_EQ(stats.motions, 2);
+    EXPECT_EQ(stats.segments, 5);
+    EXPECT_EQ(stats.integrity, "ok");
+  }
+  // An index built over one column, then declared over another.
+  RawExec(path, "CREATE INDEX planted ON motions(label)");
+  RawExec(path,
+          "PRAGMA writable_schema = ON;"
+          "UPDATE sqlite_master SET sql = 'CREATE INDEX planted ON "
+          "motions(source_file)' WHERE name = 'planted';");
+  auto c = OpenOrDie(path);
+  CatalogStats stats;
+  ASSERT_TRUE(c->Stats(&stats).ok());
+  EXPECT_NE(stats.integrity, "ok");
+  EXPECT_NE(stats.integrity.find("planted"), std::string::npos) << stats.integrity;
+  EXPECT_EQ(stats.motions, 2);
+}
+
 TEST(CatalogTest, OpenRejectsGarbageAndNewerSchemas) {
   const std::string dir = testing_util::MakeTempDir("catalog-open");
   const std::string garbage = dir + "/garbage.db";
