@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <functional>
 #include <map>
 #include <utility>
 
@@ -74,13 +76,22 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   store->index_ = std::move(index);
   std::vector<MotionSummary> all;
   MOTIONDB_RETURN_IF_ERROR(store->catalog_->ListMotions(&all));
-  for (const MotionSummary& m : all)
-    store->motions_[m.id] = IndexedMotion{m.name, m.label};
+  for (const MotionSummary& m : all) {
+    IndexedMotion& entry = store->motions_[m.id];
+    entry.name = m.name;
+    entry.label = m.label;
+    entry.features.reserve(static_cast<size_t>(m.segments) * kFeatureDims);
+    store->ids_by_name_[m.name] = m.id;
+  }
   Status add_status;
   MOTIONDB_RETURN_IF_ERROR(store->catalog_->ForEachSegmentFeatures(
       [&](int64_t motion_id, int segment, const std::vector<float>& f) {
         if (!add_status.ok()) return;
         add_status = store->index_->Add(SegmentKey{motion_id, segment}, f);
+        // Segments arrive in order, so position i holds segment i.
+        auto it = store->motions_.find(motion_id);
+        if (it != store->motions_.end())
+          it->second.features.insert(it->second.features.end(), f.begin(), f.end());
       }));
   if (!add_status.ok())
     return Status::Corruption("rebuilding the index from " + db_path + ": " +
@@ -146,11 +157,15 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
 
   // The expensive part runs without any lock held.
   StoredMotion m;
-  MOTIONDB_RETURN_IF_ERROR(FitMotion(motion, options.fit, &m.model));
-  m.segment_features.resize(m.model.segments.size());
-  for (size_t i = 0; i < m.model.segments.size(); ++i)
-    MOTIONDB_RETURN_IF_ERROR(ComputeSegmentFeatures(
-        motion, m.model.segments[i], &m.segment_features[i]));
+  const std::function<Status()> fit = [&]() -> Status {
+    MOTIONDB_RETURN_IF_ERROR(FitMotion(motion, options.fit, &m.model));
+    m.segment_features.resize(m.model.segments.size());
+    for (size_t i = 0; i < m.model.segments.size(); ++i)
+      MOTIONDB_RETURN_IF_ERROR(ComputeSegmentFeatures(
+          motion, m.model.segments[i], &m.segment_features[i]));
+    return Status::OK();
+  };
+  MOTIONDB_RETURN_IF_ERROR(options.fit_runner ? options.fit_runner(fit) : fit());
   m.name = motion.name;
   m.label = options.label.empty() ? motion.label : options.label;
   m.source_file = motion.source_file;
@@ -173,6 +188,12 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
       return report_skip(existing);
   }
   MOTIONDB_RETURN_IF_ERROR(put);
+  IndexedMotion entry;
+  entry.name = m.name;
+  entry.label = m.label;
+  entry.features.reserve(m.segment_features.size() * kFeatureDims);
+  for (const std::vector<float>& f : m.segment_features)
+    entry.features.insert(entry.features.end(), f.begin(), f.end());
   {
     std::unique_lock<std::shared_mutex> lock(index_mu_);
     for (size_t i = 0; i < m.segment_features.size(); ++i) {
@@ -186,7 +207,8 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
         return st;
       }
     }
-    motions_[m.id] = IndexedMotion{m.name, m.label};
+    motions_[m.id] = std::move(entry);
+    ids_by_name_[m.name] = m.id;
   }
   result->stored_name = m.name;
   result->summary = Summarize(m);
@@ -262,20 +284,31 @@ Status MotionStore::SearchIndex(
 Status MotionStore::QueryByMotion(const std::string& name, int segment,
                                   const QueryOptions& options,
                                   std::vector<QueryHit>* hits) {
-  StoredMotion m;
-  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotion(name, &m));
   std::vector<std::vector<float>> queries;
-  if (segment < 0) {
-    queries = m.segment_features;
-  } else {
-    if (segment >= static_cast<int>(m.segment_features.size()))
-      return Status::InvalidArgument(
-          "segment " + std::to_string(segment) + " out of range: motion '" +
-          name + "' has " + std::to_string(m.segment_features.size()) +
-          " segments");
-    queries.push_back(m.segment_features[segment]);
+  int64_t id = 0;
+  {
+    std::shared_lock<std::shared_mutex> lock(index_mu_);
+    auto by_name = ids_by_name_.find(name);
+    if (by_name == ids_by_name_.end())
+      return Status::NotFound("motion '" + name + "' not found");
+    id = by_name->second;
+    const std::vector<float>& features = motions_.at(id).features;
+    const int segments = static_cast<int>(features.size() / kFeatureDims);
+    auto copy_segment = [&](int s) {
+      queries.emplace_back(features.begin() + static_cast<ptrdiff_t>(s) * kFeatureDims,
+                           features.begin() + static_cast<ptrdiff_t>(s + 1) * kFeatureDims);
+    };
+    if (segment < 0) {
+      for (int s = 0; s < segments; ++s) copy_segment(s);
+    } else {
+      if (segment >= segments)
+        return Status::InvalidArgument(
+            "segment " + std::to_string(segment) + " out of range: motion '" +
+            name + "' has " + std::to_string(segments) + " segments");
+      copy_segment(segment);
+    }
   }
-  return SearchIndex(queries, m.id, options, hits);
+  return SearchIndex(queries, id, options, hits);
 }
 
 Status MotionStore::QueryByFeatures(const std::vector<float>& features,
@@ -314,7 +347,11 @@ Status MotionStore::DeleteMotion(const std::string& name) {
   int64_t id = 0;
   MOTIONDB_RETURN_IF_ERROR(catalog_->DeleteMotion(name, &id));
   std::unique_lock<std::shared_mutex> lock(index_mu_);
-  motions_.erase(id);
+  auto it = motions_.find(id);
+  if (it != motions_.end()) {
+    ids_by_name_.erase(it->second.name);
+    motions_.erase(it);
+  }
   return index_->RemoveMotion(id);
 }
 

@@ -6,6 +6,7 @@
 #define MOTIONDB_INDEX_MOTION_STORE_H_
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <shared_mutex>
@@ -24,6 +25,11 @@ namespace motiondb {
 struct IngestOptions {
   FitOptions fit;
   std::string label;  // overrides motion.label when not empty
+  // Runs `fit` (the CPU-heavy FitMotion + features, no lock held) once and
+  // returns its Status after it finished, or returns an error without
+  // running it; lets a server fit on threads of its own. Empty: `fit` runs
+  // on the calling thread.
+  std::function<Status(const std::function<Status()>& fit)> fit_runner;
 };
 
 struct IngestResult {
@@ -81,6 +87,7 @@ class MotionStore {
 
   // Hits for every segment of a stored motion (segment < 0) or one segment;
   // the motion itself is excluded; best hit per (motion, segment) kept.
+  // Reads only memory (never the catalog), so it does not wait on SQLite.
   Status QueryByMotion(const std::string& name, int segment,
                        const QueryOptions& options,
                        std::vector<QueryHit>* hits);
@@ -108,17 +115,23 @@ class MotionStore {
                       int64_t exclude_id, const QueryOptions& options,
                       std::vector<QueryHit>* hits);
 
-  // What a hit needs to be reported, by motion id.
+  // What a hit needs to be reported, and what a query by this motion
+  // searches with, by motion id.
   struct IndexedMotion {
     std::string name;
     std::string label;
+    // The segments' feature vectors in segment order, kFeatureDims floats
+    // each (a copy of the catalog's, so queries never read SQLite).
+    std::vector<float> features;
   };
 
   std::unique_ptr<Catalog> catalog_;  // internally serialised (SQLite)
   std::unique_ptr<FeatureIndex> index_;
   std::unordered_map<int64_t, IndexedMotion> motions_;
+  std::unordered_map<std::string, int64_t> ids_by_name_;  // of motions_
   std::mutex write_mu_;                 // one writer at a time
-  mutable std::shared_mutex index_mu_;  // guards index_ and motions_
+  // Guards index_, motions_ and ids_by_name_.
+  mutable std::shared_mutex index_mu_;
 };
 
 }  // namespace motiondb
