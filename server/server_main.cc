@@ -34,7 +34,8 @@ constexpr char kUsage[] =
     "usage: motiondb-server [--db PATH] [--listen HOST:PORT] [--token TOKEN]\n"
     "                       [--tls-cert FILE --tls-key FILE] [--threads N]\n"
     "                       [--max-upload-mb N] [--max-streams N] [--max-frames N]\n"
-    "                       [--index flann|kdtree] [--help]\n"
+    "                       [--index flann|kdtree] [--fit-priority idle|low|normal]\n"
+    "                       [--help]\n"
     "\n"
     "Serves the MotionDB gRPC API (proto/motiondb.proto) over the database PATH.\n"
     "  --db PATH          SQLite database, created if missing (default ./motiondb.sqlite)\n"
@@ -44,6 +45,8 @@ constexpr char kUsage[] =
     "  --tls-cert FILE    PEM certificate chain; serve TLS (needs --tls-key)\n"
     "  --tls-key FILE     PEM private key (needs --tls-cert)\n"
     "  --threads N        fits (ingest, query by clip) run at once (default: CPUs)\n"
+    "  --fit-priority P   CPU priority of the ingest fit threads: idle (SCHED_IDLE,\n"
+    "                     default: queries always go first), low (nice 19) or normal\n"
     "  --max-upload-mb N  largest accepted upload in MiB (default 256)\n"
     "  --max-streams N    Ingest/Reconstruct streams at once (default 64)\n"
     "  --max-frames N     most frames per uploaded motion (default 2000000)\n"
@@ -62,6 +65,7 @@ struct Flags {
   int max_streams = 64;
   int max_frames = 2000000;
   std::string index = "flann";
+  motiondb::FitPriority fit_priority = motiondb::FitPriority::kIdle;
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -126,6 +130,11 @@ Flags ParseFlags(int argc, char** argv) {
       flags.index = take();
       if (flags.index != "flann" && flags.index != "kdtree") {
         UsageError("--index must be flann or kdtree (got '" + flags.index + "')");
+      }
+    } else if (arg == "--fit-priority") {
+      const std::string priority = take();
+      if (!motiondb::ParseFitPriority(priority, &flags.fit_priority)) {
+        UsageError("--fit-priority must be idle, low or normal (got '" + priority + "')");
       }
     } else {
       UsageError("unknown flag " + arg);
@@ -265,6 +274,7 @@ int main(int argc, char** argv) {
   motiondb::ServiceOptions options;
   options.max_upload_bytes = int64_t{flags.max_upload_mb} << 20;
   options.fit_workers = flags.threads;
+  options.fit_priority = flags.fit_priority;
   options.max_concurrent_streams = flags.max_streams;
   options.max_frames = flags.max_frames;
   options.token = flags.token;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include <grpcpp/grpcpp.h>
@@ -18,6 +19,18 @@
 
 namespace motiondb {
 
+// CPU priority of the threads that fit ingested motions (Linux only;
+// elsewhere they always run at normal priority).
+enum class FitPriority {
+  kIdle,    // SCHED_IDLE: runs only when no normal thread (a query) wants the CPU
+  kLow,     // nice 19
+  kNormal,  // the server's own priority
+};
+
+// "idle", "low" or "normal"; false for anything else.
+bool ParseFitPriority(const std::string& text, FitPriority* priority);
+const char* FitPriorityName(FitPriority priority);
+
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
   int64_t max_upload_bytes = int64_t{256} << 20;
@@ -25,7 +38,10 @@ struct ServiceOptions {
   // request fails with RESOURCE_EXHAUSTED.
   int64_t max_frames = 2'000'000;
   // Fits (Ingest, Query by clip) running at once; <= 0 = hardware threads.
+  // Ingest fits run on this many dedicated threads at fit_priority, so that
+  // queries preempt them; a clip query fits on its own (gRPC) thread.
   int fit_workers = 0;
+  FitPriority fit_priority = FitPriority::kIdle;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
   // stream fails with RESOURCE_EXHAUSTED. <= 0 = unlimited.
   int max_concurrent_streams = 64;
@@ -51,6 +67,7 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
  public:
   // `store` must outlive the service.
   MotionDbService(MotionStore* store, ServiceOptions options);
+  ~MotionDbService() override;
   MotionDbService(const MotionDbService&) = delete;
   MotionDbService& operator=(const MotionDbService&) = delete;
 
@@ -85,6 +102,7 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
 
  private:
   class StreamSlot;
+  class FitPool;
 
   grpc::Status CheckAuth(grpc::ServerContext* ctx) const;
   grpc::Status IngestImpl(grpc::ServerContext* ctx,
@@ -108,6 +126,7 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
   ServiceOptions options_;
   int fit_workers_;
   CountingSemaphore fit_permits_;
+  std::unique_ptr<FitPool> fit_pool_;  // fit_workers_ threads
   std::atomic<int> active_streams_{0};
 };
 

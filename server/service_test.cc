@@ -2,10 +2,18 @@
 // MotionStore in a temp directory.
 #include "server/service.h"
 
+#ifdef __linux__
+#include <dirent.h>
+#include <sched.h>
+#include <sys/resource.h>
+#endif
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -1234,6 +1242,83 @@ TEST_F(ServiceTest, ConcurrentIngestsAllLand) {
   ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
   EXPECT_EQ(stats.motions(), kStreams);
 }
+
+TEST(FitPriorityTest, NamesRoundTrip) {
+  for (FitPriority p : {FitPriority::kIdle, FitPriority::kLow, FitPriority::kNormal}) {
+    FitPriority parsed = FitPriority::kNormal;
+    EXPECT_TRUE(ParseFitPriority(FitPriorityName(p), &parsed)) << FitPriorityName(p);
+    EXPECT_EQ(parsed, p);
+  }
+  FitPriority parsed = FitPriority::kLow;
+  EXPECT_FALSE(ParseFitPriority("IDLE", &parsed));
+  EXPECT_FALSE(ParseFitPriority("", &parsed));
+  EXPECT_FALSE(ParseFitPriority("nice", &parsed));
+  EXPECT_EQ(parsed, FitPriority::kLow);
+}
+
+#ifdef __linux__
+// Threads of this process whose scheduling satisfies `pred(tid)`.
+template <typename Pred>
+int CountThreads(Pred pred) {
+  int n = 0;
+  DIR* dir = opendir("/proc/self/task");
+  if (dir == nullptr) return -1;
+  while (dirent* e = readdir(dir)) {
+    const int tid = std::atoi(e->d_name);
+    if (tid > 0 && pred(tid)) ++n;
+  }
+  closedir(dir);
+  return n;
+}
+int IdleThreads() {
+  return CountThreads([](int tid) { return sched_getscheduler(tid) == SCHED_IDLE; });
+}
+int Nice19Threads() {
+  return CountThreads([](int tid) {
+    errno = 0;
+    return getpriority(PRIO_PROCESS, static_cast<id_t>(tid)) == 19 && errno == 0;
+  });
+}
+
+// Each priority: the pool's threads run at it (and no others do), and an
+// ingest fitted on them lands and is queryable.
+TEST_F(ServiceTest, IngestFitsOnThreadsOfEachPriority) {
+  int round = 0;
+  for (FitPriority priority :
+       {FitPriority::kIdle, FitPriority::kLow, FitPriority::kNormal}) {
+    SCOPED_TRACE(FitPriorityName(priority));
+    Stop();
+    const int idle_before = IdleThreads();
+    const int low_before = Nice19Threads();
+    ServiceOptions options;
+    options.fit_workers = 3;
+    options.fit_priority = priority;
+    Start(options);
+    EXPECT_EQ(IdleThreads() - idle_before, priority == FitPriority::kIdle ? 3 : 0);
+    EXPECT_EQ(Nice19Threads() - low_before, priority == FitPriority::kLow ? 3 : 0);
+    for (int i = 0; i < 2; ++i) {
+      v1::IngestReply reply;
+      const std::string name = "p" + std::to_string(round) + "_" + std::to_string(i);
+      grpc::Status st =
+          UploadBvh(name + ".bvh", MakeBvh(1.0 + 0.3 * i, 25.0, 120), &reply);
+      ASSERT_TRUE(st.ok()) << st.error_message();
+      EXPECT_FALSE(reply.skipped());
+      EXPECT_EQ(reply.motion().name(), name);
+      EXPECT_GT(reply.fit_seconds(), 0.0);
+    }
+    v1::QueryRequest q;
+    q.set_motion("p" + std::to_string(round) + "_0");
+    v1::QueryReply hits;
+    grpc::Status st = Query(q, &hits);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    ASSERT_EQ(hits.hits_size(), 1);
+    EXPECT_EQ(hits.hits(0).motion(), "p" + std::to_string(round) + "_1");
+    ++round;
+  }
+  Stop();
+  EXPECT_EQ(IdleThreads(), 0);  // the pools' threads are gone
+}
+#endif  // __linux__
 
 // Real CMU data: two walks and a hop, streamed in 64 KiB chunks.
 TEST_F(ServiceTest, RealBvhRoundTrip) {
