@@ -148,6 +148,15 @@ struct Row {
   Latency add, remove, query, query_cpu, brute_query;
   int64_t rss_delta = 0, rss_total = 0;
   int exact_checked = 0, exact_ok = 0;
+  // Query CPU seconds by number of parts with weight > 0, and by the
+  // ratio of the largest to the smallest non-zero weight (<10, <100, more).
+  std::vector<double> by_active[kNumBodyParts + 1];
+  std::vector<double> by_ratio[3];
+  size_t query_cpu_count() const {
+    size_t n = 0;
+    for (const auto& v : by_ratio) n += v.size();
+    return n > 0 ? n : 1;
+  }
 };
 
 bool Fail(const motiondb::Status& st, const char* what) {
@@ -233,6 +242,16 @@ bool RunOne(int64_t n, Row* row) {
   }
   row->query = Summarise(t);
   row->query_cpu = Summarise(cpu);
+  for (int i = 0; i < kQueries * g_query_rounds; ++i) {
+    const auto& w = params[i % kQueries].part_weights;
+    int active = 0;
+    double wmax = 0, wmin = 1e300;
+    for (double x : w) {
+      if (x > 0) { ++active; wmax = std::max(wmax, x); wmin = std::min(wmin, x); }
+    }
+    row->by_active[active].push_back(cpu[i]);
+    row->by_ratio[wmax / wmin < 10 ? 0 : wmax / wmin < 100 ? 1 : 2].push_back(cpu[i]);
+  }
   row->rss_total = RssBytes();
 
   // Brute-force reference over the same live rows (regenerated).
@@ -327,6 +346,26 @@ int main(int argc, char** argv) {
                 r.query_cpu.p50_us, r.query_cpu.p99_us, r.query_cpu.mean_us,
                 r.brute_query.p50_us, r.exact_ok, r.exact_checked);
     all_exact = all_exact && r.exact_ok == r.exact_checked;
+  }
+  std::printf("\nquery CPU by parts with weight > 0 (share of queries, p50 / p99 us):\n");
+  for (const Row& r : rows) {
+    std::printf("%9lld |", static_cast<long long>(r.n));
+    for (int a = 1; a <= kNumBodyParts; ++a) {
+      const Latency l = Summarise(r.by_active[a]);
+      std::printf(" %d: %3.0f%% %5.0f/%5.0f |", a,
+                  100.0 * r.by_active[a].size() / r.query_cpu_count(), l.p50_us, l.p99_us);
+    }
+    std::printf("\n");
+  }
+  std::printf("\nquery CPU by max/min non-zero weight (<10, 10-100, >100):\n");
+  for (const Row& r : rows) {
+    std::printf("%9lld |", static_cast<long long>(r.n));
+    for (int b = 0; b < 3; ++b) {
+      const Latency l = Summarise(r.by_ratio[b]);
+      std::printf(" %3.0f%% %5.0f/%5.0f |", 100.0 * r.by_ratio[b].size() / r.query_cpu_count(),
+                  l.p50_us, l.p99_us);
+    }
+    std::printf("\n");
   }
   return all_exact ? 0 : 1;
 }

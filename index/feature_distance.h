@@ -96,7 +96,7 @@ class TopK {
                   : std::numeric_limits<double>::infinity();
   }
   // Keeps the entry if it is among the k smallest in HitLess order.
-  // `row` (kFeatureDims floats) must stay valid until Take().
+  // `row` (kFeatureDims floats) is copied when kept.
   void Offer(double distance, const SegmentKey& key, const float* row);
   // Moves the entries out in ascending HitLess order, with part distances
   // computed against `query`.
@@ -106,7 +106,7 @@ class TopK {
   struct Entry {
     double distance;
     SegmentKey key;
-    const float* row;
+    std::array<float, kFeatureDims> row;
   };
   struct HeapLess {  // max-heap on HitLess: the worst entry on top
     bool operator()(const Entry& a, const Entry& b) const {

@@ -107,14 +107,17 @@ Status ValidateSearch(const std::vector<float>& query,
 
 void TopK::Offer(double distance, const SegmentKey& key, const float* row) {
   if (heap_.size() < k_) {
-    heap_.push_back(Entry{distance, key, row});
+    heap_.push_back(Entry{distance, key, {}});
+    std::copy_n(row, kFeatureDims, heap_.back().row.data());
     std::push_heap(heap_.begin(), heap_.end(), HeapLess());
     return;
   }
   const Entry& top = heap_.front();
   if (!HitLess(distance, key, top.distance, top.key)) return;
   std::pop_heap(heap_.begin(), heap_.end(), HeapLess());
-  heap_.back() = Entry{distance, key, row};
+  heap_.back().distance = distance;
+  heap_.back().key = key;
+  std::copy_n(row, kFeatureDims, heap_.back().row.data());
   std::push_heap(heap_.begin(), heap_.end(), HeapLess());
 }
 
@@ -124,7 +127,7 @@ std::vector<SegmentHit> TopK::Take(const float* query) {
   for (size_t i = 0; i < heap_.size(); ++i) {
     hits[i].key = heap_[i].key;
     hits[i].distance = heap_[i].distance;
-    PartDistances(query, heap_[i].row, hits[i].part_distances.data());
+    PartDistances(query, heap_[i].row.data(), hits[i].part_distances.data());
   }
   heap_.clear();
   return hits;

@@ -24,9 +24,13 @@
 // segment (no reordered copy of the rows, no per-point index
 // indirection), with the same query work: rows are stored in tree order,
 // so a leaf is a contiguous run of rows with their keys and tombstones.
-// Tight per-node bounding boxes (checked at every node, or only before a
-// leaf's rows) measured 1.2-1.7x slower at 1M rows than the incremental
-// cell bound below: they prune little more and cost a box read per node.
+// Leaves also hold their rows as one-byte codes (see Level), which bound
+// the distance of 8 rows per vector operation; a row's floats are read only
+// when its bound cannot drop it (~60 of ~17,000 rows bounded per query at
+// 1M). Tight per-node bounding boxes (checked at every node, or only
+// before a leaf's rows) measured 1.2-1.7x slower at 1M rows than the
+// incremental cell bound below: they prune little more and cost a box read
+// per node. Leaf columns of floats (no codes) were 1.4x slower than rows.
 // Each level owns its rows and is never modified while searchable except
 // for its tombstones; levels are replaced whole, never edited in place.
 //
@@ -55,6 +59,9 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
+#ifdef __AVX2__
+#include <immintrin.h>
+#endif
 
 #include "index/feature_distance.h"
 #include "index/feature_index.h"
@@ -66,33 +73,109 @@ namespace {
 using feature_internal::TopK;
 using feature_internal::WeightedDistance;
 
-// Leaf size: a node with more rows than this is split. At 1M rows 40
-// measured ~5% faster queries than 24 (8 and 16 were 15-40% slower) and
-// 64 built 2x slower.
-constexpr size_t kLeafMaxSize = 40;
+// Leaf size: a node with more rows than this is split. The search is bound
+// by cache misses per leaf visited, and the code filter makes a leaf's rows
+// cheap, so large leaves win: at 1M rows (index_bench, CPU p50/p99) 40:
+// 443/1162 us, 96: 299/777, 128: 218/527, 192: 206/480, 256: 214/505. With
+// float rows and no codes, 40 was best (337/1023; 192: 344/1193).
+constexpr size_t kLeafMaxSize = 192;
 // Slack on the k-th distance in the pruning test (see top).
 constexpr double kBoundRelativeSlack = 1e-9;
 constexpr double kBoundAbsoluteSlack = 1e-300;
 
+// Rows per code block of a leaf: one 8-lane vector.
+constexpr uint32_t kBlock = 8;
+
 // One immutable kd-tree and the rows it indexes, stored in tree order:
-// every node covers a contiguous range of rows.
+// every node covers a contiguous range of rows, so a leaf is a contiguous
+// run of rows with their keys and tombstones.
+//
+// Each leaf also holds its rows quantised to one byte per dimension
+// against the leaf's own range (code c stands for [lo + c step, lo + (c+1)
+// step]), column by column, each column padded to a multiple of kBlock by
+// repeating the last row. The search bounds kBlock rows per vector
+// operation from the codes and reads a row's floats only when the bound
+// cannot drop it: the leaf scan is bound by memory traffic, and codes are
+// a quarter of the floats (bench/README: index_bench).
 struct Level {
   struct Node {
     uint32_t begin, end;  // rows [begin, end)
     int32_t dim;          // split dimension; -1 for a leaf
-    uint32_t right;       // index of the right child (left is this + 1)
+    // Internal node: index of the right child (the left is this + 1).
+    // Leaf: its index in `leaves`.
+    uint32_t right;
     float lo, hi;         // max of the left rows, min of the right ones on dim
+  };
+  struct Leaf {
+    size_t codes;  // offset of its first column in `codes`
+    // Per dimension: the range's low end and the step of one code; a leaf
+    // whose range does not fit a float has quantised = false (no codes).
+    float lo[kFeatureDims];
+    float step[kFeatureDims];
+    bool quantised;
   };
   std::vector<float> feats;  // rows x kFeatureDims
   std::vector<SegmentKey> keys;
   std::vector<uint8_t> dead;
   size_t live = 0;
   std::vector<Node> nodes;  // nodes[0] is the root (when rows > 0)
+  std::vector<Leaf> leaves;
+  std::vector<uint8_t> codes;
   float box_lo[kFeatureDims], box_hi[kFeatureDims];  // bounding box
 
   size_t rows() const { return keys.size(); }
   const float* row(size_t r) const { return &feats[r * kFeatureDims]; }
+  // Padded rows per code column of a leaf node.
+  static uint32_t Stride(const Node& leaf) {
+    return (leaf.end - leaf.begin + kBlock - 1) / kBlock * kBlock;
+  }
+  // Appends the live rows to feats/keys (LevelledIndex merges).
+  void AppendLive(std::vector<float>* out_feats, std::vector<SegmentKey>* out_keys) const {
+    for (size_t r = 0; r < rows(); ++r) {
+      if (dead[r]) continue;
+      out_feats->insert(out_feats->end(), row(r), row(r) + kFeatureDims);
+      out_keys->push_back(keys[r]);
+    }
+  }
 };
+
+// Quantises the rows of leaf node `node` into level->leaves/codes.
+void QuantiseLeaf(Level* level, Level::Node* node) {
+  Level::Leaf leaf;
+  leaf.codes = level->codes.size();
+  leaf.quantised = true;
+  const uint32_t n = node->end - node->begin;
+  for (int d = 0; d < kFeatureDims; ++d) {
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (uint32_t r = node->begin; r < node->end; ++r) {
+      lo = std::min(lo, level->row(r)[d]);
+      hi = std::max(hi, level->row(r)[d]);
+    }
+    const float range = hi - lo;
+    if (!(range < std::numeric_limits<float>::infinity())) leaf.quantised = false;
+    leaf.lo[d] = lo;
+    // 255 steps span the range; the top code holds hi.
+    leaf.step[d] = range / 255.f;
+  }
+  node->right = static_cast<uint32_t>(level->leaves.size());
+  level->leaves.push_back(leaf);
+  if (!leaf.quantised) return;
+  const uint32_t stride = Level::Stride(*node);
+  level->codes.resize(leaf.codes + size_t{stride} * kFeatureDims);
+  uint8_t* c = &level->codes[leaf.codes];
+  for (int d = 0; d < kFeatureDims; ++d) {
+    for (uint32_t i = 0; i < stride; ++i) {
+      const uint32_t r = node->begin + std::min(i, n - 1);  // pad: last row
+      const float x = level->row(r)[d];
+      int code = 0;
+      if (leaf.step[d] > 0) {
+        code = static_cast<int>(std::floor((x - leaf.lo[d]) / leaf.step[d]));
+        code = std::min(std::max(code, 0), 255);
+      }
+      c[static_cast<size_t>(d) * stride + i] = static_cast<uint8_t>(code);
+    }
+  }
+}
 
 // Builds nodes over order[begin, end) of `feats`, whose cell (the box cut
 // out by the splits above) is [cell_lo, cell_hi]; returns the node's index.
@@ -207,32 +290,49 @@ std::unique_ptr<Level> BuildLevel(std::vector<float> feats,
                 &level->feats[i * kFeatureDims]);
     level->keys[i] = keys[order[i]];
   }
+  size_t leaves = 0;
+  for (const Level::Node& node : level->nodes) leaves += node.dim < 0 ? 1 : 0;
+  level->leaves.reserve(leaves);
+  level->codes.reserve(n * kFeatureDims + leaves * kBlock * kFeatureDims);
+  for (Level::Node& node : level->nodes) {
+    if (node.dim < 0) QuantiseLeaf(level.get(), &node);
+  }
   return level;
 }
 
-// A cheap float lower bound of WeightedDistance, to skip most leaf rows
-// without the exact double sum. With weights scaled by 1 / max weight
-// (rounded down), the float sum of weighted squared differences is within
-// a relative 2e-6 of the exact distance / max weight, plus ~1e-37 absolute
-// from underflow; so a row whose float sum, shrunk by kFilterRelative and
-// kFilterAbsolute, still exceeds the k-th distance is farther than it.
-// Only such rows are skipped; every other row gets the exact distance, so
+// A cheap float lower bound of WeightedDistance from a leaf's codes, to
+// skip most leaf rows without reading their floats. Per dimension the
+// bound is the distance from the query to the code's interval, shrunk by
+// a margin e (2^-19 of the magnitudes involved, far above the float
+// rounding of encoding and of the interval arithmetic), so it never
+// exceeds |q - x|. With weights scaled by 1 / max weight (rounded down),
+// the float sum of weighted squared bounds is within a relative 2e-6 of
+// its exact value / max weight, plus ~1e-37 absolute from underflow; so a
+// row whose sum exceeds Threshold(worst) (the k-th distance grown by
+// kFilterRelative and kFilterAbsolute, then scaled) is farther than it.
+// Sums over a subset of the parts are lower bounds too, so a block is
+// dropped as soon as every row in it is over the threshold, parts taken by
+// descending weight; zero-weight parts add exactly nothing and are never
+// read. Every row not dropped gets the exact distance from its floats, so
 // results stay bit-identical to brute force. A non-finite float sum (huge
-// features) skips nothing.
+// features) drops nothing.
 constexpr double kFilterRelative = 1e-5;
 constexpr double kFilterAbsolute = 1e-35;
 
-class FloatFilter {
+typedef float V8 __attribute__((vector_size(32)));
+typedef int32_t V8i __attribute__((vector_size(32)));
+typedef uint8_t V8u8 __attribute__((vector_size(8)));
+
+class LeafFilter {
  public:
-  explicit FloatFilter(const float* query, const double* dim_weight) {
+  explicit LeafFilter(const feature_internal::PreparedQuery& pq) : pq_(pq) {
     double wmax = 0.0;
-    for (int d = 0; d < kFeatureDims; ++d) wmax = std::max(wmax, dim_weight[d]);
-    enabled_ = wmax > 0;
-    for (int d = 0; d < kPadded; ++d) {
-      q_[d] = d < kFeatureDims ? query[d] : 0.f;
+    for (int d = 0; d < kFeatureDims; ++d) wmax = std::max(wmax, pq.dim_weight[d]);
+    for (int d = 0; d < kFeatureDims; ++d) {
+      q_[d] = static_cast<float>(pq.q[d]);  // exact: the query is float
       w_[d] = 0.f;
-      if (d < kFeatureDims && enabled_) {
-        const double exact = dim_weight[d] / wmax;
+      if (wmax > 0) {
+        const double exact = pq.dim_weight[d] / wmax;
         float f = static_cast<float>(exact);
         if (static_cast<double>(f) > exact) f = std::nextafter(f, 0.f);
         w_[d] = f;
@@ -242,45 +342,101 @@ class FloatFilter {
     slack_ = wmax * kFilterAbsolute;
   }
 
-  // True if the row is certainly farther than `worst`.
-  bool Farther(const float* row, double worst) const {
-    if (!enabled_) return false;
-    typedef float V4 __attribute__((vector_size(16)));
-    V4 acc = {0.f, 0.f, 0.f, 0.f};
-    constexpr int kVec = kFeatureDims / 4 * 4;
-    for (int d = 0; d < kVec; d += 4) {
-      V4 x, q, w;
-      std::memcpy(&x, row + d, sizeof(x));
-      std::memcpy(&q, q_ + d, sizeof(q));
-      std::memcpy(&w, w_ + d, sizeof(w));
-      const V4 diff = q - x;
-      acc += w * (diff * diff);
+  // The float sum above which a row is certainly farther than `worst`:
+  // sum > t implies sum * scale_ - slack_ > worst. +inf (drop nothing)
+  // while fewer than k rows are held or without any weight.
+  float Threshold(double worst) const {
+    if (!(scale_ > 0) || !(worst < std::numeric_limits<double>::infinity()))
+      return std::numeric_limits<float>::infinity();
+    const double t = (worst + slack_) / scale_ * (1.0 + 1e-9);
+    if (!(t < std::numeric_limits<float>::max()))
+      return std::numeric_limits<float>::infinity();
+    float f = static_cast<float>(t);
+    if (static_cast<double>(f) < t) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+    return f;
+  }
+
+  // Per-leaf constants: with xl = lo + c step the code's low end, the
+  // bound is max(xl - qa, qb - xl, 0) where qa = q + e, qb = q - step - e.
+  void PrepareLeaf(const Level::Leaf& leaf) {
+    for (int a = 0; a < pq_.num_active; ++a) {
+      for (int j = 0; j < kFeaturesPerPart; ++j) {
+        const int d = pq_.active[a] * kFeaturesPerPart + j;
+        const float lo = leaf.lo[d], step = leaf.step[d], q = q_[d];
+        const float m = std::max(std::max(std::fabs(lo), std::fabs(lo) + 256.f * step),
+                                 std::fabs(q));
+        const float e = m * 0x1p-19f + std::numeric_limits<float>::min() * 16.f;
+        lo_[d] = lo;
+        step_[d] = step;
+        qa_[d] = q + e;
+        qb_[d] = (q - step) - e;
+      }
     }
-    float sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (int d = kVec; d < kFeatureDims; ++d) {
-      const float diff = q_[d] - row[d];
-      sum += w_[d] * (diff * diff);
+  }
+
+  // Bounds of the block of kBlock rows whose codes start at `codes` (column
+  // stride `stride`) over the active parts in order, until every lane
+  // exceeds `threshold`. Returns true if the whole block can be dropped;
+  // else *sums holds the bounds summed over all active parts.
+  bool DropBlock(const uint8_t* codes, uint32_t stride, float threshold, V8* sums) const {
+    const V8 zero = {0, 0, 0, 0, 0, 0, 0, 0};
+    V8 acc = zero;
+    const V8 thr = zero + threshold;
+    const V8 inf = zero + std::numeric_limits<float>::infinity();
+    for (int a = 0; a < pq_.num_active; ++a) {
+      const int base = pq_.active[a] * kFeaturesPerPart;
+      for (int j = 0; j < kFeaturesPerPart; ++j) {
+        const int d = base + j;
+        const V8 xl = lo_[d] + LoadCodes(codes + static_cast<size_t>(d) * stride) * step_[d];
+        const V8 da = xl - qa_[d];
+        const V8 db = qb_[d] - xl;
+        V8 diff = da > db ? da : db;
+        diff = diff > zero ? diff : zero;
+        acc += w_[d] * (diff * diff);
+      }
+      const V8i far = (acc > thr) & (acc < inf);
+      if (AllSet(far)) return true;
     }
-    if (!(sum < std::numeric_limits<float>::infinity())) return false;
-    return static_cast<double>(sum) * scale_ - slack_ > worst;
+    *sums = acc;
+    return false;
   }
 
  private:
-  static constexpr int kPadded = (kFeatureDims + 3) / 4 * 4;
-  float q_[kPadded];
-  float w_[kPadded];
+  // kBlock codes as floats.
+  static V8 LoadCodes(const uint8_t* p) {
+#ifdef __AVX2__
+    __m128i bytes = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
+    __m256 f = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+    V8 out;
+    std::memcpy(&out, &f, sizeof(out));
+    return out;
+#else
+    V8u8 c8;
+    std::memcpy(&c8, p, sizeof(c8));
+    return __builtin_convertvector(c8, V8);
+#endif
+  }
+
+  static bool AllSet(V8i m) {
+    int32_t all = -1;
+    for (int i = 0; i < static_cast<int>(kBlock); ++i) all &= m[i];
+    return all != 0;
+  }
+
+  const feature_internal::PreparedQuery& pq_;
+  float q_[kFeatureDims];
+  float w_[kFeatureDims];
+  float lo_[kFeatureDims], step_[kFeatureDims], qa_[kFeatureDims], qb_[kFeatureDims];
   double scale_ = 0.0, slack_ = 0.0;
-  bool enabled_ = false;
 };
 
 // One search over the levels: the prepared query, the result set and the
 // row filter (dead rows, the excluded motion).
 class LevelSearch {
  public:
-  LevelSearch(const feature_internal::PreparedQuery& pq, const float* query,
-              TopK* top, int64_t exclude_motion_id)
-      : pq_(pq), filter_(query, pq.dim_weight), top_(top),
-        exclude_(exclude_motion_id) {}
+  LevelSearch(const feature_internal::PreparedQuery& pq, TopK* top,
+              int64_t exclude_motion_id)
+      : pq_(pq), filter_(pq), top_(top), exclude_(exclude_motion_id) {}
 
   void Run(const Level& level) {
     level_ = &level;
@@ -312,15 +468,7 @@ class LevelSearch {
   void Visit(uint32_t id, double mindist, double* dists) {
     const Level::Node& node = level_->nodes[id];
     if (node.dim < 0) {
-      for (uint32_t r = node.begin; r < node.end; ++r) {
-        if (level_->dead[r]) continue;
-        const SegmentKey& key = level_->keys[r];
-        if (key.motion_id == exclude_) continue;
-        const float* row = level_->row(r);
-        const double worst = top_->worst();
-        if (filter_.Farther(row, worst)) continue;
-        top_->Offer(WeightedDistance(pq_, row, worst), key, row);
-      }
+      ScanLeaf(node);
       return;
     }
     const int d = node.dim;
@@ -348,8 +496,42 @@ class LevelSearch {
     }
   }
 
+  // Offers the leaf's rows that the filter cannot drop.
+  void ScanLeaf(const Level::Node& node) {
+    const Level::Leaf& leaf = level_->leaves[node.right];
+    if (!leaf.quantised) {
+      for (uint32_t r = node.begin; r < node.end; ++r) OfferRow(r);
+      return;
+    }
+    filter_.PrepareLeaf(leaf);
+    const uint8_t* codes = &level_->codes[leaf.codes];
+    const uint32_t stride = Level::Stride(node);
+    const uint32_t n = node.end - node.begin;
+    float threshold = filter_.Threshold(top_->worst());
+    for (uint32_t b = 0; b < n; b += kBlock) {
+      V8 sums;
+      if (filter_.DropBlock(codes + b, stride, threshold, &sums)) continue;
+      const uint32_t lanes = std::min(kBlock, n - b);
+      for (uint32_t i = 0; i < lanes; ++i) {
+        // inf sums (overflow) are never trusted to drop a row.
+        if (sums[i] > threshold && sums[i] < std::numeric_limits<float>::infinity())
+          continue;
+        OfferRow(node.begin + b + i);
+        threshold = filter_.Threshold(top_->worst());
+      }
+    }
+  }
+
+  void OfferRow(uint32_t r) {
+    if (level_->dead[r]) return;
+    const SegmentKey& key = level_->keys[r];
+    if (key.motion_id == exclude_) return;
+    const float* row = level_->row(r);
+    top_->Offer(WeightedDistance(pq_, row, top_->worst()), key, row);
+  }
+
   const feature_internal::PreparedQuery& pq_;
-  const FloatFilter filter_;
+  LeafFilter filter_;
   TopK* top_;
   int64_t exclude_;
   const Level* level_ = nullptr;
@@ -365,7 +547,7 @@ class KdTreeIndex : public levelled_internal::LevelledIndex<Level, BuildLevel> {
       const feature_internal::PreparedQuery pq(q, params.part_weights.data());
       TopK top(params.k);
       ScanBuffer(pq, params.exclude_motion_id, &top);
-      LevelSearch search(pq, q, &top, params.exclude_motion_id);
+      LevelSearch search(pq, &top, params.exclude_motion_id);
       // Largest level first: it tightens the bound for the others.
       for (size_t i = levels().size(); i-- > 0;) {
         const Level* level = levels()[i].get();
