@@ -96,6 +96,8 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   if (!add_status.ok())
     return Status::Corruption("rebuilding the index from " + db_path + ": " +
                               add_status.message());
+  // From here on searches run concurrently: trees are built off the lock.
+  store->index_->SetDeferredMaintenance(true);
   *out = std::move(store);
   return Status::OK();
 }
@@ -210,6 +212,7 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
     motions_[m.id] = std::move(entry);
     ids_by_name_[m.name] = m.id;
   }
+  MaintainIndex();
   result->stored_name = m.name;
   result->summary = Summarize(m);
   result->model = std::move(m.model);
@@ -352,7 +355,21 @@ Status MotionStore::DeleteMotion(const std::string& name) {
     ids_by_name_.erase(it->second.name);
     motions_.erase(it);
   }
-  return index_->RemoveMotion(id);
+  Status st = index_->RemoveMotion(id);
+  lock.unlock();
+  MaintainIndex();
+  return st;
+}
+
+void MotionStore::MaintainIndex() {
+  // Only the writer (holding write_mu_) changes the index and searches only
+  // read it, so planning (the tree build, up to seconds at 1M segments)
+  // needs no index lock; queries wait only for the swap.
+  while (std::unique_ptr<FeatureIndex::Maintenance> plan =
+             index_->PlanMaintenance()) {
+    std::unique_lock<std::shared_mutex> lock(index_mu_);
+    index_->CommitMaintenance(std::move(plan));
+  }
 }
 
 Status MotionStore::Stats(StoreStats* stats) {

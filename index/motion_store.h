@@ -60,10 +60,11 @@ struct StoreStats {
 };
 
 struct StoreOptions {
-  // The k-NN index: "flann" (FLANN kd-trees, the default) or "kdtree" (our
-  // own tree: same exact results, ~2x faster build, ~40% less memory; see
-  // bench/README index_bench).
-  std::string index = "flann";
+  // The k-NN index: "kdtree" (our own tree with byte-coded leaves, the
+  // default) or "flann" (FLANN KDTreeSingleIndex trees). Same exact
+  // results; at 1M segments the own tree answers in about half the time
+  // (bench/README index_bench).
+  std::string index = "kdtree";
 };
 
 class MotionStore {
@@ -111,6 +112,9 @@ class MotionStore {
  private:
   MotionStore() = default;
   Status RecomputeStaleFeatures();
+  // Runs due index maintenance (FeatureIndex::PlanMaintenance); the caller
+  // holds write_mu_ and not index_mu_.
+  void MaintainIndex();
   Status SearchIndex(const std::vector<std::vector<float>>& queries,
                       int64_t exclude_id, const QueryOptions& options,
                       std::vector<QueryHit>* hits);

@@ -34,7 +34,7 @@ constexpr char kUsage[] =
     "usage: motiondb-server [--db PATH] [--listen HOST:PORT] [--token TOKEN]\n"
     "                       [--tls-cert FILE --tls-key FILE] [--threads N]\n"
     "                       [--max-upload-mb N] [--max-streams N] [--max-frames N]\n"
-    "                       [--index flann|kdtree] [--fit-priority idle|low|normal]\n"
+    "                       [--index kdtree|flann] [--fit-priority idle|low|normal]\n"
     "                       [--help]\n"
     "\n"
     "Serves the MotionDB gRPC API (proto/motiondb.proto) over the database PATH.\n"
@@ -50,8 +50,8 @@ constexpr char kUsage[] =
     "  --max-upload-mb N  largest accepted upload in MiB (default 256)\n"
     "  --max-streams N    Ingest/Reconstruct streams at once (default 64)\n"
     "  --max-frames N     most frames per uploaded motion (default 2000000)\n"
-    "  --index KIND       k-NN index: flann (FLANN kd-trees, default) or kdtree\n"
-    "                     (our own tree: same exact results, faster rebuild)\n"
+    "  --index KIND       k-NN index: kdtree (own tree, default) or flann\n"
+    "                     (FLANN KDTreeSingleIndex trees: same exact results)\n"
     "Prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut down cleanly.\n";
 
 struct Flags {
@@ -64,7 +64,7 @@ struct Flags {
   int max_upload_mb = 256;
   int max_streams = 64;
   int max_frames = 2000000;
-  std::string index = "flann";
+  std::string index = "kdtree";
   motiondb::FitPriority fit_priority = motiondb::FitPriority::kIdle;
 };
 
