@@ -39,14 +39,14 @@ using std::chrono::system_clock;
 
 // The end of a call: DEADLINE_EXCEEDED when its deadline has passed,
 // CANCELLED otherwise (client went away / server shutting down).
-grpc::Status EndedStatus(grpc::ServerContext* ctx) {
+grpc::Status EndedStatus(grpc::ServerContextBase* ctx) {
   if (ctx->deadline() <= system_clock::now()) {
     return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline exceeded");
   }
   return grpc::Status(grpc::StatusCode::CANCELLED, "call cancelled");
 }
 
-bool CallEnded(grpc::ServerContext* ctx) {
+bool CallEnded(grpc::ServerContextBase* ctx) {
   return ctx->IsCancelled() || ctx->deadline() <= system_clock::now();
 }
 
@@ -263,7 +263,7 @@ MotionDbService::MotionDbService(MotionStore* store, ServiceOptions options)
 
 MotionDbService::~MotionDbService() = default;
 
-grpc::Status MotionDbService::CheckAuth(grpc::ServerContext* ctx) const {
+grpc::Status MotionDbService::CheckAuth(grpc::ServerContextBase* ctx) const {
   if (options_.token.empty()) return grpc::Status::OK;
   const std::string expected = "Bearer " + options_.token;
   const auto& metadata = ctx->client_metadata();
@@ -283,7 +283,7 @@ grpc::Status MotionDbService::CheckAuth(grpc::ServerContext* ctx) const {
                       "missing or wrong bearer token");
 }
 
-grpc::Status MotionDbService::AcquireFitPermit(grpc::ServerContext* ctx) {
+grpc::Status MotionDbService::AcquireFitPermit(grpc::ServerContextBase* ctx) {
   if (CallEnded(ctx)) return EndedStatus(ctx);
   if (!fit_permits_.Acquire([ctx] { return CallEnded(ctx); })) {
     return EndedStatus(ctx);
@@ -506,13 +506,35 @@ grpc::Status MotionDbService::ReceiveUpload(
 
 // --- Query ------------------------------------------------------------------
 
-grpc::Status MotionDbService::Query(grpc::ServerContext* ctx,
-                                    const v1::QueryRequest* request,
-                                    v1::QueryReply* reply) {
-  return Guarded([&] { return QueryImpl(ctx, request, reply); });
+// Query is a callback-API method: index and memory lookups (tens of
+// microseconds) run on the gRPC thread that read the request, with no
+// hand-off to a worker thread, which on this 2-core host measured as most
+// of a sync query's cost (futex wake-ups and context switches). A clip query
+// fits for ~100 ms, so it runs on a thread of its own.
+grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ctx,
+                                                 const v1::QueryRequest* request,
+                                                 v1::QueryReply* reply) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  if (request->target_case() == v1::QueryRequest::kClip) {
+    try {
+      std::thread([this, ctx, request, reply, reactor] {
+        reactor->Finish(Guarded([&] { return QueryImpl(ctx, request, reply); }));
+      }).detach();
+    } catch (const std::exception&) {
+      reactor->Finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                                   "cannot start a thread for the clip fit"));
+    }
+    return reactor;
+  }
+  reactor->Finish(Guarded([&] {
+    // A query that waited past its deadline is not worth answering.
+    if (CallEnded(ctx)) return EndedStatus(ctx);
+    return QueryImpl(ctx, request, reply);
+  }));
+  return reactor;
 }
 
-grpc::Status MotionDbService::QueryImpl(grpc::ServerContext* ctx,
+grpc::Status MotionDbService::QueryImpl(grpc::ServerContextBase* ctx,
                                         const v1::QueryRequest* request,
                                         v1::QueryReply* reply) {
   grpc::Status auth = CheckAuth(ctx);

@@ -63,7 +63,8 @@ constexpr int64_t kMaxChunkPayloadBytes = int64_t{3} << 20;
 // Maps a MotionDB Status onto a gRPC status; the message is unchanged.
 grpc::Status ToGrpcStatus(const Status& status);
 
-class MotionDbService final : public motiondb::v1::MotionDb::Service {
+class MotionDbService final
+    : public v1::MotionDb::WithCallbackMethod_Query<v1::MotionDb::Service> {
  public:
   // `store` must outlive the service.
   MotionDbService(MotionStore* store, ServiceOptions options);
@@ -74,8 +75,9 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
   grpc::Status Ingest(grpc::ServerContext* ctx,
                       grpc::ServerReader<v1::IngestRequest>* reader,
                       v1::IngestReply* reply) override;
-  grpc::Status Query(grpc::ServerContext* ctx, const v1::QueryRequest* request,
-                     v1::QueryReply* reply) override;
+  grpc::ServerUnaryReactor* Query(grpc::CallbackServerContext* ctx,
+                                  const v1::QueryRequest* request,
+                                  v1::QueryReply* reply) override;
   grpc::Status Reconstruct(grpc::ServerContext* ctx,
                            const v1::ReconstructRequest* request,
                            grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
@@ -104,11 +106,11 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
   class StreamSlot;
   class FitPool;
 
-  grpc::Status CheckAuth(grpc::ServerContext* ctx) const;
+  grpc::Status CheckAuth(grpc::ServerContextBase* ctx) const;
   grpc::Status IngestImpl(grpc::ServerContext* ctx,
                           grpc::ServerReader<v1::IngestRequest>* reader,
                           v1::IngestReply* reply);
-  grpc::Status QueryImpl(grpc::ServerContext* ctx,
+  grpc::Status QueryImpl(grpc::ServerContextBase* ctx,
                          const v1::QueryRequest* request, v1::QueryReply* reply);
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
@@ -120,7 +122,7 @@ class MotionDbService final : public motiondb::v1::MotionDb::Service {
                              const v1::IngestHeader& header, Motion* motion,
                              std::string* content_hash);
   // Waits for a fit permit; a non-OK status when the call ended meanwhile.
-  grpc::Status AcquireFitPermit(grpc::ServerContext* ctx);
+  grpc::Status AcquireFitPermit(grpc::ServerContextBase* ctx);
 
   MotionStore* store_;
   ServiceOptions options_;
