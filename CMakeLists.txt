@@ -101,7 +101,7 @@ target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/server_main.cc)
   add_executable(motiondb-server server/server_main.cc)
-  target_link_libraries(motiondb-server PRIVATE motiondb_service)
+  target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization)
   target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
 endif()
 
@@ -181,7 +181,7 @@ if(MOTIONDB_BUILD_BENCH)
   endforeach()
   # The load run is a gRPC client of the real server binary.
   if(TARGET load_bench)
-    target_link_libraries(load_bench PRIVATE motiondb_proto gRPC::grpc++)
+    target_link_libraries(load_bench PRIVATE motiondb_proto gRPC::grpc++ absl::synchronization)
     if(TARGET motiondb-server)
       add_dependencies(load_bench motiondb-server)
     endif()

@@ -20,6 +20,7 @@
 
 #include <grpc/support/log.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <absl/synchronization/mutex.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/security/server_credentials.h>
@@ -53,6 +54,9 @@ constexpr char kUsage[] =
     "  --index KIND       k-NN index: kdtree (own tree, default) or flann\n"
     "                     (FLANN KDTreeSingleIndex trees: same exact results)\n"
     "Prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut down cleanly.\n";
+
+// See GRPC_ARG_MAX_CONCURRENT_STREAMS below; enough for `ingest --jobs 64`.
+constexpr int kMaxCallsPerConnection = 100;
 
 struct Flags {
   std::string db = "./motiondb.sqlite";
@@ -236,6 +240,10 @@ void ReleaseGrpcLog() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Debian builds abseil with mutex deadlock detection on, which records a
+  // lock graph on every absl::Mutex acquisition inside gRPC: 3-5% of the
+  // server's CPU under query load (perf, bench/load_bench).
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   const Flags flags = ParseFlags(argc, argv);
   std::string host;
   int port = 0;
@@ -288,6 +296,10 @@ int main(int argc, char** argv) {
   // gRPC defaults to SO_REUSEPORT, which would let a second server silently
   // share a port that is already serving; a busy port must be an error.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // Calls in flight per client connection. Beyond it HTTP/2 makes the client
+  // queue its calls, so an overloaded server's memory stays flat instead of
+  // holding every waiting call (load_bench at 2x capacity: +55 MiB/s).
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, kMaxCallsPerConnection);
   builder.AddListeningPort(flags.listen, credentials, &selected_port);
   builder.RegisterService(service.get());
   // A clip query carries its whole file in one message; ingest chunks are
