@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/features.h"
+#include "index/catalog.h"
 #include "index/feature_index.h"
 
 namespace {
@@ -141,6 +142,9 @@ constexpr int kSegmentsPerMotion = 4;
 // --query-rounds R: the 2000 timed queries run R times (e.g. under perf).
 int g_query_rounds = 1;
 bool g_flann = false;  // --index flann: NewFlannIndex instead of NewKdTreeIndex
+// --features-from DB: the stored segment features of a catalog instead of
+// synthetic ones (e.g. load_bench's pre-populated database), one size.
+std::vector<std::pair<SegmentKey, std::vector<float>>> g_stored;
 
 struct Row {
   int64_t n = 0;
@@ -182,7 +186,8 @@ bool RunOne(int64_t n, Row* row) {
   for (int64_t i = 0; i < n; ++i) {
     const int64_t id = next_id + i / kSegmentsPerMotion;
     const int seg = static_cast<int>(i % kSegmentsPerMotion);
-    if (Fail(kd->Add(SegmentKey{id, seg}, gen.Next()), "add")) return false;
+    const std::vector<float> v = g_stored.empty() ? gen.Next() : g_stored[i].second;
+    if (Fail(kd->Add(SegmentKey{id, seg}, v), "add")) return false;
   }
   row->build_s = Seconds(t0, Clock::now());
   row->build_cpu_s = ThreadCpuSeconds() - c0;
@@ -221,8 +226,9 @@ bool RunOne(int64_t n, Row* row) {
   const int kQueries = 2000;
   std::vector<std::vector<float>> queries;
   std::vector<SearchParams> params;
+  std::uniform_int_distribution<size_t> pick_stored(0, g_stored.empty() ? 0 : g_stored.size() - 1);
   for (int i = 0; i < kQueries; ++i) {
-    queries.push_back(gen.Next());
+    queries.push_back(g_stored.empty() ? gen.Next() : g_stored[pick_stored(gen.rng())].second);
     SearchParams p;
     p.k = 10;
     p.part_weights = gen.Weights();
@@ -260,7 +266,7 @@ bool RunOne(int64_t n, Row* row) {
   for (int64_t id : removed) gone[id] = 1;
   for (int64_t i = 0; i < n; ++i) {
     const int64_t id = 1 + i / kSegmentsPerMotion;
-    const std::vector<float> v = regen.Next();
+    const std::vector<float> v = g_stored.empty() ? regen.Next() : g_stored[i].second;
     if (!gone[id]) brute->Add(SegmentKey{id, static_cast<int>(i % kSegmentsPerMotion)}, v);
   }
   for (int i = 0; i < kOps; ++i) {
@@ -303,10 +309,22 @@ int main(int argc, char** argv) {
       g_query_rounds = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
       only_n = std::atoll(argv[++i]);
+    } else if (std::strcmp(argv[i], "--features-from") == 0 && i + 1 < argc) {
+      std::unique_ptr<motiondb::Catalog> catalog;
+      motiondb::Status st = motiondb::Catalog::Open(argv[++i], &catalog);
+      if (st.ok()) {
+        st = catalog->ForEachSegmentFeatures(
+            [](int64_t id, int seg, const std::vector<float>& f) {
+              g_stored.emplace_back(SegmentKey{id, seg}, f);
+            });
+      }
+      if (Fail(st, argv[i])) return 1;
+      only_n = static_cast<int64_t>(g_stored.size());
     } else if (std::strcmp(argv[i], "--index") == 0 && i + 1 < argc) {
       g_flann = std::strcmp(argv[++i], "flann") == 0;
     } else {
-      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R] [--index flann|kdtree]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R] [--index flann|kdtree]\n"
+                   "       [--features-from CATALOG.sqlite]\n", argv[0]);
       return 2;
     }
   }
@@ -319,7 +337,9 @@ int main(int argc, char** argv) {
   std::printf("excluded; wall and thread-CPU time (CPU ignores other load on the host).\n");
   std::printf("brute: linear-scan reference, wall p50. exact: kd-tree hits == brute force.\n\n");
   std::vector<Row> rows;
-  for (int64_t n : {int64_t{10000}, int64_t{100000}, int64_t{1000000}}) {
+  std::vector<int64_t> sizes = {10000, 100000, 1000000};
+  if (!g_stored.empty()) sizes = {only_n};
+  for (int64_t n : sizes) {
     if (n > max_n) break;
     if (only_n > 0 && n != only_n) continue;
     std::fprintf(stderr, "running N = %lld ...\n", static_cast<long long>(n));

@@ -64,6 +64,7 @@
 #include <thread>
 #include <vector>
 
+#include <absl/synchronization/mutex.h>
 #include <grpcpp/grpcpp.h>
 
 #include "core/features.h"
@@ -483,71 +484,108 @@ struct PendingQuery {
   std::string motion;
 };
 
-// Open loop: flags.rate / flags.query_clients queries per second on a fixed
-// schedule from schedule_start (random phase), sent with the callback API so
-// that up to flags.max_outstanding can be in flight. Latency runs from the
-// scheduled send time; a sender that fell behind catches up at once, so its
-// lateness is part of the latency. Returns when every sent query finished.
-void OpenLoopClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
-                    Clock::time_point schedule_start, Shared* shared, QueryStats* stats) {
-  auto stub = v1::MotionDb::NewStub(NewChannel(port));
-  QueryMaker maker(id, flags, targets);
+// Open loop: each client sends flags.rate / flags.query_clients queries per
+// second on a fixed schedule from schedule_start (random phase) over its own
+// channel, with the callback API so that up to flags.max_outstanding can be
+// in flight. One dispatcher thread sends for every client: it wakes every
+// kDispatchTick and sends each query whose time has come, so the bench
+// spends ~4k wake-ups a second instead of one per query (a context switch
+// each, as costly as a query on this 2-core host). Latency runs from the
+// scheduled send time, so the dispatch delay (< kDispatchTick) and any
+// lateness of a sender that fell behind are part of it. Returns when every
+// sent query finished.
+constexpr auto kDispatchTick = std::chrono::microseconds(250);
+
+void OpenLoopDispatcher(int port, const Flags& flags, const std::vector<Target>& targets,
+                        Clock::time_point schedule_start, Shared* shared,
+                        std::vector<QueryStats>* all_stats) {
+  struct Client {
+    std::unique_ptr<v1::MotionDb::Stub> stub;
+    std::unique_ptr<QueryMaker> maker;
+    double phase = 0;
+    int64_t n = 0;
+    Clock::time_point next;
+    QueryStats* stats = nullptr;
+  };
   const double interval_s = flags.query_clients / flags.rate;
-  const double phase = std::uniform_real_distribution<double>(0.0, 1.0)(maker.rng());
-  stats->latencies_us.reserve(
-      static_cast<size_t>(flags.seconds / interval_s * 1.1) + 1024);
   const Window& window = shared->window;
   auto in_flight = std::make_shared<InFlight>();
-  for (int64_t n = 0;; ++n) {
-    const Clock::time_point scheduled =
-        schedule_start + std::chrono::duration_cast<Clock::duration>(
-                             std::chrono::duration<double>(interval_s * (n + phase)));
-    if (scheduled >= window.end) break;
-    std::this_thread::sleep_until(scheduled);
-    const bool measured = window.Contains(scheduled);
-    {
-      std::lock_guard<std::mutex> lock(in_flight->mu);
-      if (in_flight->count >= flags.max_outstanding) {
+  std::vector<int> client_in_flight(static_cast<size_t>(flags.query_clients), 0);
+  std::vector<Client> clients(static_cast<size_t>(flags.query_clients));
+  auto at = [&](const Client& c) {
+    return schedule_start + std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(interval_s * (c.n + c.phase)));
+  };
+  for (int i = 0; i < flags.query_clients; ++i) {
+    Client& c = clients[static_cast<size_t>(i)];
+    c.stub = v1::MotionDb::NewStub(NewChannel(port));
+    c.maker = std::make_unique<QueryMaker>(i, flags, targets);
+    c.phase = std::uniform_real_distribution<double>(0.0, 1.0)(c.maker->rng());
+    c.next = at(c);
+    c.stats = &(*all_stats)[static_cast<size_t>(i)];
+    c.stats->latencies_us.reserve(static_cast<size_t>(flags.seconds / interval_s * 1.1) + 1024);
+  }
+  while (true) {
+    const Clock::time_point now = Clock::now();
+    bool any_left = false;
+    for (int i = 0; i < flags.query_clients; ++i) {
+      Client& c = clients[static_cast<size_t>(i)];
+      for (; c.next < window.end && c.next <= now; ++c.n, c.next = at(c)) {
+        const Clock::time_point scheduled = c.next;
+        const bool measured = window.Contains(scheduled);
+        QueryStats* stats = c.stats;
+        {
+          std::lock_guard<std::mutex> lock(in_flight->mu);
+          if (client_in_flight[static_cast<size_t>(i)] >= flags.max_outstanding) {
+            if (measured) {
+              std::lock_guard<std::mutex> stats_lock(stats->mu);
+              ++stats->dropped;
+            }
+            continue;
+          }
+          ++client_in_flight[static_cast<size_t>(i)];
+          ++in_flight->count;
+        }
         if (measured) {
           std::lock_guard<std::mutex> stats_lock(stats->mu);
-          ++stats->dropped;
+          ++stats->sent;
         }
-        continue;
-      }
-      ++in_flight->count;
-    }
-    if (measured) {
-      std::lock_guard<std::mutex> stats_lock(stats->mu);
-      ++stats->sent;
-    }
-    auto* call = new PendingQuery;
-    call->scheduled = scheduled;
-    call->motion = maker.Next(&call->request);
-    call->ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
-    stub->async()->Query(
-        &call->ctx, &call->request, &call->reply,
-        [call, in_flight, shared, stats, k = flags.k](grpc::Status st) {
-          const auto done = Clock::now();
-          if (st.ok() && shared->window.Contains(done)) shared->window.CountOk(done);
-          {
-            std::lock_guard<std::mutex> lock(stats->mu);
-            if (st.ok() && shared->window.Contains(done)) ++stats->ok_in_window;
-            if (shared->window.Contains(call->scheduled)) {
-              if (!st.ok()) {
-                ++stats->errors;
-              } else {
-                if (call->reply.hits_size() != k) ++stats->short_replies;
-                stats->latencies_us.push_back(
-                    std::chrono::duration<double, std::micro>(done - call->scheduled).count());
+        auto* call = new PendingQuery;
+        call->scheduled = scheduled;
+        call->motion = c.maker->Next(&call->request);
+        call->ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
+        int* mine = &client_in_flight[static_cast<size_t>(i)];
+        c.stub->async()->Query(
+            &call->ctx, &call->request, &call->reply,
+            [call, in_flight, mine, shared, stats, k = flags.k](grpc::Status st) {
+              const auto done = Clock::now();
+              if (st.ok() && shared->window.Contains(done)) shared->window.CountOk(done);
+              {
+                std::lock_guard<std::mutex> lock(stats->mu);
+                if (st.ok() && shared->window.Contains(done)) ++stats->ok_in_window;
+                if (shared->window.Contains(call->scheduled)) {
+                  if (!st.ok()) {
+                    ++stats->errors;
+                  } else {
+                    if (call->reply.hits_size() != k) ++stats->short_replies;
+                    stats->latencies_us.push_back(
+                        std::chrono::duration<double, std::micro>(done - call->scheduled)
+                            .count());
+                  }
+                }
               }
-            }
-          }
-          if (!st.ok() && shared->window.Contains(call->scheduled))
-            shared->errors.Add(QueryError(call->motion, st));
-          delete call;
-          std::lock_guard<std::mutex> lock(in_flight->mu);
-          if (--in_flight->count == 0) in_flight->idle.notify_all();
-        });
+              if (!st.ok() && shared->window.Contains(call->scheduled))
+                shared->errors.Add(QueryError(call->motion, st));
+              delete call;
+              std::lock_guard<std::mutex> lock(in_flight->mu);
+              --*mine;
+              if (--in_flight->count == 0) in_flight->idle.notify_all();
+            });
+      }
+      any_left = any_left || c.next < window.end;
+    }
+    if (!any_left) break;
+    std::this_thread::sleep_until(now + kDispatchTick);
   }
   std::unique_lock<std::mutex> lock(in_flight->mu);
   in_flight->idle.wait(lock, [&] { return in_flight->count == 0; });
@@ -643,6 +681,9 @@ std::string DefaultServerBin(const char* argv0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // As in motiondb-server: Debian's abseil checks every gRPC mutex for
+  // deadlock cycles, which would inflate the clients' CPU.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   Flags flags;
   if (!ParseFlags(argc, argv, &flags)) {
     std::fputs(kUsage, stderr);
@@ -754,11 +795,11 @@ int main(int argc, char** argv) {
   std::vector<std::thread> threads;
   for (int i = 0; i < flags.ingest_streams; ++i)
     threads.emplace_back(IngestStream, i, server.port, std::cref(flags), &shared, &ingest);
-  for (int i = 0; i < flags.query_clients; ++i) {
-    if (open_loop) {
-      threads.emplace_back(OpenLoopClient, i, server.port, std::cref(flags),
-                           std::cref(targets), schedule_start, &shared, &query_stats[i]);
-    } else {
+  if (open_loop) {
+    threads.emplace_back(OpenLoopDispatcher, server.port, std::cref(flags), std::cref(targets),
+                         schedule_start, &shared, &query_stats);
+  } else {
+    for (int i = 0; i < flags.query_clients; ++i) {
       threads.emplace_back(ClosedLoopClient, i, server.port, std::cref(flags),
                            std::cref(targets), &shared, &query_stats[i]);
     }
