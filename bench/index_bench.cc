@@ -152,6 +152,10 @@ struct Row {
   Latency add, remove, query, query_cpu, brute_query;
   int64_t rss_delta = 0, rss_total = 0;
   int exact_checked = 0, exact_ok = 0;
+  // Seconds of each maintenance plan (tree builds off the lock).
+  std::vector<double> plans;
+  std::vector<double> build_plans;
+  double build_max_lock_s = 0;
   // Query CPU seconds by number of parts with weight > 0, and by the
   // ratio of the largest to the smallest non-zero weight (<10, <100, more).
   std::vector<double> by_active[kNumBodyParts + 1];
@@ -178,8 +182,28 @@ bool RunOne(int64_t n, Row* row) {
       g_flann ? motiondb::NewFlannIndex() : motiondb::NewKdTreeIndex();
   std::unique_ptr<FeatureIndex> brute = motiondb::NewBruteForceIndex();
 
-  // Build: n single adds, grouped into motions as MotionStore::Open does.
-  // The brute-force copy is built afterwards so RSS counts the kd-tree only.
+  // As MotionStore runs it: deferred maintenance, trees built by the writer
+  // outside the index lock (plan) and swapped in under it (commit). An
+  // add's or remove's latency is what the exclusive lock is held for: the
+  // op plus any commit it triggered; plans are timed apart.
+  kd->SetDeferredMaintenance(true);
+  std::vector<double>* plans = &row->build_plans;
+  auto maintain = [&](double* locked_s) {
+    while (true) {
+      const auto p0 = Clock::now();
+      std::unique_ptr<FeatureIndex::Maintenance> plan = kd->PlanMaintenance();
+      if (plan == nullptr) break;
+      const auto p1 = Clock::now();
+      plans->push_back(Seconds(p0, p1));
+      kd->CommitMaintenance(plan.get());
+      *locked_s += Seconds(p1, Clock::now());
+      plan.reset();  // frees the replaced trees, after the lock
+    }
+  };
+
+  // Build: n single adds, grouped into motions as in a store; the longest
+  // lock hold (a swap into the largest level) is recorded. The brute-force
+  // copy is built afterwards so RSS counts the kd-tree only.
   int64_t next_id = 1;
   const auto t0 = Clock::now();
   const double c0 = ThreadCpuSeconds();
@@ -187,8 +211,13 @@ bool RunOne(int64_t n, Row* row) {
     const int64_t id = next_id + i / kSegmentsPerMotion;
     const int seg = static_cast<int>(i % kSegmentsPerMotion);
     const std::vector<float> v = g_stored.empty() ? gen.Next() : g_stored[i].second;
+    const auto a = Clock::now();
     if (Fail(kd->Add(SegmentKey{id, seg}, v), "add")) return false;
+    double locked = Seconds(a, Clock::now());
+    maintain(&locked);
+    row->build_max_lock_s = std::max(row->build_max_lock_s, locked);
   }
+  plans = &row->plans;
   row->build_s = Seconds(t0, Clock::now());
   row->build_cpu_s = ThreadCpuSeconds() - c0;
   next_id += (n + kSegmentsPerMotion - 1) / kSegmentsPerMotion;
@@ -204,7 +233,9 @@ bool RunOne(int64_t n, Row* row) {
     const int64_t id = next_id++;
     const auto a = Clock::now();
     if (Fail(kd->Add(SegmentKey{id, 0}, v), "add")) return false;
-    t.push_back(Seconds(a, Clock::now()));
+    double locked = Seconds(a, Clock::now());
+    maintain(&locked);
+    t.push_back(locked);
     added.push_back(id);
   }
   row->add = Summarise(t);
@@ -217,7 +248,9 @@ bool RunOne(int64_t n, Row* row) {
     const int64_t id = pick(gen.rng());
     const auto a = Clock::now();
     if (Fail(kd->RemoveMotion(id), "remove")) return false;
-    t.push_back(Seconds(a, Clock::now()));
+    double locked = Seconds(a, Clock::now());
+    maintain(&locked);
+    t.push_back(locked);
     removed.push_back(id);
   }
   row->remove = Summarise(t);
@@ -332,7 +365,8 @@ int main(int argc, char** argv) {
               g_flann ? "FLANN kd-trees" : "own kd-tree", kFeatureDims);
   std::printf("(%d parts x %d, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
               kNumBodyParts, kFeaturesPerPart, kSegmentsPerMotion);
-  std::printf("build: N single Add() calls. add/remove: 2000 single ops after the build.\n");
+  std::printf("build: N single Add() calls. add/remove: 2000 single ops after the build, with\n");
+  std::printf("deferred maintenance as in MotionStore: the time the index lock is held (op + swap).\n");
   std::printf("query: 2000 searches, k=10, random part weights (20%% zero), one motion\n");
   std::printf("excluded; wall and thread-CPU time (CPU ignores other load on the host).\n");
   std::printf("brute: linear-scan reference, wall p50. exact: kd-tree hits == brute force.\n\n");
@@ -356,6 +390,15 @@ int main(int argc, char** argv) {
                 r.add.mean_us, r.add.p99_us, r.add.max_us, r.remove.mean_us,
                 r.remove.p99_us, r.remove.max_us, r.rss_delta / 1048576.0,
                 static_cast<double>(r.rss_delta) / r.n);
+  }
+  std::printf("\nmaintenance during those adds/removes (tree builds, off the index lock):\n");
+  for (const Row& r : rows) {
+    const Latency l = Summarise(r.plans);
+    const Latency b = Summarise(r.build_plans);
+    std::printf("%9lld | %5zu builds, p50 %8.1f us, max %8.1f us | during the build: %zu, "
+                "max %7.1f ms; longest lock hold %6.2f ms\n",
+                static_cast<long long>(r.n), r.plans.size(), l.p50_us, l.max_us,
+                r.build_plans.size(), b.max_us / 1000, r.build_max_lock_s * 1000);
   }
   std::printf("\n%9s | %9s %9s | %9s %9s %9s | %9s | %s\n", "N", "q p50 us",
               "p99", "cpu p50", "cpu p99", "cpu mean", "brute p50", "exact");

@@ -59,10 +59,14 @@ class FeatureIndex {
   // them only for the swap. Off by default: Add and RemoveMotion then
   // maintain inline. After SetDeferredMaintenance(true) they never build a
   // tree, and the writer runs, with no Add/RemoveMotion in between,
-  //   while (auto plan = PlanMaintenance()) CommitMaintenance(move(plan));
+  //   while (auto plan = PlanMaintenance()) {
+  //     { exclusive lock; CommitMaintenance(plan.get()); }
+  //     plan.reset();  // frees the replaced trees, outside the lock
+  //   }
   // PlanMaintenance is const (safe alongside Search) and returns null when
-  // nothing is due; CommitMaintenance is cheap, needs exclusive access and
-  // ignores a plan made before a later Add/RemoveMotion.
+  // nothing is due; CommitMaintenance is cheap (a pointer write per row of
+  // the new tree), needs exclusive access, leaves the trees it replaced in
+  // the plan, and ignores a plan made before a later Add/RemoveMotion.
   class Maintenance {
    public:
     virtual ~Maintenance() = default;
@@ -71,7 +75,7 @@ class FeatureIndex {
   virtual std::unique_ptr<Maintenance> PlanMaintenance() const {
     return nullptr;
   }
-  virtual void CommitMaintenance(std::unique_ptr<Maintenance> /*plan*/) {}
+  virtual void CommitMaintenance(Maintenance* /*plan*/) {}
 };
 
 // Linear scan; the reference every other index is tested against.

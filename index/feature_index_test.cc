@@ -593,12 +593,12 @@ TEST_P(KdTreeProperty, DeferredMaintenanceStaysExact) {
   std::unique_ptr<FeatureIndex::Maintenance> plan = f.kd->PlanMaintenance();
   ASSERT_NE(plan, nullptr) << "a full buffer must be due for a merge";
   f.AddMotion(&g, true);  // the plan is now stale
-  f.kd->CommitMaintenance(std::move(plan));
+  f.kd->CommitMaintenance(plan.get());
   EXPECT_EQ(f.kd->size(), f.brute->size());
   EXPECT_GE(f.Compare(&g, true, 60), 60);
   int plans = 0;
   while (auto p = f.kd->PlanMaintenance()) {
-    f.kd->CommitMaintenance(std::move(p));
+    f.kd->CommitMaintenance(p.get());
     ASSERT_LT(++plans, 100) << "maintenance does not converge";
   }
   EXPECT_GE(plans, 1);
@@ -608,7 +608,7 @@ TEST_P(KdTreeProperty, DeferredMaintenanceStaysExact) {
   EXPECT_GE(f.Compare(&g, true, 60), 60);
   plans = 0;
   while (auto p = f.kd->PlanMaintenance()) {
-    f.kd->CommitMaintenance(std::move(p));
+    f.kd->CommitMaintenance(p.get());
     ASSERT_LT(++plans, 100) << "maintenance does not converge";
   }
   EXPECT_GE(plans, 1);

@@ -73,7 +73,7 @@ class LevelledIndex : public FeatureIndex {
       // The row is stored and searchable either way; a failed merge
       // (out of memory) leaves the buffer larger and is retried next add.
       try {
-        Commit(PlanFlush());
+        Commit(PlanFlush().get());
       } catch (const std::exception&) {
       }
     }
@@ -116,7 +116,7 @@ class LevelledIndex : public FeatureIndex {
         // More than half dead: rebuild from the live rows. On failure the
         // tombstoned level stays, which is still correct.
         try {
-          Commit(PlanRebuild(i));
+          Commit(PlanRebuild(i).get());
         } catch (const std::exception&) {
         }
       }
@@ -141,11 +141,10 @@ class LevelledIndex : public FeatureIndex {
     return nullptr;
   }
 
-  void CommitMaintenance(std::unique_ptr<FeatureIndex::Maintenance> plan) override {
-    auto* p = dynamic_cast<Plan*>(plan.get());
+  void CommitMaintenance(FeatureIndex::Maintenance* plan) override {
+    auto* p = dynamic_cast<Plan*>(plan);
     if (p == nullptr || p->version != version_) return;  // stale or foreign
-    plan.release();
-    Commit(std::unique_ptr<Plan>(p));
+    Commit(p);
   }
 
   int64_t size() const override { return static_cast<int64_t>(live_); }
@@ -209,7 +208,31 @@ class LevelledIndex : public FeatureIndex {
     size_t clear_below = 0;
     bool takes_buffer = false;
     std::unique_ptr<Level> level;
+    // locs[r]: where level row r's location is recorded in motions_, found
+    // while planning so that the swap under the lock is a pointer write per
+    // row, not a hash lookup (1M rows: 104 ms -> a few ms).
+    std::vector<Loc*> locs;
+    // The levels the commit replaced (freed with the plan, off the lock).
+    std::vector<std::unique_ptr<Level>> replaced;
   };
+
+  // Fills plan->locs. motions_ is only read; the pointers are written in
+  // Commit, which the version check confines to an unchanged index.
+  void FindLocs(Plan* plan) const {
+    const Level& level = *plan->level;
+    plan->locs.resize(level.rows());
+    for (size_t r = 0; r < level.rows(); ++r) {
+      const SegmentKey& key = level.keys[r];
+      Loc* loc = nullptr;
+      auto found = motions_.find(key.motion_id);
+      if (found != motions_.end()) {
+        for (const Loc& l : found->second) {
+          if (l.segment == key.segment) loc = const_cast<Loc*>(&l);
+        }
+      }
+      plan->locs[r] = loc;
+    }
+  }
 
   // Plans merging the buffer, and levels 0, 1, ... in turn, until the
   // merged rows fit a level's capacity; that level gets a new tree over
@@ -238,7 +261,9 @@ class LevelledIndex : public FeatureIndex {
     plan->target = target;
     plan->clear_below = target;
     plan->takes_buffer = true;
+    plan->replaced.reserve(target + 1);
     plan->level = BuildLevel(std::move(feats), std::move(keys));
+    FindLocs(plan.get());
     return plan;
   }
 
@@ -252,22 +277,32 @@ class LevelledIndex : public FeatureIndex {
     auto plan = std::make_unique<Plan>();
     plan->version = version_;
     plan->target = static_cast<size_t>(i);
+    plan->replaced.reserve(1);
     plan->level = BuildLevel(std::move(feats), std::move(keys));
+    FindLocs(plan.get());
     return plan;
   }
 
-  // Swaps a plan's tree in. Throws only before changing anything.
-  void Commit(std::unique_ptr<Plan> plan) {
+  // Swaps a plan's tree in; the levels it replaces move into the plan.
+  // Throws only before changing anything.
+  void Commit(Plan* plan) {
     if (plan->target >= levels_.size()) levels_.resize(plan->target + 1);
-    // No allocation from here on.
-    for (size_t i = 0; i < plan->clear_below; ++i) levels_[i].reset();
+    // No allocation from here on (plan->replaced is reserved).
+    for (size_t i = 0; i < plan->clear_below; ++i) {
+      if (levels_[i] != nullptr) plan->replaced.push_back(std::move(levels_[i]));
+    }
+    if (levels_[plan->target] != nullptr)
+      plan->replaced.push_back(std::move(levels_[plan->target]));
     if (plan->takes_buffer) {
       buffer_feats_.clear();
       buffer_keys_.clear();
     }
     const int target = static_cast<int>(plan->target);
-    for (size_t r = 0; r < plan->level->rows(); ++r) {
-      SetLoc(plan->level->keys[r], target, r);
+    for (size_t r = 0; r < plan->locs.size(); ++r) {
+      Loc* loc = plan->locs[r];
+      if (loc == nullptr) continue;  // unreachable for live rows
+      loc->level = target;
+      loc->row = static_cast<uint32_t>(r);
     }
     levels_[plan->target] = std::move(plan->level);
     ++version_;

@@ -367,8 +367,11 @@ void MotionStore::MaintainIndex() {
   // needs no index lock; queries wait only for the swap.
   while (std::unique_ptr<FeatureIndex::Maintenance> plan =
              index_->PlanMaintenance()) {
-    std::unique_lock<std::shared_mutex> lock(index_mu_);
-    index_->CommitMaintenance(std::move(plan));
+    {
+      std::unique_lock<std::shared_mutex> lock(index_mu_);
+      index_->CommitMaintenance(plan.get());
+    }
+    plan.reset();  // frees the replaced trees while queries run
   }
 }
 
