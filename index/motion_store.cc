@@ -235,7 +235,10 @@ Status MotionStore::SearchIndex(
   const int64_t wanted = static_cast<int64_t>(options.k) + options.offset;
   std::shared_lock<std::shared_mutex> lock(index_mu_);
   const int64_t total = index_->size();
-  // With a label filter, widen the search until enough hits pass it.
+  // With a label filter, widen the search until it is exact: every query
+  // vector's own list holds `wanted` hits that pass the filter (then any
+  // passing segment it left out is farther than `wanted` merged hits), or
+  // the lists hold everything.
   int64_t request = std::min<int64_t>(std::max<int64_t>(wanted, 1), std::max<int64_t>(total, 1));
   std::vector<QueryHit> merged;
   while (true) {
@@ -244,9 +247,18 @@ Status MotionStore::SearchIndex(
     params.k = static_cast<int>(std::min<int64_t>(request, 1 << 30));
     params.part_weights = options.part_weights;
     params.exclude_motion_id = exclude_id;
+    int64_t fewest_passing = request;
     for (const std::vector<float>& q : queries) {
       std::vector<SegmentHit> found;
       MOTIONDB_RETURN_IF_ERROR(index_->Search(q, params, &found));
+      if (!options.label_filter.empty()) {
+        int64_t passing = 0;
+        for (const SegmentHit& h : found) {
+          auto it = motions_.find(h.key.motion_id);
+          if (it != motions_.end() && it->second.label == options.label_filter) ++passing;
+        }
+        fewest_passing = std::min(fewest_passing, passing);
+      }
       for (const SegmentHit& h : found) {
         auto key = std::make_pair(h.key.motion_id, h.key.segment);
         auto it = best.find(key);
@@ -269,7 +281,7 @@ Status MotionStore::SearchIndex(
       q.part_distances = h.part_distances;
       merged.push_back(std::move(q));
     }
-    if (static_cast<int64_t>(merged.size()) >= wanted || request >= total) break;
+    if (fewest_passing >= wanted || request >= total) break;
     request = std::min<int64_t>(total, request * 4);
   }
   std::sort(merged.begin(), merged.end(), [](const QueryHit& a, const QueryHit& b) {

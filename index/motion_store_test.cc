@@ -105,9 +105,7 @@ std::vector<QueryHit> ExpectedByFeatures(MotionStore* store, const std::string& 
   return page;
 }
 
-// Every stored motion, whole and per segment, under three option sets. (A
-// label filter is checked per segment only: merged over segments, the
-// store's widening search is exact only without one.)
+// Every stored motion, whole and per segment, under three option sets.
 void ExpectQueryByMotionMatchesFeatures(MotionStore* store) {
   std::vector<MotionSummary> list;
   ASSERT_TRUE(store->ListMotions(&list).ok());
@@ -123,8 +121,7 @@ void ExpectQueryByMotionMatchesFeatures(MotionStore* store) {
   for (const MotionSummary& m : list) {
     ASSERT_EQ(m.segments, 2) << m.name;
     for (const QueryOptions& options : {plain, weighted, filtered}) {
-      const int first = options.label_filter.empty() ? -1 : 0;
-      for (int segment = first; segment < m.segments; ++segment) {
+      for (int segment = -1; segment < m.segments; ++segment) {
         std::vector<QueryHit> got;
         Status st = store->QueryByMotion(m.name, segment, options, &got);
         ASSERT_TRUE(st.ok()) << st.ToString();
