@@ -62,9 +62,10 @@ int64_t RssBytes() {
   return 0;
 }
 
-// Synthetic features shaped like ComputeSegmentFeatures output: per part
-// two ascending log2 frequencies around an activity's rhythm and a log2
+// Synthetic features in the layout of features version 1: per part two
+// ascending log2 frequencies around an activity's rhythm and a log2
 // amplitude; activities form clusters, some parts are absent (zeros).
+// (--features-from measures stored version-2 features instead.)
 class FeatureGen {
  public:
   explicit FeatureGen(uint32_t seed) : rng_(seed) {

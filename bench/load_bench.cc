@@ -92,6 +92,7 @@ struct Flags {
   std::string db;
   std::string server_bin;
   int server_threads = 0;  // --threads of the server; 0 = its default
+  std::string fit_priority;  // --fit-priority of the server; empty = its default
   double clip_seconds = 4;  // length of each ingested synthetic BVH
   uint64_t seed = 1;
   // "motion": by stored motion + segment (the server reads the motion from
@@ -107,7 +108,7 @@ const char kUsage[] =
     "usage: load_bench [--seconds S] [--warmup S] [--ingest-streams N]\n"
     "                  [--query-clients N] [-k N] [--prepopulate SEGMENTS]\n"
     "                  [--segments N] [--prepopulate-satellites N] [--db PATH]\n"
-    "                  [--server-bin PATH] [--server-threads N]\n"
+    "                  [--server-bin PATH] [--server-threads N] [--fit-priority P]\n"
     "                  [--clip-seconds S] [--seed N] [--query-by motion|features]\n"
     "                  [--rate QPS] [--max-outstanding N]\n"
     "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
@@ -136,6 +137,7 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
     else if (a == "--db") f->db = v;
     else if (a == "--server-bin") f->server_bin = v;
     else if (a == "--server-threads") f->server_threads = std::atoi(v);
+    else if (a == "--fit-priority") f->fit_priority = v;
     else if (a == "--clip-seconds") f->clip_seconds = std::atof(v);
     else if (a == "--seed") f->seed = std::strtoull(v, nullptr, 10);
     else if (a == "--query-by") f->query_by = v;
@@ -253,6 +255,10 @@ bool StartServer(const Flags& flags, ServerProcess* server) {
   if (pipe(out) != 0) return false;
   std::vector<std::string> args = {flags.server_bin, "--db", flags.db, "--listen",
                                    "127.0.0.1:0"};
+  if (!flags.fit_priority.empty()) {
+    args.push_back("--fit-priority");
+    args.push_back(flags.fit_priority);
+  }
   if (flags.server_threads > 0) {
     args.push_back("--threads");
     args.push_back(std::to_string(flags.server_threads));
