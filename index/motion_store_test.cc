@@ -17,26 +17,12 @@
 #include <gtest/gtest.h>
 
 #include "core/features.h"
-#include "core/motion_io.h"
-#include "core/synth.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
 namespace {
 
-Motion Synth(const std::string& style, double seconds, uint64_t seed,
-             const std::string& name) {
-  SynthStyleInfo info;
-  EXPECT_TRUE(GetSynthStyleInfo(style, &info).ok());
-  std::string text;
-  Status st = GenerateSynthBvh(style, 0.5 * (info.min_tempo_hz + info.max_tempo_hz),
-                               info.nominal_stride, seconds, 60, seed, &text);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  Motion m;
-  st = ParseMotion(text, name + ".bvh", ReadOptions(), &m);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  return m;
-}
+using testing_util::SynthMotion;
 
 // A quick fit with two segments.
 IngestOptions QuickTwoSegments(const Motion& m) {
@@ -150,7 +136,7 @@ TEST(MotionStoreTest, QueryByMotionEqualsQueryByItsStoredFeatures) {
     ASSERT_TRUE(MotionStore::Open(db, &store).ok());
     uint64_t seed = 1;
     for (const auto& [style, name] : corpus) {
-      Motion m = Synth(style, 2.0, seed++, name);
+      Motion m = SynthMotion(style, 2.0, seed++, name);
       IngestOptions io = QuickTwoSegments(m);
       io.label = style;
       IngestOrDie(store.get(), m, io);
@@ -175,7 +161,7 @@ TEST(MotionStoreTest, QueryByMotionEqualsQueryByItsStoredFeatures) {
     EXPECT_EQ(st.message(), "segment 2 out of range: motion 'walk_a' has 2 segments");
 
     // The name is free again and the new motion is queryable at once.
-    Motion again = Synth("run", 2.0, 99, "walk_b");
+    Motion again = SynthMotion("run", 2.0, 99, "walk_b");
     IngestOptions io = QuickTwoSegments(again);
     io.label = "run";
     IngestOrDie(store.get(), again, io);
@@ -199,7 +185,7 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
   constexpr int kMotions = 8;
   std::vector<Motion> motions;
   for (int i = 0; i < kMotions; ++i)
-    motions.push_back(Synth("walk", 1.0, 10 + i, "m" + std::to_string(i)));
+    motions.push_back(SynthMotion("walk", 1.0, 10 + i, "m" + std::to_string(i)));
   std::atomic<bool> done{false};
   std::vector<Status> ingest_status(kMotions);
   std::thread writer([&] {
@@ -242,7 +228,7 @@ TEST(MotionStoreTest, FitRunnerRunsTheFitElsewhere) {
   const std::string dir = testing_util::MakeTempDir("motion-store-runner");
   std::unique_ptr<MotionStore> store;
   ASSERT_TRUE(MotionStore::Open(dir + "/motions.db", &store).ok());
-  Motion m = Synth("wave", 1.5, 5, "waver");
+  Motion m = SynthMotion("wave", 1.5, 5, "waver");
   IngestOptions io = QuickTwoSegments(m);
   int runs = 0;
   std::thread::id fit_thread;
@@ -265,7 +251,7 @@ TEST(MotionStoreTest, FitRunnerRunsTheFitElsewhere) {
   ExpectQueryByMotionMatchesFeatures(store.get());
 
   // A failing runner fails the ingest and stores nothing.
-  Motion other = Synth("walk", 1.5, 6, "walker");
+  Motion other = SynthMotion("walk", 1.5, 6, "walker");
   io = QuickTwoSegments(other);
   io.fit_runner = [](const std::function<Status()>&) {
     return Status::ResourceExhausted("no fit thread");

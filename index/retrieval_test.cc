@@ -24,19 +24,7 @@ namespace {
 constexpr double kSyntheticMapFloor = 0.85;  // measured 0.930
 constexpr double kRealMapFloor = 0.85;  // measured 0.942
 
-Motion Synth(const std::string& style, double seconds, uint64_t seed,
-             const std::string& name) {
-  SynthStyleInfo info;
-  EXPECT_TRUE(GetSynthStyleInfo(style, &info).ok());
-  std::string text;
-  Status st = GenerateSynthBvh(style, 0.5 * (info.min_tempo_hz + info.max_tempo_hz),
-                               info.nominal_stride, seconds, 60, seed, &text);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  Motion m;
-  st = ParseMotion(text, name + ".bvh", ReadOptions(), &m);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  return m;
-}
+using testing_util::SynthMotion;
 
 // Trunk centroid per frame.
 Eigen::MatrixXd Root(const Motion& m) {
@@ -85,13 +73,13 @@ TEST(RetrievalTest, ArmWeightsFindSharedArmMovementLegWeightsSharedGait) {
   std::unique_ptr<MotionStore> store;
   ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
   // Same seed: same heading and start, so the arms can be transplanted.
-  const Motion walk_src = Synth("walk", 6, 11, "walk_src");
-  const Motion wave_src = Synth("wave", 6, 11, "wave_src");
+  const Motion walk_src = SynthMotion("walk", 6, 11, "walk_src");
+  const Motion wave_src = SynthMotion("wave", 6, 11, "wave_src");
   ASSERT_EQ(walk_src.frames(), wave_src.frames());
   const Motion walk_wave = Combine(walk_src, wave_src, "walk_with_waving_arms");
   Ingest(store.get(), walk_wave, "walk+wave");
-  Ingest(store.get(), Synth("walk", 6, 23, "plain_walk"), "walk");
-  Ingest(store.get(), Synth("wave", 6, 37, "plain_wave"), "wave");
+  Ingest(store.get(), SynthMotion("walk", 6, 23, "plain_walk"), "walk");
+  Ingest(store.get(), SynthMotion("wave", 6, 37, "plain_wave"), "wave");
 
   auto query = [&](double arms, double legs) {
     QueryOptions q;
@@ -218,8 +206,8 @@ TEST(RetrievalTest, OpenRecomputesFeaturesOfAnOlderLayoutFromTheNetworks) {
   {
     std::unique_ptr<MotionStore> store;
     ASSERT_TRUE(MotionStore::Open(path, &store).ok());
-    Ingest(store.get(), Synth("wave", 4, 5, "wave_a"), "wave");
-    Ingest(store.get(), Synth("walk", 4, 6, "walk_a"), "walk");
+    Ingest(store.get(), SynthMotion("wave", 4, 5, "wave_a"), "wave");
+    Ingest(store.get(), SynthMotion("walk", 4, 6, "walk_a"), "walk");
     ASSERT_TRUE(store->GetMotion("wave_a", &fresh).ok());
   }
   {

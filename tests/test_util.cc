@@ -5,6 +5,11 @@
 #include <random>
 #include <string>
 
+#include <gtest/gtest.h>
+
+#include "core/motion_io.h"
+#include "core/synth.h"
+
 namespace motiondb {
 namespace testing_util {
 
@@ -43,6 +48,20 @@ std::string BinaryDir() {
   const char* env = std::getenv("MOTIONDB_BINARY_DIR");
   if (env != nullptr && env[0] != '\0') return env;
   return MOTIONDB_BINARY_DIR;
+}
+
+Motion SynthMotion(const std::string& style, double seconds, uint64_t seed,
+                   const std::string& name) {
+  SynthStyleInfo info;
+  EXPECT_TRUE(GetSynthStyleInfo(style, &info).ok());
+  std::string text;
+  Status st = GenerateSynthBvh(style, 0.5 * (info.min_tempo_hz + info.max_tempo_hz),
+                               info.nominal_stride, seconds, 60, seed, &text);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  Motion m;
+  st = ParseMotion(text, name + ".bvh", ReadOptions(), &m);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  return m;
 }
 
 }  // namespace testing_util

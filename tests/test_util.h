@@ -2,7 +2,10 @@
 #ifndef MOTIONDB_TESTS_TEST_UTIL_H_
 #define MOTIONDB_TESTS_TEST_UTIL_H_
 
+#include <cstdint>
 #include <string>
+
+#include "core/motion.h"
 
 namespace motiondb {
 namespace testing_util {
@@ -33,6 +36,11 @@ std::string MakeTempDir(const std::string& prefix);
 std::string DataPath(const std::string& relative);
 // Directory holding built binaries (motiondb, motiondb-server).
 std::string BinaryDir();
+// A synthetic BVH clip of `style` (core/synth.h) at the style's middle
+// tempo and nominal stride, 60 fps, parsed as `name`.bvh; a failure is a
+// test failure (EXPECT).
+Motion SynthMotion(const std::string& style, double seconds, uint64_t seed,
+                   const std::string& name);
 
 }  // namespace testing_util
 }  // namespace motiondb
