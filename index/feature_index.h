@@ -90,8 +90,8 @@ std::unique_ptr<FeatureIndex> NewKdTreeIndex();
 // The same log-structured levels with FLANN KDTreeSingleIndex trees and a
 // part-weighted FLANN distance functor (is_kdtree_distance, accum_dist);
 // exact at eps = 0, bit-equal to NewBruteForceIndex. Measured against
-// NewKdTreeIndex in bench/index_bench (same queries, slower build, more
-// memory); selectable with MotionStore's index option.
+// NewKdTreeIndex in bench/index_bench (about 2x the query time at 1M,
+// slower build, more memory); selectable with MotionStore's index option.
 std::unique_ptr<FeatureIndex> NewFlannIndex();
 
 }  // namespace motiondb
