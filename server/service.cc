@@ -261,7 +261,10 @@ MotionDbService::MotionDbService(MotionStore* store, ServiceOptions options)
       fit_permits_(fit_workers_),
       fit_pool_(std::make_unique<FitPool>(fit_workers_, options_.fit_priority)) {}
 
-MotionDbService::~MotionDbService() = default;
+MotionDbService::~MotionDbService() {
+  std::unique_lock<std::mutex> lock(clip_mu_);
+  clip_done_.wait(lock, [&] { return clip_threads_ == 0; });
+}
 
 grpc::Status MotionDbService::CheckAuth(grpc::ServerContextBase* ctx) const {
   if (options_.token.empty()) return grpc::Status::OK;
@@ -516,11 +519,22 @@ grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ct
                                                  v1::QueryReply* reply) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   if (request->target_case() == v1::QueryRequest::kClip) {
+    {
+      std::lock_guard<std::mutex> lock(clip_mu_);
+      ++clip_threads_;
+    }
     try {
       std::thread([this, ctx, request, reply, reactor] {
         reactor->Finish(Guarded([&] { return QueryImpl(ctx, request, reply); }));
+        // Last: the service may be destroyed as soon as this is seen.
+        std::lock_guard<std::mutex> lock(clip_mu_);
+        if (--clip_threads_ == 0) clip_done_.notify_all();
       }).detach();
     } catch (const std::exception&) {
+      {
+        std::lock_guard<std::mutex> lock(clip_mu_);
+        if (--clip_threads_ == 0) clip_done_.notify_all();
+      }
       reactor->Finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                                    "cannot start a thread for the clip fit"));
     }

@@ -5,8 +5,10 @@
 #define MOTIONDB_SERVER_SERVICE_H_
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <grpcpp/grpcpp.h>
@@ -130,6 +132,11 @@ class MotionDbService final
   CountingSemaphore fit_permits_;
   std::unique_ptr<FitPool> fit_pool_;  // fit_workers_ threads
   std::atomic<int> active_streams_{0};
+  // Clip queries running on threads of their own; the destructor waits for
+  // them to end, so none outlives the service.
+  std::mutex clip_mu_;
+  std::condition_variable clip_done_;
+  int clip_threads_ = 0;  // guarded by clip_mu_
 };
 
 }  // namespace motiondb
