@@ -120,14 +120,6 @@ struct Level {
 
   size_t rows() const { return keys.size(); }
   const float* row(size_t r) const { return &feats[r * kFeatureDims]; }
-  // Appends the live rows to feats/keys (LevelledIndex merges).
-  void AppendLive(std::vector<float>* out_feats, std::vector<SegmentKey>* out_keys) const {
-    for (size_t r = 0; r < rows(); ++r) {
-      if (dead[r]) continue;
-      out_feats->insert(out_feats->end(), row(r), row(r) + kFeatureDims);
-      out_keys->push_back(keys[r]);
-    }
-  }
 };
 
 // Builds a level over `feats`/`keys` (all live). Throws on allocation

@@ -129,14 +129,6 @@ struct Level {
   static uint32_t Stride(const Node& leaf) {
     return (leaf.end - leaf.begin + kBlock - 1) / kBlock * kBlock;
   }
-  // Appends the live rows to feats/keys (LevelledIndex merges).
-  void AppendLive(std::vector<float>* out_feats, std::vector<SegmentKey>* out_keys) const {
-    for (size_t r = 0; r < rows(); ++r) {
-      if (dead[r]) continue;
-      out_feats->insert(out_feats->end(), row(r), row(r) + kFeatureDims);
-      out_keys->push_back(keys[r]);
-    }
-  }
 };
 
 // Quantises the rows of leaf node `node` into level->leaves/codes.

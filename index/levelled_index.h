@@ -8,8 +8,7 @@
 // with deferred maintenance (FeatureIndex::SetDeferredMaintenance) the
 // caller runs the two phases, and the buffer may exceed kBufferRows until
 // it does. `Level` is the tree
-// type (fields keys, dead, live; rows(); AppendLive(feats, keys) appends
-// its live rows); `BuildLevel`
+// type (fields feats, keys, dead, live; rows(), row(r)); `BuildLevel`
 // builds one over all-live rows and may throw (nothing changes then).
 // Subclasses implement Search over ScanBuffer() and levels().
 #ifndef MOTIONDB_INDEX_LEVELLED_INDEX_H_
@@ -188,9 +187,14 @@ class LevelledIndex : public FeatureIndex {
     }
   }
 
+  // Appends the live rows of `level` to feats/keys.
   static void AppendLive(const Level& level, std::vector<float>* feats,
                          std::vector<SegmentKey>* keys) {
-    level.AppendLive(feats, keys);
+    for (size_t r = 0; r < level.rows(); ++r) {
+      if (level.dead[r]) continue;
+      feats->insert(feats->end(), level.row(r), level.row(r) + kFeatureDims);
+      keys->push_back(level.keys[r]);
+    }
   }
 
   // Rows level i may hold: kBufferRows * kGrowth^(i+1).
