@@ -176,15 +176,21 @@ class LevelledIndex : public FeatureIndex {
 
   // Records a live segment's new place; does not allocate.
   void SetLoc(const SegmentKey& key, int level, size_t row) {
+    Loc* loc = FindLoc(key);
+    if (loc == nullptr) return;  // unreachable for live rows
+    loc->level = level;
+    loc->row = static_cast<uint32_t>(row);
+  }
+
+  // Where a live segment's location is recorded; null if absent. Const so
+  // that a const planner can find the entries its Commit will write.
+  Loc* FindLoc(const SegmentKey& key) const {
     auto found = motions_.find(key.motion_id);
-    if (found == motions_.end()) return;  // unreachable for live rows
-    for (Loc& loc : found->second) {
-      if (loc.segment == key.segment) {
-        loc.level = level;
-        loc.row = static_cast<uint32_t>(row);
-        return;
-      }
+    if (found == motions_.end()) return nullptr;
+    for (const Loc& loc : found->second) {
+      if (loc.segment == key.segment) return const_cast<Loc*>(&loc);
     }
+    return nullptr;
   }
 
   // Appends the live rows of `level` to feats/keys.
@@ -204,12 +210,12 @@ class LevelledIndex : public FeatureIndex {
     return cap;
   }
 
-  // A tree built for levels_[target], replacing levels_[0..clear_below)
-  // and, when `takes_buffer`, the write buffer; valid while version_ is.
+  // A tree built for levels_[target], replacing it and, when
+  // `takes_buffer` (a flush), also levels_[0..target) and the write
+  // buffer; valid while version_ is.
   struct Plan : FeatureIndex::Maintenance {
     uint64_t version = 0;
     size_t target = 0;
-    size_t clear_below = 0;
     bool takes_buffer = false;
     std::unique_ptr<Level> level;
     // locs[r]: where level row r's location is recorded in motions_, found
@@ -225,17 +231,7 @@ class LevelledIndex : public FeatureIndex {
   void FindLocs(Plan* plan) const {
     const Level& level = *plan->level;
     plan->locs.resize(level.rows());
-    for (size_t r = 0; r < level.rows(); ++r) {
-      const SegmentKey& key = level.keys[r];
-      Loc* loc = nullptr;
-      auto found = motions_.find(key.motion_id);
-      if (found != motions_.end()) {
-        for (const Loc& l : found->second) {
-          if (l.segment == key.segment) loc = const_cast<Loc*>(&l);
-        }
-      }
-      plan->locs[r] = loc;
-    }
+    for (size_t r = 0; r < level.rows(); ++r) plan->locs[r] = FindLoc(level.keys[r]);
   }
 
   // Plans merging the buffer, and levels 0, 1, ... in turn, until the
@@ -263,7 +259,6 @@ class LevelledIndex : public FeatureIndex {
     auto plan = std::make_unique<Plan>();
     plan->version = version_;
     plan->target = target;
-    plan->clear_below = target;
     plan->takes_buffer = true;
     plan->replaced.reserve(target + 1);
     plan->level = BuildLevel(std::move(feats), std::move(keys));
@@ -292,7 +287,8 @@ class LevelledIndex : public FeatureIndex {
   void Commit(Plan* plan) {
     if (plan->target >= levels_.size()) levels_.resize(plan->target + 1);
     // No allocation from here on (plan->replaced is reserved).
-    for (size_t i = 0; i < plan->clear_below; ++i) {
+    const size_t clear_below = plan->takes_buffer ? plan->target : 0;
+    for (size_t i = 0; i < clear_below; ++i) {
       if (levels_[i] != nullptr) plan->replaced.push_back(std::move(levels_[i]));
     }
     if (levels_[plan->target] != nullptr)
