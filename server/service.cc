@@ -252,12 +252,14 @@ class MotionDbService::StreamSlot {
   grpc::Status status_;
 };
 
+int DefaultFitWorkers() {
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1);
+}
+
 MotionDbService::MotionDbService(MotionStore* store, ServiceOptions options)
     : store_(store),
       options_(std::move(options)),
-      fit_workers_(options_.fit_workers > 0
-                       ? options_.fit_workers
-                       : std::max(1, static_cast<int>(std::thread::hardware_concurrency()))),
+      fit_workers_(options_.fit_workers > 0 ? options_.fit_workers : DefaultFitWorkers()),
       fit_permits_(fit_workers_),
       fit_pool_(std::make_unique<FitPool>(fit_workers_, options_.fit_priority)) {}
 

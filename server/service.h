@@ -33,15 +33,22 @@ enum class FitPriority {
 bool ParseFitPriority(const std::string& text, FitPriority* priority);
 const char* FitPriorityName(FitPriority priority);
 
+// ServiceOptions::fit_workers when it is <= 0: hardware threads - 1, >= 1.
+int DefaultFitWorkers();
+
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
   int64_t max_upload_bytes = int64_t{256} << 20;
   // Most frames one motion may have (Ingest, Query by clip); beyond it the
   // request fails with RESOURCE_EXHAUSTED.
   int64_t max_frames = 2'000'000;
-  // Fits (Ingest, Query by clip) running at once; <= 0 = hardware threads.
-  // Ingest fits run on this many dedicated threads at fit_priority, so that
-  // queries preempt them; a clip query fits on its own (gRPC) thread.
+  // Fits (Ingest, Query by clip) running at once; <= 0 = one less than the
+  // hardware threads (at least 1). Ingest fits run on this many dedicated
+  // threads at fit_priority, so that queries preempt them; a clip query
+  // fits on its own (gRPC) thread. A core is left free because fits on
+  // every core keep the host at 100% even at idle priority, and a host
+  // with a CPU quota (a VM, a container's CPU limit) then throttles the
+  // whole process: load_bench saw queries stall ~100 ms (server/README).
   int fit_workers = 0;
   FitPriority fit_priority = FitPriority::kIdle;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
