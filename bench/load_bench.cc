@@ -95,13 +95,17 @@ struct Flags {
   std::string fit_priority;  // --fit-priority of the server; empty = its default
   double clip_seconds = 4;  // length of each ingested synthetic BVH
   uint64_t seed = 1;
-  // "motion": by stored motion + segment (the server reads the motion from
-  // SQLite); "features": the same segments' feature vectors sent as the
-  // query (index search only), to separate the two costs.
+  // "motion": by stored motion + segment (features from memory, then the
+  // index search); "features": the same segments' feature vectors sent as
+  // the query, to separate the two costs; "none": a Query without a target,
+  // which the server answers INVALID_ARGUMENT before any work, so the run
+  // measures the floor of a Query call here (gRPC, kernel, this bench).
   std::string query_by = "motion";
   // Aggregate target over all query clients, queries/s; 0 = closed loop.
   double rate = 10000;
   int max_outstanding = 1000;  // per query client, open loop only
+  // Connections the query clients share round-robin; 0 = one per client.
+  int connections = 0;
 };
 
 const char kUsage[] =
@@ -109,13 +113,14 @@ const char kUsage[] =
     "                  [--query-clients N] [-k N] [--prepopulate SEGMENTS]\n"
     "                  [--segments N] [--prepopulate-satellites N] [--db PATH]\n"
     "                  [--server-bin PATH] [--server-threads N] [--fit-priority P]\n"
-    "                  [--clip-seconds S] [--seed N] [--query-by motion|features]\n"
-    "                  [--rate QPS] [--max-outstanding N]\n"
+    "                  [--clip-seconds S] [--seed N] [--query-by motion|features|none]\n"
+    "                  [--rate QPS] [--max-outstanding N] [--connections N]\n"
     "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
     "  100000 segments in motions of 10, 16 satellites, a temporary database,\n"
     "  motiondb-server beside this binary, 4 s clips, open loop at 10000\n"
     "  queries/s over all clients (--rate 0: closed loop), at most 1000\n"
-    "  queries in flight per client.\n";
+    "  queries in flight per client, a connection per query client\n"
+    "  (--connections N: the clients share N connections round-robin).\n";
 
 bool ParseFlags(int argc, char** argv, Flags* f) {
   for (int i = 1; i < argc; ++i) {
@@ -143,13 +148,15 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
     else if (a == "--query-by") f->query_by = v;
     else if (a == "--rate") f->rate = std::atof(v);
     else if (a == "--max-outstanding") f->max_outstanding = std::atoi(v);
+    else if (a == "--connections") f->connections = std::atoi(v);
     else return false;
   }
   return f->seconds > 0 && f->warmup >= 0 && f->ingest_streams >= 0 &&
          f->query_clients >= 1 && f->k >= 1 && f->prepopulate >= 0 &&
          f->segments >= 1 && f->prepopulate_satellites >= 1 &&
-         f->clip_seconds >= 1 && (f->query_by == "motion" || f->query_by == "features") &&
-         f->rate >= 0 && f->max_outstanding >= 1;
+         f->clip_seconds >= 1 && (f->query_by == "motion" || f->query_by == "features" ||
+                                  f->query_by == "none") &&
+         f->rate >= 0 && f->max_outstanding >= 1 && f->connections >= 0;
 }
 
 double Since(Clock::time_point t) {
@@ -415,7 +422,9 @@ class QueryMaker {
                                    "right_arm", "left_leg", "right_leg"};
     const Target& t = targets_[pick_(rng_)];
     const int segment = static_cast<int>(rng_() % static_cast<uint64_t>(t.segments));
-    if (t.features.empty()) {
+    if (flags_.query_by == "none") {
+      // No target: answered INVALID_ARGUMENT (see Flags::query_by).
+    } else if (t.features.empty()) {
       request->set_motion(t.motion);
       request->set_has_segment(true);
       request->set_segment(segment);
@@ -440,15 +449,26 @@ class QueryMaker {
 
 constexpr auto kQueryDeadline = std::chrono::seconds(10);
 
+// Whether a query got the answer it asks for: hits, or with --query-by
+// none the server's INVALID_ARGUMENT for a query without a target.
+bool Answered(const Flags& flags, const grpc::Status& st) {
+  if (flags.query_by != "none") return st.ok();
+  return st.error_code() == grpc::StatusCode::INVALID_ARGUMENT &&
+         st.error_message().find("needs a target") != std::string::npos;
+}
+
+// Hits a reply should carry: k, or none with --query-by none.
+int ExpectedHits(const Flags& flags) { return flags.query_by == "none" ? 0 : flags.k; }
+
 std::string QueryError(const std::string& motion, const grpc::Status& st) {
   return "query " + motion + ": " + std::to_string(st.error_code()) + " " + st.error_message();
 }
 
 // Closed loop (--rate 0): blocking unary Query calls, one after another.
 // A reply counts when it completes inside the window.
-void ClosedLoopClient(int id, int port, const Flags& flags, const std::vector<Target>& targets,
-                      Shared* shared, QueryStats* stats) {
-  auto stub = v1::MotionDb::NewStub(NewChannel(port));
+void ClosedLoopClient(int id, std::shared_ptr<grpc::Channel> channel, const Flags& flags,
+                      const std::vector<Target>& targets, Shared* shared, QueryStats* stats) {
+  auto stub = v1::MotionDb::NewStub(channel);
   QueryMaker maker(id, flags, targets);
   stats->latencies_us.reserve(1 << 20);
   while (!shared->stop.load(std::memory_order_relaxed)) {
@@ -461,12 +481,12 @@ void ClosedLoopClient(int id, int port, const Flags& flags, const std::vector<Ta
     const grpc::Status st = stub->Query(&ctx, request, &reply);
     const auto done = Clock::now();
     if (!shared->window.Contains(done)) continue;
-    if (!st.ok()) {
+    if (!Answered(flags, st)) {
       ++stats->errors;
       shared->errors.Add(QueryError(motion, st));
       continue;
     }
-    if (reply.hits_size() != flags.k) ++stats->short_replies;
+    if (reply.hits_size() != ExpectedHits(flags)) ++stats->short_replies;
     stats->latencies_us.push_back(std::chrono::duration<double, std::micro>(done - t0).count());
     ++stats->ok_in_window;
     shared->window.CountOk(done);
@@ -502,7 +522,8 @@ struct PendingQuery {
 // sent query finished.
 constexpr auto kDispatchTick = std::chrono::microseconds(250);
 
-void OpenLoopDispatcher(int port, const Flags& flags, const std::vector<Target>& targets,
+void OpenLoopDispatcher(const std::vector<std::shared_ptr<grpc::Channel>>& channels,
+                        const Flags& flags, const std::vector<Target>& targets,
                         Clock::time_point schedule_start, Shared* shared,
                         std::vector<QueryStats>* all_stats) {
   struct Client {
@@ -524,7 +545,7 @@ void OpenLoopDispatcher(int port, const Flags& flags, const std::vector<Target>&
   };
   for (int i = 0; i < flags.query_clients; ++i) {
     Client& c = clients[static_cast<size_t>(i)];
-    c.stub = v1::MotionDb::NewStub(NewChannel(port));
+    c.stub = v1::MotionDb::NewStub(channels[static_cast<size_t>(i) % channels.size()]);
     c.maker = std::make_unique<QueryMaker>(i, flags, targets);
     c.phase = std::uniform_real_distribution<double>(0.0, 1.0)(c.maker->rng());
     c.next = at(c);
@@ -563,24 +584,25 @@ void OpenLoopDispatcher(int port, const Flags& flags, const std::vector<Target>&
         int* mine = &client_in_flight[static_cast<size_t>(i)];
         c.stub->async()->Query(
             &call->ctx, &call->request, &call->reply,
-            [call, in_flight, mine, shared, stats, k = flags.k](grpc::Status st) {
+            [call, in_flight, mine, shared, stats, &flags](grpc::Status st) {
               const auto done = Clock::now();
-              if (st.ok() && shared->window.Contains(done)) shared->window.CountOk(done);
+              const bool ok = Answered(flags, st);
+              if (ok && shared->window.Contains(done)) shared->window.CountOk(done);
               {
                 std::lock_guard<std::mutex> lock(stats->mu);
-                if (st.ok() && shared->window.Contains(done)) ++stats->ok_in_window;
+                if (ok && shared->window.Contains(done)) ++stats->ok_in_window;
                 if (shared->window.Contains(call->scheduled)) {
-                  if (!st.ok()) {
+                  if (!ok) {
                     ++stats->errors;
                   } else {
-                    if (call->reply.hits_size() != k) ++stats->short_replies;
+                    if (call->reply.hits_size() != ExpectedHits(flags)) ++stats->short_replies;
                     stats->latencies_us.push_back(
                         std::chrono::duration<double, std::micro>(done - call->scheduled)
                             .count());
                   }
                 }
               }
-              if (!st.ok() && shared->window.Contains(call->scheduled))
+              if (!ok && shared->window.Contains(call->scheduled))
                 shared->errors.Add(QueryError(call->motion, st));
               delete call;
               std::lock_guard<std::mutex> lock(in_flight->mu);
@@ -771,11 +793,11 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("%zu motions, %lld segments stored; %d ingest streams + %d query clients, "
-              "k=%d, by %s, %.0f s (+%.0f s warm-up), %u CPUs\n",
+              "k=%d, by %s, %.0f s (+%.0f s warm-up), %u CPUs, %d query connections\n",
               targets.size(), static_cast<long long>(stored_segments), flags.ingest_streams,
               flags.query_clients, flags.k, flags.query_by.c_str(), flags.seconds,
-              flags.warmup,
-              std::thread::hardware_concurrency());
+              flags.warmup, std::thread::hardware_concurrency(),
+              flags.connections > 0 ? flags.connections : flags.query_clients);
   std::fflush(stdout);
 
   const bool open_loop = flags.rate > 0;
@@ -798,16 +820,21 @@ int main(int argc, char** argv) {
   const Window& window = shared.window;
   IngestCounters ingest;
   std::vector<QueryStats> query_stats(static_cast<size_t>(flags.query_clients));
+  std::vector<std::shared_ptr<grpc::Channel>> query_channels(
+      static_cast<size_t>(flags.connections > 0 ? flags.connections : flags.query_clients));
+  for (auto& c : query_channels) c = NewChannel(server.port);
   std::vector<std::thread> threads;
   for (int i = 0; i < flags.ingest_streams; ++i)
     threads.emplace_back(IngestStream, i, server.port, std::cref(flags), &shared, &ingest);
   if (open_loop) {
-    threads.emplace_back(OpenLoopDispatcher, server.port, std::cref(flags), std::cref(targets),
+    threads.emplace_back(OpenLoopDispatcher, std::cref(query_channels), std::cref(flags),
+                         std::cref(targets),
                          schedule_start, &shared, &query_stats);
   } else {
     for (int i = 0; i < flags.query_clients; ++i) {
-      threads.emplace_back(ClosedLoopClient, i, server.port, std::cref(flags),
-                           std::cref(targets), &shared, &query_stats[i]);
+      threads.emplace_back(ClosedLoopClient, i,
+                           query_channels[static_cast<size_t>(i) % query_channels.size()],
+                           std::cref(flags), std::cref(targets), &shared, &query_stats[i]);
     }
   }
 
