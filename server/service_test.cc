@@ -1243,6 +1243,32 @@ TEST_F(ServiceTest, ConcurrentIngestsAllLand) {
   EXPECT_EQ(stats.motions(), kStreams);
 }
 
+// Unset fit_workers resolves to the default, which leaves a core to the
+// queries on any machine with more than one.
+TEST(FitWorkersTest, DefaultLeavesACoreForQueries) {
+  std::string dir = testing_util::MakeTempDir("motiondb-fit-workers-test");
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(dir + "/db.sqlite", &store).ok());
+  const int cpus = static_cast<int>(std::thread::hardware_concurrency());
+  {
+    MotionDbService service(store.get(), ServiceOptions());
+    EXPECT_EQ(service.fit_workers(), DefaultFitWorkers());
+    EXPECT_GE(service.fit_workers(), 1);
+    if (cpus > 1) {
+      EXPECT_EQ(service.fit_workers(), cpus - 1);
+    }
+  }
+  {
+    ServiceOptions three;
+    three.fit_workers = 3;
+    MotionDbService service(store.get(), three);
+    EXPECT_EQ(service.fit_workers(), 3);
+  }
+  store.reset();
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+}
+
 TEST(FitPriorityTest, NamesRoundTrip) {
   for (FitPriority p : {FitPriority::kIdle, FitPriority::kLow, FitPriority::kNormal}) {
     FitPriority parsed = FitPriority::kNormal;
