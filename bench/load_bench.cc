@@ -103,7 +103,9 @@ struct Flags {
   std::string query_by = "motion";
   // Aggregate target over all query clients, queries/s; 0 = closed loop.
   double rate = 10000;
-  int max_outstanding = 1000;  // per query client, open loop only
+  // Per query client, open loop only. wrk2 keeps one request in flight per
+  // connection; 16 x 32 clients already queue ~50 ms of the server's work.
+  int max_outstanding = 16;
   // Connections the query clients share round-robin; 0 = one per client.
   int connections = 0;
 };
@@ -118,7 +120,7 @@ const char kUsage[] =
     "  defaults: 60 s, 2 s warm-up, 8 ingest streams, 32 query clients, k 10,\n"
     "  100000 segments in motions of 10, 16 satellites, a temporary database,\n"
     "  motiondb-server beside this binary, 4 s clips, open loop at 10000\n"
-    "  queries/s over all clients (--rate 0: closed loop), at most 1000\n"
+    "  queries/s over all clients (--rate 0: closed loop), at most 16\n"
     "  queries in flight per client, a connection per query client\n"
     "  (--connections N: the clients share N connections round-robin).\n";
 
