@@ -14,17 +14,13 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/fit.h"
 #include "core/motion_io.h"
 
 using namespace motiondb;
 
-// CPU time of this thread: the fair measure on a machine shared with others.
-static double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
+using motiondb::bench::ThreadCpuSeconds;
 
 int main(int argc, char** argv) {
   FitOptions options;

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/features.h"
 #include "index/catalog.h"
 #include "index/feature_index.h"
@@ -43,12 +44,7 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-// CPU time of this thread: unaffected by other processes on a busy machine.
-double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
+using motiondb::bench::ThreadCpuSeconds;
 
 // Resident set size in bytes (VmRSS of /proc/self/status).
 int64_t RssBytes() {

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/motion.h"
 #include "core/motion_io.h"
 
@@ -24,40 +25,9 @@ namespace {
 using motiondb::Motion;
 using motiondb::ReadOptions;
 using motiondb::Status;
-
-bool IsFile(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
-
-std::string DataDir() {
-  const char* env = std::getenv("MOTIONDB_DATA");
-  if (env != nullptr && env[0] != '\0') return env;
-  std::vector<std::string> candidates;
-  char exe[4096];
-  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-  if (n > 0) {
-    std::string dir(exe, static_cast<size_t>(n));
-    dir = dir.substr(0, dir.rfind('/'));
-    candidates.push_back(dir + "/../../shared/data");
-    candidates.push_back(dir + "/../shared/data");
-  }
-  candidates.push_back("../shared/data");
-  candidates.push_back("../../shared/data");
-  for (const std::string& c : candidates) {
-    if (IsFile(c + "/catalog.csv")) return c;
-  }
-  return "";
-}
-
-double ThreadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using motiondb::bench::DataDir;
+using motiondb::bench::Median;
+using motiondb::bench::ThreadCpuMs;
 
 struct Input {
   const char* file;

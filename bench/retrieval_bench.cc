@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/descriptor.h"
 #include "core/features.h"
 #include "core/fit.h"
@@ -51,22 +52,8 @@ using namespace motiondb;
 
 namespace {
 
-double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-std::string DataDir() {
-  const char* env = std::getenv("MOTIONDB_DATA");
-  if (env != nullptr && *env) return env;
-  // Beside the checkout: this file is <checkout>/bench/retrieval_bench.cc.
-  const std::filesystem::path here = std::filesystem::absolute(__FILE__);
-  const std::filesystem::path beside =
-      here.parent_path().parent_path().parent_path() / "shared" / "data";
-  if (std::filesystem::exists(beside / "catalog.csv")) return beside.string();
-  return "../shared/data";
-}
+using bench::DataDir;
+using bench::ThreadCpuSeconds;
 
 // One CSV record with RFC 4180 quotes (no embedded newlines in catalog.csv).
 std::vector<std::string> SplitCsv(const std::string& line) {
@@ -289,6 +276,11 @@ int main(int argc, char** argv) {
   std::vector<Item> items;
   if (real) {
     const std::string dir = DataDir();
+    if (dir.empty()) {
+      std::fprintf(stderr, "retrieval_bench: no shared data folder with catalog.csv "
+                           "found (set MOTIONDB_DATA)\n");
+      return 1;
+    }
     std::ifstream in(dir + "/catalog.csv");
     if (!in) {
       std::fprintf(stderr, "retrieval_bench: %s/catalog.csv not found (set MOTIONDB_DATA)\n",
