@@ -45,10 +45,10 @@ struct ServiceOptions {
   // Fits (Ingest, Query by clip) running at once; <= 0 = one less than the
   // hardware threads (at least 1). Ingest fits run on this many dedicated
   // threads at fit_priority, so that queries preempt them; a clip query
-  // fits on its own (gRPC) thread. A core is left free because fits on
-  // every core keep the host at 100% even at idle priority, and a host
-  // with a CPU quota (a VM, a container's CPU limit) then throttles the
-  // whole process: load_bench saw queries stall ~100 ms (server/README).
+  // fits on its own (gRPC) thread. A core is left free: with fits on every
+  // core the host stayed at 100% even at idle priority, and load_bench saw
+  // Query handlers stall ~100 ms, most likely the host's CPU quota
+  // throttling the VM (server/README).
   int fit_workers = 0;
   FitPriority fit_priority = FitPriority::kIdle;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
