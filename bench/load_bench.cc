@@ -921,6 +921,13 @@ int main(int argc, char** argv) {
   std::printf("%-28s %12lld\n", "segments stored at end", static_cast<long long>(end_segments));
   std::printf("%-28s %12.2f\n", "server CPU (cores)", server_cpu / elapsed);
   std::printf("%-28s %12.2f\n", "bench client CPU (cores)", client_cpu / elapsed);
+  if (flags.ingest_streams == 0 && ok_in_window > 0) {
+    // Without ingest nearly all of it is query work (the floor of a call
+    // with --query-by none).
+    const double per_query_us = 1e6 / static_cast<double>(ok_in_window);
+    std::printf("%-28s %12.0f\n", "  server CPU / query (us)", server_cpu * per_query_us);
+    std::printf("%-28s %12.0f\n", "  bench CPU / query (us)", client_cpu * per_query_us);
+  }
   const size_t mid = rss.size() / 2;
   int64_t max_rss = 0;
   for (const auto& s : rss) max_rss = std::max(max_rss, s.second);
