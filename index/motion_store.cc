@@ -240,9 +240,17 @@ Status MotionStore::SearchIndex(
   // passing segment it left out is farther than `wanted` merged hits), or
   // the lists hold everything.
   int64_t request = std::min<int64_t>(std::max<int64_t>(wanted, 1), std::max<int64_t>(total, 1));
-  std::vector<QueryHit> merged;
+  // The stored motion of a hit if it passes the label filter, else null.
+  auto passing_motion = [&](int64_t motion_id) -> const IndexedMotion* {
+    auto it = motions_.find(motion_id);
+    if (it == motions_.end()) return nullptr;
+    if (!options.label_filter.empty() && it->second.label != options.label_filter)
+      return nullptr;
+    return &it->second;
+  };
+  std::map<std::pair<int64_t, int>, SegmentHit> best;
   while (true) {
-    std::map<std::pair<int64_t, int>, SegmentHit> best;
+    best.clear();
     SearchParams params;
     params.k = static_cast<int>(std::min<int64_t>(request, 1 << 30));
     params.part_weights = options.part_weights;
@@ -253,10 +261,8 @@ Status MotionStore::SearchIndex(
       MOTIONDB_RETURN_IF_ERROR(index_->Search(q, params, &found));
       if (!options.label_filter.empty()) {
         int64_t passing = 0;
-        for (const SegmentHit& h : found) {
-          auto it = motions_.find(h.key.motion_id);
-          if (it != motions_.end() && it->second.label == options.label_filter) ++passing;
-        }
+        for (const SegmentHit& h : found)
+          passing += passing_motion(h.key.motion_id) != nullptr ? 1 : 0;
         fewest_passing = std::min(fewest_passing, passing);
       }
       for (const SegmentHit& h : found) {
@@ -266,23 +272,20 @@ Status MotionStore::SearchIndex(
           best[key] = h;
       }
     }
-    merged.clear();
-    for (const auto& [key, h] : best) {
-      auto it = motions_.find(key.first);
-      if (it == motions_.end()) continue;
-      if (!options.label_filter.empty() &&
-          it->second.label != options.label_filter)
-        continue;
-      QueryHit q;
-      q.motion = it->second.name;
-      q.segment = key.second;
-      q.distance = h.distance;
-      q.label = it->second.label;
-      q.part_distances = h.part_distances;
-      merged.push_back(std::move(q));
-    }
     if (fewest_passing >= wanted || request >= total) break;
     request = std::min<int64_t>(total, request * 4);
+  }
+  std::vector<QueryHit> merged;
+  for (const auto& [key, h] : best) {
+    const IndexedMotion* m = passing_motion(key.first);
+    if (m == nullptr) continue;
+    QueryHit q;
+    q.motion = m->name;
+    q.segment = key.second;
+    q.distance = h.distance;
+    q.label = m->label;
+    q.part_distances = h.part_distances;
+    merged.push_back(std::move(q));
   }
   std::sort(merged.begin(), merged.end(), [](const QueryHit& a, const QueryHit& b) {
     if (a.distance != b.distance) return a.distance < b.distance;
