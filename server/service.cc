@@ -528,15 +528,10 @@ grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ct
     try {
       std::thread([this, ctx, request, reply, reactor] {
         reactor->Finish(Guarded([&] { return QueryImpl(ctx, request, reply); }));
-        // Last: the service may be destroyed as soon as this is seen.
-        std::lock_guard<std::mutex> lock(clip_mu_);
-        if (--clip_threads_ == 0) clip_done_.notify_all();
+        EndClipThread();  // last: the service may be destroyed after it
       }).detach();
     } catch (const std::exception&) {
-      {
-        std::lock_guard<std::mutex> lock(clip_mu_);
-        if (--clip_threads_ == 0) clip_done_.notify_all();
-      }
+      EndClipThread();
       reactor->Finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                                    "cannot start a thread for the clip fit"));
     }
@@ -548,6 +543,11 @@ grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ct
     return QueryImpl(ctx, request, reply);
   }));
   return reactor;
+}
+
+void MotionDbService::EndClipThread() {
+  std::lock_guard<std::mutex> lock(clip_mu_);
+  if (--clip_threads_ == 0) clip_done_.notify_all();
 }
 
 grpc::Status MotionDbService::QueryImpl(grpc::ServerContextBase* ctx,

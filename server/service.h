@@ -130,6 +130,8 @@ class MotionDbService final
                              grpc::ServerReader<v1::IngestRequest>* reader,
                              const v1::IngestHeader& header, Motion* motion,
                              std::string* content_hash);
+  // Counts a clip-query thread out (or one that could not start).
+  void EndClipThread();
   // Waits for a fit permit; a non-OK status when the call ended meanwhile.
   grpc::Status AcquireFitPermit(grpc::ServerContextBase* ctx);
 
