@@ -16,37 +16,38 @@ int IntPow(int base, int exp) {
   return r;
 }
 
-// One oscillator's factor: rows = times, cols = per_axis.
+// One oscillator's factor: rows = times, cols = per_axis. The torus bumps
+// use cos(theta - c_j) = cos(theta) cos(c_j) + sin(theta) sin(c_j), so a
+// row costs one sine and cosine and per_axis vectorised exponentials.
 void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
                 Eigen::MatrixXd* out) {
   const int m = spec.per_axis;
   const int rows = static_cast<int>(t.size());
   const double b = spec.sharpness;
+  const Eigen::ArrayXd theta = (2.0 * M_PI * freq_hz) * t.array();
+  const Eigen::ArrayXd q = theta.sin();
   out->resize(rows, m);
-  for (int r = 0; r < rows; ++r) {
-    const double theta = 2.0 * M_PI * freq_hz * t(r);
-    const double q = std::sin(theta);
-    for (int j = 0; j < m; ++j) {
-      double v = 0.0;
-      switch (spec.kind) {
-        case BasisKind::kTorus:
-          v = std::exp(b * (std::cos(theta - 2.0 * M_PI * j / m) - 1.0));
-          break;
-        case BasisKind::kPaperRbf: {
-          const double c = m > 1 ? -1.0 + 2.0 * j / (m - 1) : 0.0;
-          const double d = b * (q - c);
-          v = std::exp(-0.5 * d * d);
-          break;
-        }
-        case BasisKind::kHarmonic:
-          v = std::cos(b * j * q);
-          break;
-        case BasisKind::kPolynomial:
-          v = std::pow(q, j);
-          break;
+  switch (spec.kind) {
+    case BasisKind::kTorus: {
+      const Eigen::ArrayXd c = theta.cos();
+      for (int j = 0; j < m; ++j) {
+        const double centre = 2.0 * M_PI * j / m;
+        out->col(j) = (b * (c * std::cos(centre) + q * std::sin(centre) - 1.0)).exp().matrix();
       }
-      (*out)(r, j) = v;
+      break;
     }
+    case BasisKind::kPaperRbf:
+      for (int j = 0; j < m; ++j) {
+        const double centre = m > 1 ? -1.0 + 2.0 * j / (m - 1) : 0.0;
+        out->col(j) = (-0.5 * (b * (q - centre)).square()).exp().matrix();
+      }
+      break;
+    case BasisKind::kHarmonic:
+      for (int j = 0; j < m; ++j) out->col(j) = (b * j * q).cos().matrix();
+      break;
+    case BasisKind::kPolynomial:
+      for (int j = 0; j < m; ++j) out->col(j) = q.pow(j).matrix();
+      break;
   }
 }
 
