@@ -12,8 +12,11 @@
 #include <Eigen/Core>
 
 #include "core/basis.h"
+#include "core/fit_segment.h"
 #include "core/frequency_search.h"
 #include "core/least_squares.h"
+#include "core/model_selection.h"
+#include "core/segmentation.h"
 
 namespace motiondb {
 
@@ -41,12 +44,6 @@ bool ParseBasisKind(std::string_view name, BasisKind* kind) {
 }
 
 int BasisSpec::satellites() const { return BasisSatellites(*this); }
-
-namespace {
-
-constexpr int kMinSegmentFrames = 8;
-
-}  // namespace
 
 double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
   const int points = static_cast<int>(x.cols() / 3);
@@ -82,81 +79,6 @@ double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
   }
   return counted > 0 ? total / counted : 0.0;
 }
-
-namespace {
-
-struct AbsoluteErrors {
-  double rmse_mm = 0.0;
-  double mpjpe_mm = 0.0;
-  double sq_sum = 0.0;     // sum of squared coordinate errors
-  int64_t coord_count = 0;
-  double dist_sum = 0.0;   // sum of per-point Euclidean errors
-  int64_t point_count = 0;
-};
-
-AbsoluteErrors ComputeAbsoluteErrors(const Eigen::MatrixXd& x,
-                                     const Eigen::MatrixXd& fit) {
-  AbsoluteErrors e;
-  const int points = static_cast<int>(x.cols() / 3);
-  for (int r = 0; r < x.rows(); ++r) {
-    for (int k = 0; k < points; ++k) {
-      double d2 = 0.0;
-      bool valid = true;
-      for (int a = 0; a < 3; ++a) {
-        const double v = x(r, 3 * k + a);
-        if (std::isnan(v)) {
-          valid = false;
-          continue;
-        }
-        const double d = v - fit(r, 3 * k + a);
-        d2 += d * d;
-        e.sq_sum += d * d;
-        ++e.coord_count;
-      }
-      if (valid) {
-        e.dist_sum += std::sqrt(d2);
-        ++e.point_count;
-      }
-    }
-  }
-  if (e.coord_count > 0) e.rmse_mm = std::sqrt(e.sq_sum / e.coord_count);
-  if (e.point_count > 0) e.mpjpe_mm = e.dist_sum / e.point_count;
-  return e;
-}
-
-// Frame times (s) of `rows` frames starting `offset` frames after t = 0.
-Eigen::VectorXd FrameTimes(int rows, int offset, double fps) {
-  Eigen::VectorXd t(rows);
-  for (int i = 0; i < rows; ++i) t(i) = static_cast<double>(i + offset) / fps;
-  return t;
-}
-
-// Seconds of cross-fade on each side of a segment boundary.
-constexpr double kBlendSeconds = 0.2;
-
-// Columns of the points named in `names` (all points when empty).
-Status SearchColumns(const Motion& motion,
-                     const std::vector<std::string>& names,
-                     std::vector<int>* cols) {
-  cols->clear();
-  if (names.empty()) {
-    for (int c = 0; c < 3 * motion.points(); ++c) cols->push_back(c);
-    return Status::OK();
-  }
-  for (const std::string& n : names) {
-    auto it = std::find(motion.point_names.begin(), motion.point_names.end(), n);
-    if (it == motion.point_names.end()) {
-      return Status::InvalidArgument("--frequency-markers: '" + n +
-                                     "' is not a joint/marker of " +
-                                     motion.name);
-    }
-    const int k = static_cast<int>(it - motion.point_names.begin());
-    for (int a = 0; a < 3; ++a) cols->push_back(3 * k + a);
-  }
-  return Status::OK();
-}
-
-}  // namespace
 
 Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
   if (options.oscillators < 1 || options.oscillators > 4)
@@ -207,7 +129,12 @@ Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
 Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
                          const FitOptions& options,
                          std::vector<double>* frequencies_hz,
-                         double* relative_error) {
+                         double* relative_error,
+                         const std::vector<double>& known) {
+  if (!known.empty() && static_cast<int>(known.size()) != options.oscillators - 1)
+    return Status::InvalidArgument("frequency search: " + std::to_string(known.size()) +
+                                   " known frequencies for " +
+                                   std::to_string(options.oscillators) + " oscillators");
   if (coords.rows() < kMinSegmentFrames)
     return Status::InvalidArgument("frequency search needs at least " +
                                    std::to_string(kMinSegmentFrames) +
@@ -218,7 +145,7 @@ Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
         "frequency search: no coordinate has data in every frame");
   Eigen::MatrixXd x(coords.rows(), cols.size());
   for (size_t i = 0; i < cols.size(); ++i) x.col(i) = coords.col(cols[i]);
-  SearchOutcome found = RunFrequencySearch(x, fps, options);
+  SearchOutcome found = RunFrequencySearch(x, fps, options, known);
   *frequencies_hz = found.frequencies_hz;
   if (relative_error != nullptr) *relative_error = found.error;
   return Status::OK();
@@ -265,91 +192,34 @@ Status EvaluateSegment(const SegmentModel& segment, double fps,
 
 namespace {
 
-// Fits the network of segment [start, end) on the frames [fit_start,
-// fit_end) around it (the blend zones), with t = 0 at fit_start.
-Status FitSegment(const Motion& motion, const FitOptions& options, int start,
-                  int end, int fit_start, int fit_end, SegmentModel* seg) {
-  const int frames = fit_end - fit_start;
-  const double fps = motion.fps;
-  Eigen::MatrixXd x = motion.positions.middleRows(fit_start, frames);
-
-  // 1. Frequencies from the search coordinates.
-  std::vector<int> cols;
-  MOTIONDB_RETURN_IF_ERROR(
-      SearchColumns(motion, options.frequency_markers, &cols));
-  Eigen::MatrixXd xs(frames, cols.size());
-  for (size_t i = 0; i < cols.size(); ++i) xs.col(i) = x.col(cols[i]);
-  std::vector<double> freqs;
-  MOTIONDB_RETURN_IF_ERROR(
-      SearchFrequencies(xs, fps, options, &freqs, nullptr));
-
-  // 2. Sharpness and ridge chosen by the error on held-out frames: fit on
-  // every q-th frame, test on the frames halfway between (complete
-  // coordinates only; one Gram matrix per sharpness serves every ridge).
-  const SearchPlan plan = PlanSearch(options, frames, fps);
-  BasisSpec spec = plan.spec;
-  Eigen::VectorXd t_all = FrameTimes(frames, 0, fps);
-  double best_lambda = 1e-6;
-  const std::vector<int> cols_ok = CompleteColumnIndices(x);
-  const int q = std::max(2, plan.stride);
-  std::vector<int> train, test;
-  for (int r = 0; r < frames; ++r) {
-    if (r % q == 0) train.push_back(r);
-    if (r % q == q / 2) test.push_back(r);
+// The segments between options.cuts (one when there are none), each of
+// options' network or of the size AICc picks (options.auto_size).
+Status FitAtCuts(const Motion& motion, const FitOptions& options, MotionModel* out) {
+  std::vector<int> bounds;
+  bounds.push_back(0);
+  for (int c : options.cuts) bounds.push_back(c);
+  bounds.push_back(motion.frames());
+  // Blend zones: kBlendSeconds each side of a cut, at most a quarter of the
+  // shortest segment so zones never overlap.
+  if (bounds.size() > 2) {
+    int shortest = motion.frames();
+    for (size_t i = 0; i + 1 < bounds.size(); ++i)
+      shortest = std::min(shortest, bounds[i + 1] - bounds[i]);
+    out->blend_frames = std::max(
+        1, std::min(static_cast<int>(std::lround(kBlendSeconds * motion.fps)),
+                    shortest / 4));
   }
-  if (!cols_ok.empty() && static_cast<int>(train.size()) > 8) {
-    Eigen::MatrixXd x_train(train.size(), cols_ok.size());
-    Eigen::MatrixXd x_test(test.size(), cols_ok.size());
-    Eigen::VectorXd t_train(train.size()), t_test(test.size());
-    for (size_t i = 0; i < train.size(); ++i) {
-      for (size_t c = 0; c < cols_ok.size(); ++c)
-        x_train(i, c) = x(train[i], cols_ok[c]);
-      t_train(i) = t_all(train[i]);
-    }
-    for (size_t i = 0; i < test.size(); ++i) {
-      for (size_t c = 0; c < cols_ok.size(); ++c)
-        x_test(i, c) = x(test[i], cols_ok[c]);
-      t_test(i) = t_all(test[i]);
-    }
-    double best_err = std::numeric_limits<double>::infinity();
-    double best_sharp = spec.sharpness;
-    for (double sharp : SharpnessCandidates(spec)) {
-      BasisSpec s = spec;
-      s.sharpness = sharp;
-      Eigen::MatrixXd phi_train, phi_test;
-      EvaluateBasis(s, freqs, t_train, &phi_train);
-      EvaluateBasis(s, freqs, t_test, &phi_test);
-      const Eigen::MatrixXd g = Gram(phi_train);
-      const Eigen::MatrixXd b = phi_train.transpose() * x_train;
-      for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
-        const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
-        const double err = (x_test - phi_test * w).squaredNorm();
-        if (err < best_err) {
-          best_err = err;
-          best_sharp = sharp;
-          best_lambda = lambda;
-        }
-      }
-    }
-    spec.sharpness = best_sharp;
+  const int w = out->blend_frames;
+  for (size_t i = 0; i + 1 < bounds.size(); ++i) {
+    SegmentRange range;
+    range.start = bounds[i];
+    range.end = bounds[i + 1];
+    range.fit_start = std::max(0, bounds[i] - w);
+    range.fit_end = std::min(motion.frames(), bounds[i + 1] + w);
+    SegmentModel seg;
+    MOTIONDB_RETURN_IF_ERROR(FitSegmentModel(motion, options, range, &seg, nullptr));
+    out->segments.push_back(std::move(seg));
   }
-
-  // 3. Final weights on every frame; errors from the reconstruction itself.
-  Eigen::MatrixXd phi;
-  EvaluateBasis(spec, freqs, t_all, &phi);
-  seg->start = start;
-  seg->end = end;
-  seg->origin = fit_start;
-  seg->frequencies_hz = freqs;
-  seg->basis = spec;
-  seg->weights = SolveWeights(phi, x, best_lambda);
-  Eigen::MatrixXd fit;
-  MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, fps, &fit));
-  const Eigen::MatrixXd own = motion.positions.middleRows(start, end - start);
-  seg->relative_error = RelativeError(own, fit);
-  AbsoluteErrors e = ComputeAbsoluteErrors(own, fit);
-  seg->rmse_mm = e.rmse_mm;
-  seg->mpjpe_mm = e.mpjpe_mm;
   return Status::OK();
 }
 
@@ -363,29 +233,11 @@ Status FitMotion(const Motion& motion, const FitOptions& options,
   out.fps = motion.fps;
   out.frames = motion.frames();
   out.points = motion.points();
-  std::vector<int> bounds;
-  bounds.push_back(0);
-  for (int c : options.cuts) bounds.push_back(c);
-  bounds.push_back(motion.frames());
-  // Blend zones: kBlendSeconds each side of a cut, at most a quarter of the
-  // shortest segment so zones never overlap.
-  if (bounds.size() > 2) {
-    int shortest = motion.frames();
-    for (size_t i = 0; i + 1 < bounds.size(); ++i)
-      shortest = std::min(shortest, bounds[i + 1] - bounds[i]);
-    out.blend_frames = std::max(
-        1, std::min(static_cast<int>(std::lround(kBlendSeconds * motion.fps)),
-                    shortest / 4));
-  }
-  const int w = out.blend_frames;
-  for (size_t i = 0; i + 1 < bounds.size(); ++i) {
-    SegmentModel seg;
-    const int fit_start = std::max(0, bounds[i] - w);
-    const int fit_end = std::min(motion.frames(), bounds[i + 1] + w);
-    MOTIONDB_RETURN_IF_ERROR(FitSegment(motion, options, bounds[i],
-                                        bounds[i + 1], fit_start, fit_end,
-                                        &seg));
-    out.segments.push_back(std::move(seg));
+  if (options.cuts.empty() && options.auto_segments) {
+    MOTIONDB_RETURN_IF_ERROR(
+        SegmentMotion(motion, options, &out.blend_frames, &out.segments));
+  } else {
+    MOTIONDB_RETURN_IF_ERROR(FitAtCuts(motion, options, &out));
   }
   Eigen::MatrixXd recon;
   MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(out, &recon));

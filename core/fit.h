@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "core/change_points.h"
 #include "core/motion.h"
 #include "core/status.h"
 
@@ -78,9 +79,22 @@ struct FitOptions {
   int oscillators = 2;
   int satellites = 100;
   BasisKind basis = BasisKind::kTorus;
-  // Empty: the whole motion is one segment. Otherwise interior cut frames,
-  // strictly increasing, each in (0, frames).
+  // Empty: the whole motion is one segment (unless auto_segments).
+  // Otherwise interior cut frames, strictly increasing, each in (0, frames).
   std::vector<int> cuts;
+  // With no cuts: cut where the motion's content changes (core/
+  // change_points.h), then split any segment whose network misses
+  // max_segment_mpjpe_mm (core/segmentation.h).
+  bool auto_segments = false;
+  ChangePointOptions change_points;
+  double max_segment_mpjpe_mm = 5.0;
+  // Each segment gets the (oscillators, satellites) of lowest noise-aware
+  // AICc among core/model_selection.h's candidates; `oscillators` and
+  // `satellites` are then ignored.
+  bool auto_size = false;
+  // Residuals below this RMS per coordinate (mm) count as noise in the
+  // AICc: more satellites are not rewarded for fitting closer than this.
+  double noise_floor_mm = 1.0;
   // Points whose trajectories drive the frequency search; the others are
   // fitted with the frequencies found. Empty: an automatic choice.
   std::vector<std::string> frequency_markers;
@@ -123,11 +137,14 @@ double RelativeError(const Eigen::MatrixXd& recorded,
 
 // Frequency search only: the best `options.oscillators` frequencies for the
 // coordinates `coords` (frames x C, no NaN handling beyond skipping NaN
-// columns) sampled at `fps`. Used for per-body-part features.
+// columns) sampled at `fps`. Used for per-body-part features. `known`:
+// empty, or options.oscillators - 1 frequencies the result extends by one
+// (searched among the signal's candidates, then all refined together).
 Status SearchFrequencies(const Eigen::MatrixXd& coords, double fps,
                          const FitOptions& options,
                          std::vector<double>* frequencies_hz,
-                         double* relative_error);
+                         double* relative_error,
+                         const std::vector<double>& known = {});
 
 // One way of a frequency-transfer comparison: the whole motion fitted with
 // frequencies searched on `search_points` only.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -80,19 +81,26 @@ SearchTarget MakeTarget(const Eigen::MatrixXd& x, double fps, int stride) {
   return target;
 }
 
+// The search's objective for a frequency vector. A pattern search comes
+// back to points it has scored (a step out and the step back), so scores
+// are remembered by the exact vector.
 class Objective {
  public:
   Objective(const SearchTarget& target, const BasisSpec& spec)
       : target_(target), spec_(spec) {}
 
   double operator()(const std::vector<double>& freqs) {
+    auto seen = scores_.find(freqs);
+    if (seen != scores_.end()) return seen->second;
     ++evaluations_;
     Eigen::MatrixXd phi;
     EvaluateBasis(spec_, freqs, target_.t, &phi);
     Eigen::MatrixXd w =
         RidgeSolve(Gram(phi), phi.transpose() * target_.y, kSearchLambda);
     const double sse = (target_.y - phi * w).squaredNorm() + target_.discarded;
-    return std::sqrt(sse / std::max(target_.columns, 1));
+    const double score = std::sqrt(sse / std::max(target_.columns, 1));
+    scores_.emplace(freqs, score);
+    return score;
   }
   int evaluations() const { return evaluations_; }
 
@@ -100,6 +108,7 @@ class Objective {
   const SearchTarget& target_;
   BasisSpec spec_;
   int evaluations_ = 0;
+  std::map<std::vector<double>, double> scores_;
 };
 
 // Frequencies of the strongest peaks of the pooled power spectrum of
@@ -231,18 +240,21 @@ SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
 namespace {
 
 // Shrinking pattern search in Hz around `start`: steps df, df/2, ...
+// Moves only frequencies from index `first_free` on; with first_free > 0
+// the vector is not re-sorted on the way (the objective does not depend
+// on the order of the oscillators) and is sorted at the end.
 Candidate Refine(Objective& objective, Candidate cur, double df, int rounds,
-                 double lo, double hi) {
+                 double lo, double hi, int first_free = 0) {
   const int n = static_cast<int>(cur.freqs.size());
   double step = df;
   for (int round = 0; round < rounds; ++round, step /= 2) {
     for (int iter = 0; iter < 6; ++iter) {
       bool improved = false;
-      for (int i = 0; i < n; ++i) {
+      for (int i = first_free; i < n; ++i) {
         for (int dir = -1; dir <= 1; dir += 2) {
           std::vector<double> f = cur.freqs;
           f[i] = std::clamp(f[i] + dir * step, lo, hi);
-          std::sort(f.begin(), f.end());
+          if (first_free == 0) std::sort(f.begin(), f.end());
           const double e = objective(f);
           if (e < cur.error) {
             cur.freqs = std::move(f);
@@ -254,6 +266,7 @@ Candidate Refine(Objective& objective, Candidate cur, double df, int rounds,
       if (!improved) break;
     }
   }
+  std::sort(cur.freqs.begin(), cur.freqs.end());
   return cur;
 }
 
@@ -262,7 +275,8 @@ bool ByError(const Candidate& a, const Candidate& b) { return a.error < b.error;
 }  // namespace
 
 SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
-                                 const FitOptions& options) {
+                                 const FitOptions& options,
+                                 const std::vector<double>& known) {
   const int frames = static_cast<int>(coords.rows());
   const SearchPlan plan = PlanSearch(options, frames, fps);
   const SearchTarget target = MakeTarget(coords, fps, plan.stride);
@@ -303,7 +317,7 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   const bool uniform = options.search == FrequencySearchKind::kUniformGrid;
   Objective& rank = uniform ? full : coarse;
   auto consider = [&](std::vector<double> f) {
-    std::sort(f.begin(), f.end());
+    if (known.empty()) std::sort(f.begin(), f.end());
     Candidate c;
     c.error = rank(f);
     c.freqs = std::move(f);
@@ -321,7 +335,13 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
     for (int i = 0; i < g; ++i) uniq.push_back(lo + (hi - lo) * i / (g - 1));
   }
   const int u = static_cast<int>(uniq.size());
-  if (uniform && n > 2) {
+  if (!known.empty()) {
+    for (double f : uniq) {
+      std::vector<double> v = known;
+      v.push_back(f);
+      consider(v);
+    }
+  } else if (uniform && n > 2) {
     // Random search (the paper's choice for n > 2): uniform vectors in Hz.
     std::mt19937_64 rng(0x5eed + n);
     std::uniform_real_distribution<double> in_range(lo, hi);
@@ -354,9 +374,12 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
 
   // Refine the best few coarsely, then judge them with the full network.
   std::vector<Candidate> finalists;
-  const int refine = std::min<int>(4, static_cast<int>(starts.size()));
+  // An extension starts from frequencies already refined: fewer finalists.
+  const int refine = std::min<int>(known.empty() ? 4 : 2, static_cast<int>(starts.size()));
   for (int s = 0; s < refine; ++s) {
-    Candidate c = Refine(rank, starts[s], df, 2, lo, hi);
+    // An extension moves only its new frequency here; all move below.
+    Candidate c = Refine(rank, starts[s], df, 2, lo, hi,
+                         static_cast<int>(known.size()));
     c.error = full(c.freqs);
     finalists.push_back(std::move(c));
   }

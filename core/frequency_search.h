@@ -45,9 +45,12 @@ struct SearchOutcome {
   int evaluations = 0;
 };
 
-// Searches frequencies for `coords` (frames x C, no NaN, C >= 1).
+// Searches frequencies for `coords` (frames x C, no NaN, C >= 1). With
+// `known` (options.oscillators - 1 frequencies) only the last oscillator's
+// candidates are scored, each beside `known`, before the usual refinement.
 SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
-                                 const FitOptions& options);
+                                 const FitOptions& options,
+                                 const std::vector<double>& known = {});
 
 }  // namespace motiondb
 

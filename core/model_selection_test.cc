@@ -72,41 +72,25 @@ TEST(ModelSelectionTest, AiccIsInfiniteWithMoreParametersThanSamples) {
   EXPECT_TRUE(std::isinf(ScoreSegment(m, seg).aicc));
 }
 
-TEST(ModelSelectionTest, AutoSegmentFindsPlantedBoundary) {
-  // 0-6 s: a slow wide swing at 0.7 Hz; 6-12 s: a fast small one at 2.1 Hz.
-  const double fps = 30;
-  const int frames = 360;
-  Motion m;
-  m.name = "two_regimes";
-  m.fps = fps;
-  m.point_names = {"hand", "foot"};
-  m.point_parts = {2, 4};
-  m.positions.resize(frames, 6);
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / fps;
-    const bool first = f < 180;
-    const double hz = first ? 0.7 : 2.1, amp = first ? 300 : 80;
-    const double ph = 2 * M_PI * hz * (t - (first ? 0 : 6.0));
-    m.positions(f, 0) = 200 + amp * std::sin(ph);
-    m.positions(f, 1) = 1200 + 0.5 * amp * std::cos(ph);
-    m.positions(f, 2) = 50 + 0.3 * amp * std::sin(2 * ph);
-    m.positions(f, 3) = 100 + 0.2 * amp * std::cos(ph + 0.5);
-    m.positions(f, 4) = 80 + 0.1 * amp * std::sin(ph);
-    m.positions(f, 5) = -30 + 0.4 * amp * std::sin(ph + 1.0);
-  }
+TEST(ModelSelectionTest, AutoSizePicksThePlantedSizeOrASmallerOne) {
+  // The planted 2 x 25 network with 0.5 mm noise: under a 1 mm noise floor
+  // nothing larger is worth its parameters.
+  Motion m = PlantedMotion(2, 5, 11);
   FitOptions o;
-  o.oscillators = 1;
-  o.satellites = 10;
-  SegmentationOptions so;
-  so.step_s = 1.0;
-  so.min_s = 2.0;
-  std::vector<int> cuts;
-  ASSERT_TRUE(AutoSegment(m, o, so, &cuts).ok());
-  ASSERT_FALSE(cuts.empty());
-  bool found = false;
-  for (int c : cuts) found = found || std::abs(c - 180) <= 30;
-  EXPECT_TRUE(found) << "cuts: " << ::testing::PrintToString(cuts);
-  EXPECT_LE(cuts.size(), 3u);
+  o.auto_size = true;
+  SegmentRange range;
+  range.end = range.fit_end = m.frames();
+  SegmentModel seg;
+  ModelScore score;
+  ASSERT_TRUE(FitSegmentModel(m, o, range, &seg, &score).ok());
+  EXPECT_LE(seg.basis.satellites(), 25);
+  EXPECT_EQ(score.satellites, seg.basis.satellites());
+  EXPECT_LT(seg.rmse_mm, 3.0);
+  // A zero floor rewards every satellite that lowers the residual.
+  o.noise_floor_mm = 0.0;
+  SegmentModel tight;
+  ASSERT_TRUE(FitSegmentModel(m, o, range, &tight, nullptr).ok());
+  EXPECT_GE(tight.basis.satellites(), seg.basis.satellites());
 }
 
 }  // namespace

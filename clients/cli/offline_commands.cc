@@ -256,24 +256,15 @@ int RunFit(const Args& args) {
   if (rc >= 0) return rc;
   Status st = ValidateFitOptions(options, motion);
   if (!st.ok()) return ReportStatus("fit", st);
-  // --segments auto: cuts minimising the summed AICc (core/model_selection);
-  // the search counts towards fit_seconds.
-  double segmentation_seconds = 0.0;
+  // --segments auto: cut where the content changes, split segments the
+  // network misses; without --oscillators/--satellites each segment's size
+  // is the AICc choice (core/segmentation.h, core/model_selection.h).
   if (auto_segments) {
-    const auto t0 = std::chrono::steady_clock::now();
-    st = AutoSegment(motion, options, SegmentationOptions(), &options.cuts);
-    segmentation_seconds = std::chrono::duration<double>(
-                               std::chrono::steady_clock::now() - t0)
-                               .count();
-    if (!st.ok()) {
-      std::cerr << "motiondb fit: --segments auto: " << st.message() << "\n";
-      return st.code() == Status::Code::kInvalidArgument ? kExitUsage
-                                                         : kExitRuntime;
-    }
+    options.auto_segments = true;
+    options.auto_size = !flags.Has("--oscillators") && !flags.Has("--satellites");
   }
   MotionModel model;
   st = FitMotion(motion, options, &model);
-  model.fit_seconds += segmentation_seconds;
   if (!st.ok()) {
     std::cerr << "motiondb fit: " << st.message() << "\n";
     return st.code() == Status::Code::kInvalidArgument ? kExitUsage
@@ -324,6 +315,8 @@ int RunFit(const Args& args) {
       w.BeginObject();
       w.KeyInt("start", seg.start);
       w.KeyInt("end", seg.end);
+      w.KeyInt("oscillators", seg.basis.oscillators);
+      w.KeyInt("satellites", seg.basis.satellites());
       w.Key("frequencies_hz").BeginArray();
       for (double f : seg.frequencies_hz) w.Double(f);
       w.EndArray();
