@@ -1,0 +1,271 @@
+#include "index/blob_codec.h"
+
+#include <cstdint>
+#include <cstring>
+
+namespace motiondb {
+
+namespace {
+
+// Little-endian regardless of the host.
+void PutU32(uint32_t v, std::string* out) {
+  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+void PutU64(uint64_t v, std::string* out) {
+  for (int i = 0; i < 8; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+uint32_t GetU32(const char* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  return v;
+}
+uint64_t GetU64(const char* p) {
+  uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  return v;
+}
+void PutF64(double d, std::string* out) {
+  uint64_t bits;
+  std::memcpy(&bits, &d, sizeof(bits));
+  PutU64(bits, out);
+}
+double GetF64(const char* p) {
+  uint64_t bits = GetU64(p);
+  double d;
+  std::memcpy(&d, &bits, sizeof(d));
+  return d;
+}
+void PutF32(float f, std::string* out) {
+  uint32_t bits;
+  std::memcpy(&bits, &f, sizeof(bits));
+  PutU32(bits, out);
+}
+float GetF32(const char* p) {
+  uint32_t bits = GetU32(p);
+  float f;
+  std::memcpy(&f, &bits, sizeof(f));
+  return f;
+}
+
+void AppendUtf8(uint32_t cp, std::string* out) {
+  if (cp < 0x80) {
+    out->push_back(static_cast<char>(cp));
+  } else if (cp < 0x800) {
+    out->push_back(static_cast<char>(0xc0 | (cp >> 6)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  } else if (cp < 0x10000) {
+    out->push_back(static_cast<char>(0xe0 | (cp >> 12)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  } else {
+    out->push_back(static_cast<char>(0xf0 | (cp >> 18)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 12) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
+    out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
+  }
+}
+
+}  // namespace
+
+std::string EncodeDoubles(const std::vector<double>& v) {
+  std::string out;
+  out.reserve(v.size() * 8);
+  for (double d : v) PutF64(d, &out);
+  return out;
+}
+std::string EncodeFloats(const std::vector<float>& v) {
+  std::string out;
+  out.reserve(v.size() * 4);
+  for (float f : v) PutF32(f, &out);
+  return out;
+}
+std::string EncodeInts(const std::vector<int>& v) {
+  std::string out;
+  out.reserve(v.size() * 4);
+  for (int i : v) PutU32(static_cast<uint32_t>(i), &out);
+  return out;
+}
+std::string EncodeMatrix(const Eigen::MatrixXd& m) {
+  std::string out;
+  out.reserve(8 + static_cast<size_t>(m.size()) * 8);
+  PutU32(static_cast<uint32_t>(m.rows()), &out);
+  PutU32(static_cast<uint32_t>(m.cols()), &out);
+  const double* data = m.data();  // column-major
+  for (Eigen::Index i = 0; i < m.size(); ++i) PutF64(data[i], &out);
+  return out;
+}
+
+Status DecodeDoubles(const std::string& b, const std::string& what,
+                     std::vector<double>* v) {
+  if (b.size() % 8 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 8");
+  v->resize(b.size() / 8);
+  for (size_t i = 0; i < v->size(); ++i) (*v)[i] = GetF64(&b[i * 8]);
+  return Status::OK();
+}
+Status DecodeFloats(const std::string& b, const std::string& what,
+                    std::vector<float>* v) {
+  if (b.size() % 4 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 4");
+  v->resize(b.size() / 4);
+  for (size_t i = 0; i < v->size(); ++i) (*v)[i] = GetF32(&b[i * 4]);
+  return Status::OK();
+}
+Status DecodeInts(const std::string& b, const std::string& what,
+                  std::vector<int>* v) {
+  if (b.size() % 4 != 0)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, not a multiple of 4");
+  v->resize(b.size() / 4);
+  for (size_t i = 0; i < v->size(); ++i)
+    (*v)[i] = static_cast<int32_t>(GetU32(&b[i * 4]));
+  return Status::OK();
+}
+Status DecodeMatrix(const std::string& b, const std::string& what,
+                    Eigen::MatrixXd* m) {
+  if (b.size() < 8)
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, shorter than its 8-byte header");
+  const int64_t rows = static_cast<int32_t>(GetU32(&b[0]));
+  const int64_t cols = static_cast<int32_t>(GetU32(&b[4]));
+  if (rows < 0 || cols < 0 ||
+      b.size() - 8 != static_cast<uint64_t>(rows) * static_cast<uint64_t>(cols) * 8) {
+    return Status::Corruption(what + " blob has " + std::to_string(b.size()) +
+                              " bytes, expected 8 + 8 * " +
+                              std::to_string(rows) + " * " +
+                              std::to_string(cols));
+  }
+  m->resize(rows, cols);
+  double* data = m->data();
+  for (int64_t i = 0; i < rows * cols; ++i) data[i] = GetF64(&b[8 + i * 8]);
+  return Status::OK();
+}
+
+std::string EncodeNames(const std::vector<std::string>& names) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out = "[";
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i) out += ',';
+    out += '"';
+    for (unsigned char c : names[i]) {
+      switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\r': out += "\\r"; break;
+        case '\t': out += "\\t"; break;
+        default:
+          if (c < 0x20 || c == 0x7f) {
+            out += "\\u00";
+            out += kHex[c >> 4];
+            out += kHex[c & 0xf];
+          } else {
+            out += static_cast<char>(c);
+          }
+      }
+    }
+    out += '"';
+  }
+  out += ']';
+  return out;
+}
+
+Status DecodeNames(const std::string& s, const std::string& what,
+                   std::vector<std::string>* names) {
+  names->clear();
+  size_t i = 0;
+  auto bad = [&](const std::string& why) {
+    return Status::Corruption(what + " is not a JSON array of strings (" +
+                              why + " at byte " + std::to_string(i) + ")");
+  };
+  auto skip_ws = [&] {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\n' || s[i] == '\r' || s[i] == '\t')) ++i;
+  };
+  auto hex4 = [&](uint32_t* v) {
+    if (i + 4 > s.size()) return false;
+    *v = 0;
+    for (int k = 0; k < 4; ++k) {
+      char c = s[i + k];
+      *v <<= 4;
+      if (c >= '0' && c <= '9') *v |= static_cast<uint32_t>(c - '0');
+      else if (c >= 'a' && c <= 'f') *v |= static_cast<uint32_t>(c - 'a' + 10);
+      else if (c >= 'A' && c <= 'F') *v |= static_cast<uint32_t>(c - 'A' + 10);
+      else return false;
+    }
+    i += 4;
+    return true;
+  };
+  skip_ws();
+  if (i >= s.size() || s[i] != '[') return bad("expected '['");
+  ++i;
+  skip_ws();
+  if (i < s.size() && s[i] == ']') {
+    ++i;
+  } else {
+    for (;;) {
+      skip_ws();
+      if (i >= s.size() || s[i] != '"') return bad("expected '\"'");
+      ++i;
+      std::string name;
+      for (;;) {
+        if (i >= s.size()) return bad("unterminated string");
+        char c = s[i++];
+        if (c == '"') break;
+        if (c != '\\') {
+          name.push_back(c);
+          continue;
+        }
+        if (i >= s.size()) return bad("unterminated escape");
+        char e = s[i++];
+        switch (e) {
+          case '"': name.push_back('"'); break;
+          case '\\': name.push_back('\\'); break;
+          case '/': name.push_back('/'); break;
+          case 'b': name.push_back('\b'); break;
+          case 'f': name.push_back('\f'); break;
+          case 'n': name.push_back('\n'); break;
+          case 'r': name.push_back('\r'); break;
+          case 't': name.push_back('\t'); break;
+          case 'u': {
+            uint32_t cp = 0;
+            if (!hex4(&cp)) return bad("bad \\u escape");
+            if (cp >= 0xd800 && cp < 0xdc00 && i + 6 <= s.size() &&
+                s[i] == '\\' && s[i + 1] == 'u') {
+              size_t save = i;
+              i += 2;
+              uint32_t lo = 0;
+              if (hex4(&lo) && lo >= 0xdc00 && lo < 0xe000) {
+                cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
+              } else {
+                i = save;
+              }
+            }
+            AppendUtf8(cp, &name);
+            break;
+          }
+          default:
+            return bad("bad escape");
+        }
+      }
+      names->push_back(std::move(name));
+      skip_ws();
+      if (i < s.size() && s[i] == ',') {
+        ++i;
+        continue;
+      }
+      if (i < s.size() && s[i] == ']') {
+        ++i;
+        break;
+      }
+      return bad("expected ',' or ']'");
+    }
+  }
+  skip_ws();
+  if (i != s.size()) return bad("trailing bytes");
+  return Status::OK();
+}
+
+// One of two values that must agree; 0 means "not set".
+}  // namespace motiondb

@@ -1,0 +1,34 @@
+// Exact, host-independent encodings of the catalog's blobs and texts
+// (internal to index/; formats in index/catalog.cc's header comment).
+#ifndef MOTIONDB_INDEX_BLOB_CODEC_H_
+#define MOTIONDB_INDEX_BLOB_CODEC_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/status.h"
+
+namespace motiondb {
+
+std::string EncodeDoubles(const std::vector<double>& v);
+std::string EncodeFloats(const std::vector<float>& v);
+std::string EncodeInts(const std::vector<int>& v);
+std::string EncodeMatrix(const Eigen::MatrixXd& m);
+// Corruption naming `what` when the blob's size does not fit the format.
+Status DecodeDoubles(const std::string& b, const std::string& what, std::vector<double>* v);
+Status DecodeFloats(const std::string& b, const std::string& what, std::vector<float>* v);
+Status DecodeInts(const std::string& b, const std::string& what, std::vector<int>* v);
+Status DecodeMatrix(const std::string& b, const std::string& what, Eigen::MatrixXd* m);
+
+// JSON array of strings. Bytes >= 0x80 pass through unchanged, so names in
+// any encoding (UTF-8 or not) round-trip exactly.
+std::string EncodeNames(const std::vector<std::string>& names);
+// Parses what EncodeNames writes (and any JSON array of strings).
+Status DecodeNames(const std::string& s, const std::string& what,
+                   std::vector<std::string>* names);
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_INDEX_BLOB_CODEC_H_

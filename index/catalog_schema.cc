@@ -1,0 +1,126 @@
+#include "index/catalog_schema.h"
+
+#include <string>
+
+#include "index/sqlite_util.h"
+
+namespace motiondb {
+
+namespace {
+
+constexpr int kSchemaVersion = 3;
+
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE motions (
+  id             INTEGER PRIMARY KEY,
+  name           TEXT NOT NULL UNIQUE,
+  label          TEXT NOT NULL DEFAULT '',
+  source_file    TEXT NOT NULL DEFAULT '',
+  source_format  TEXT NOT NULL DEFAULT '',
+  content_hash   TEXT UNIQUE,            -- NULL when unknown
+  fps            REAL,
+  frames         INTEGER NOT NULL,
+  points         INTEGER NOT NULL,
+  point_names    TEXT NOT NULL,          -- JSON array of strings
+  point_parts    BLOB NOT NULL,          -- int32 LE per point (or empty)
+  fit_settings   TEXT NOT NULL DEFAULT '',
+  relative_error REAL,
+  mpjpe_mm       REAL,
+  fit_seconds    REAL,
+  created        INTEGER NOT NULL        -- unix seconds
+);
+CREATE TABLE segments (
+  motion_id      INTEGER NOT NULL REFERENCES motions(id) ON DELETE CASCADE,
+  idx            INTEGER NOT NULL,
+  start          INTEGER NOT NULL,
+  "end"          INTEGER NOT NULL,
+  frequencies    BLOB NOT NULL,          -- float64 LE per oscillator
+  basis_kind     INTEGER NOT NULL,
+  oscillators    INTEGER NOT NULL,
+  per_axis       INTEGER NOT NULL,
+  sharpness      REAL,
+  weights        BLOB NOT NULL,          -- int32 rows, cols; float64 LE
+  features       BLOB NOT NULL,          -- float32 LE per dimension
+  relative_error REAL,
+  rmse_mm        REAL,
+  mpjpe_mm       REAL,
+  PRIMARY KEY (motion_id, idx)
+);
+)sql";
+
+// A forward step from version - 1 to `version`, run inside one transaction
+// together with the user_version bump. To add version 2: write
+// MigrateToV2(sqlite3*), append {2, MigrateToV2} and set kSchemaVersion = 2.
+struct Migration {
+  int version;
+  Status (*apply)(sqlite3* db);
+};
+
+Status MigrateToV1(sqlite3* db) {
+  return Exec(db, kSchemaV1, "creating schema version 1");
+}
+
+// Version 2: segments joined by a cross-fade (core/fit.h). A segment's
+// network has its own time origin (NULL in version-1 rows: its start), and
+// a motion records the blend half-width (0: no blending, as in version 1).
+Status MigrateToV2(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE segments ADD COLUMN origin INTEGER;"
+              "ALTER TABLE motions ADD COLUMN blend_frames INTEGER NOT NULL "
+              "DEFAULT 0;",
+              "migrating to schema version 2");
+}
+
+// Version 3: the feature layout a segment's features were computed with
+// (kFeaturesVersion of core/features.h); version-2 rows hold layout 1.
+// MotionStore::Open recomputes stale features from the stored networks.
+Status MigrateToV3(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE segments ADD COLUMN features_version INTEGER NOT "
+              "NULL DEFAULT 1;",
+              "migrating to schema version 3");
+}
+
+constexpr Migration kMigrations[] = {
+    {1, MigrateToV1},
+    {2, MigrateToV2},
+    {3, MigrateToV3},
+};
+static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
+              "one migration per schema version");
+
+}  // namespace
+
+Status MigrateCatalog(sqlite3* db, const std::string& path) {
+  int64_t version = 0;
+  MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA user_version", &version));
+  if (version > kSchemaVersion) {
+    return Status::Unimplemented(
+        path + " has schema version " + std::to_string(version) +
+        "; this build of MotionDB supports up to " +
+        std::to_string(kSchemaVersion));
+  }
+  for (const Migration& m : kMigrations) {
+    if (m.version <= version) continue;
+    const std::string what = "migrating " + path + " to schema version " +
+                             std::to_string(m.version);
+    Transaction txn(db);
+    MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
+    // Another process may have migrated while we waited for the lock.
+    int64_t now = 0;
+    MOTIONDB_RETURN_IF_ERROR(QueryInt(db, "PRAGMA user_version", &now));
+    if (now >= m.version) {
+      version = now;
+      continue;  // rolls back the empty transaction
+    }
+    MOTIONDB_RETURN_IF_ERROR(m.apply(db));
+    // PRAGMA takes no bound parameters; the value is our own constant.
+    const std::string bump = "PRAGMA user_version = " + std::to_string(m.version);
+    MOTIONDB_RETURN_IF_ERROR(Exec(db, bump.c_str(), what));
+    MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
+    version = m.version;
+  }
+  return Status::OK();
+}
+
+}  // namespace motiondb
