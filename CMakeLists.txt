@@ -50,6 +50,8 @@ find_package(SQLite3 REQUIRED)
 find_package(flann REQUIRED CONFIG)
 find_package(Protobuf REQUIRED)
 find_package(gRPC REQUIRED CONFIG)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 # Warnings are errors on our own code only (not on generated protobuf code).
 set(MOTIONDB_WARNINGS -Wall -Wextra -Werror)
@@ -71,7 +73,8 @@ target_compile_options(motiondb_core PRIVATE ${MOTIONDB_WARNINGS})
 # --- index: SQLite catalog + FLANN k-NN ------------------------------------
 motiondb_sources(INDEX_SRCS index)
 add_library(motiondb_index STATIC ${INDEX_SRCS} ${CMAKE_CURRENT_SOURCE_DIR}/index/catalog.h)
-target_link_libraries(motiondb_index PUBLIC motiondb_core SQLite::SQLite3 flann::flann_cpp)
+target_link_libraries(motiondb_index PUBLIC motiondb_core SQLite::SQLite3 flann::flann_cpp
+  PRIVATE PkgConfig::LZ4)
 target_compile_options(motiondb_index PRIVATE ${MOTIONDB_WARNINGS})
 
 # --- proto: generated gRPC/protobuf code -----------------------------------

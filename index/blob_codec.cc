@@ -1,5 +1,8 @@
 #include "index/blob_codec.h"
 
+#include <lz4.h>
+
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -65,7 +68,143 @@ void AppendUtf8(uint32_t cp, std::string* out) {
   }
 }
 
+constexpr uint32_t kPositionsMagic = 0x5042444d;  // "MDBP"
+constexpr uint32_t kPositionsVersion = 1;
+constexpr uint64_t kMissing = 1;  // odd: a missing sample; even: 2 * zigzag
+
+void PutVarint(uint64_t v, std::string* out) {
+  while (v >= 0x80) {
+    out->push_back(static_cast<char>((v & 0x7f) | 0x80));
+    v >>= 7;
+  }
+  out->push_back(static_cast<char>(v));
+}
+bool GetVarint(const std::string& s, size_t* at, uint64_t* v) {
+  *v = 0;
+  for (int shift = 0; shift < 64 && *at < s.size(); shift += 7) {
+    const uint8_t b = static_cast<uint8_t>(s[(*at)++]);
+    *v |= static_cast<uint64_t>(b & 0x7f) << shift;
+    if ((b & 0x80) == 0) return true;
+  }
+  return false;
+}
+
+// One coordinate as varints of its quantised second differences.
+std::string CoordinateStream(const Eigen::MatrixXd& x, int col) {
+  std::string out;
+  int64_t q1 = 0, q2 = 0;
+  int seen = 0;
+  for (int r = 0; r < x.rows(); ++r) {
+    const double v = x(r, col);
+    if (std::isnan(v)) {
+      PutVarint(kMissing, &out);
+      continue;
+    }
+    const int64_t q = std::llround(v / kPositionQuantumMm);
+    const int64_t predicted = seen >= 2 ? 2 * q1 - q2 : (seen == 1 ? q1 : 0);
+    const int64_t d = q - predicted;
+    PutVarint((static_cast<uint64_t>(d) << 1 ^ static_cast<uint64_t>(d >> 63)) << 1, &out);
+    q2 = q1;
+    q1 = q;
+    ++seen;
+  }
+  return out;
+}
+
+Status DecodeCoordinate(const std::string& raw, const std::string& what, int col,
+                        Eigen::MatrixXd* x) {
+  size_t at = 0;
+  int64_t q1 = 0, q2 = 0;
+  int seen = 0;
+  for (int r = 0; r < x->rows(); ++r) {
+    uint64_t v = 0;
+    if (!GetVarint(raw, &at, &v))
+      return Status::Corruption(what + ": coordinate " + std::to_string(col) + " ends at sample " +
+                                std::to_string(r));
+    if (v == kMissing) {
+      (*x)(r, col) = std::nan("");
+      continue;
+    }
+    const uint64_t z = v >> 1;
+    const int64_t d = static_cast<int64_t>(z >> 1) ^ -static_cast<int64_t>(z & 1);
+    const int64_t predicted = seen >= 2 ? 2 * q1 - q2 : (seen == 1 ? q1 : 0);
+    const int64_t q = predicted + d;
+    (*x)(r, col) = static_cast<double>(q) * kPositionQuantumMm;
+    q2 = q1;
+    q1 = q;
+    ++seen;
+  }
+  if (at != raw.size())
+    return Status::Corruption(what + ": coordinate " + std::to_string(col) + " has trailing bytes");
+  return Status::OK();
+}
+
 }  // namespace
+
+Status EncodePositions(const Eigen::MatrixXd& x, std::string* blob) {
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double v = x.data()[i];
+    if (std::isinf(v) || (!std::isnan(v) && std::fabs(v) > 1e12))
+      return Status::InvalidArgument("positions: sample " + std::to_string(i % x.rows()) +
+                                     " of coordinate " + std::to_string(i / x.rows()) +
+                                     " cannot be stored (" + std::to_string(v) + " mm)");
+  }
+  std::string out;
+  PutU32(kPositionsMagic, &out);
+  PutU32(kPositionsVersion, &out);
+  PutU32(static_cast<uint32_t>(x.rows()), &out);
+  PutU32(static_cast<uint32_t>(x.cols()), &out);
+  for (int c = 0; c < x.cols(); ++c) {
+    const std::string raw = CoordinateStream(x, c);
+    if (raw.empty()) {  // no frames
+      PutU32(0, &out);
+      PutU32(0, &out);
+      continue;
+    }
+    std::string packed(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw.size()))), '\0');
+    const int n = LZ4_compress_default(raw.data(), packed.data(), static_cast<int>(raw.size()),
+                                       static_cast<int>(packed.size()));
+    if (n <= 0) return Status::Internal("positions: LZ4 could not compress coordinate " +
+                                        std::to_string(c));
+    PutU32(static_cast<uint32_t>(raw.size()), &out);
+    PutU32(static_cast<uint32_t>(n), &out);
+    out.append(packed.data(), static_cast<size_t>(n));
+  }
+  *blob = std::move(out);
+  return Status::OK();
+}
+
+Status DecodePositions(const std::string& b, const std::string& what, Eigen::MatrixXd* x) {
+  if (b.size() < 16 || GetU32(&b[0]) != kPositionsMagic)
+    return Status::Corruption(what + " is not a positions blob");
+  if (GetU32(&b[4]) != kPositionsVersion)
+    return Status::Corruption(what + " has positions version " + std::to_string(GetU32(&b[4])));
+  const uint32_t rows = GetU32(&b[8]), cols = GetU32(&b[12]);
+  if (rows > (1u << 28) || cols > (1u << 20))
+    return Status::Corruption(what + " claims " + std::to_string(rows) + " x " +
+                              std::to_string(cols) + " positions");
+  x->resize(rows, cols);
+  size_t at = 16;
+  for (uint32_t c = 0; c < cols; ++c) {
+    if (b.size() - at < 8) return Status::Corruption(what + ": coordinate " + std::to_string(c) +
+                                                     " is missing");
+    const uint32_t raw_size = GetU32(&b[at]), packed = GetU32(&b[at + 4]);
+    at += 8;
+    if (rows == 0 && raw_size == 0 && packed == 0) continue;
+    // A sample takes 1..10 varint bytes.
+    if (packed > b.size() - at || raw_size > 10ull * rows || raw_size < rows)
+      return Status::Corruption(what + ": coordinate " + std::to_string(c) + " is truncated");
+    std::string raw(raw_size, '\0');
+    const int n = LZ4_decompress_safe(&b[at], raw.data(), static_cast<int>(packed),
+                                      static_cast<int>(raw_size));
+    if (n != static_cast<int>(raw_size))
+      return Status::Corruption(what + ": coordinate " + std::to_string(c) + " does not unpack");
+    at += packed;
+    MOTIONDB_RETURN_IF_ERROR(DecodeCoordinate(raw, what, static_cast<int>(c), x));
+  }
+  if (at != b.size()) return Status::Corruption(what + " has trailing bytes");
+  return Status::OK();
+}
 
 std::string EncodeDoubles(const std::vector<double>& v) {
   std::string out;

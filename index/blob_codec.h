@@ -22,6 +22,16 @@ Status DecodeFloats(const std::string& b, const std::string& what, std::vector<f
 Status DecodeInts(const std::string& b, const std::string& what, std::vector<int>* v);
 Status DecodeMatrix(const std::string& b, const std::string& what, Eigen::MatrixXd* m);
 
+// Recorded positions (frames x coordinates, mm, NaN = missing) kept for
+// re-segmenting, to kPositionQuantumMm: per coordinate the second
+// difference of the quantised samples (missing ones skipped), zigzag
+// varints, each coordinate an LZ4 block. InvalidArgument for an infinite
+// value or one beyond +-1e12 mm.
+constexpr double kPositionQuantumMm = 0.01;
+Status EncodePositions(const Eigen::MatrixXd& positions, std::string* blob);
+Status DecodePositions(const std::string& blob, const std::string& what,
+                       Eigen::MatrixXd* positions);
+
 // JSON array of strings. Bytes >= 0x80 pass through unchanged, so names in
 // any encoding (UTF-8 or not) round-trip exactly.
 std::string EncodeNames(const std::vector<std::string>& names);
