@@ -343,10 +343,10 @@ int main(int argc, char** argv) {
       std::unique_ptr<motiondb::Catalog> catalog;
       motiondb::Status st = motiondb::Catalog::Open(argv[++i], &catalog);
       if (st.ok()) {
-        st = catalog->ForEachSegmentFeatures(
-            [](int64_t id, int seg, const std::vector<float>& f) {
-              g_stored.emplace_back(SegmentKey{id, seg}, f);
-            });
+        st = catalog->ForEachMotionIndex([](const motiondb::MotionIndexEntry& e) {
+          for (size_t seg = 0; seg < e.segment_features.size(); ++seg)
+            g_stored.emplace_back(SegmentKey{e.id, static_cast<int>(seg)}, e.segment_features[seg]);
+        });
       }
       if (Fail(st, argv[i])) return 1;
       only_n = static_cast<int64_t>(g_stored.size());

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "core/descriptor.h"
+#include "core/motion_edit.h"
+#include "core/window_features.h"
 
 namespace motiondb {
 
@@ -86,14 +88,11 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
     }
     if (complete.cols() == 0) continue;
     DetrendColumns(&complete);
-    const double amp_mm =
-        std::sqrt(complete.array().square().sum() / complete.size());
     std::vector<double> freqs;
     Status st = SearchFrequencies(complete, motion.fps, search, &freqs, nullptr);
     if (!st.ok()) return st;
     out->present[part] = true;
     out->frequencies_hz[part] = {freqs[0], freqs[1]};
-    out->amplitude_mm[part] = amp_mm;
   }
   return Status::OK();
 }
@@ -103,43 +102,11 @@ Status ComputeSegmentFeatures(const Motion& motion,
                               std::vector<float>* features) {
   PartRhythms rhythms;
   MOTIONDB_RETURN_IF_ERROR(ComputePartRhythms(motion, segment, &rhythms));
-  const int start = segment.start, frames = segment.frames();
-  const Eigen::MatrixXd x = motion.positions.middleRows(start, frames);
-  // Posture: each part's mean height above the root in body sizes, from the
-  // heading- and size-normalised trajectories at the full frame rate; for
-  // the trunk (whose mean offset is 0 by construction) the RMS of its
-  // vertical bob instead.
-  TrajectoryOptions to;
-  to.rate_hz = motion.fps;
-  to.max_samples = frames < 2 ? 2 : frames;
-  PartTrajectories tr;
-  std::array<double, kNumBodyParts> posture{};
-  if (frames >= 2) {
-    MOTIONDB_RETURN_IF_ERROR(
-        ComputePartTrajectories(x, motion.point_parts, motion.fps, to, &tr));
-    for (int p = 0; p < kNumBodyParts; ++p) {
-      const std::vector<float>& v = tr.parts[p];
-      if (v.empty()) continue;
-      double sum = 0.0, sq = 0.0;
-      for (int r = 0; r < tr.samples; ++r) {
-        sum += v[3 * r + 1];
-        sq += double(v[3 * r + 1]) * v[3 * r + 1];
-      }
-      posture[p] = p == static_cast<int>(BodyPart::kTrunk)
-                       ? std::sqrt(sq / tr.samples)
-                       : sum / tr.samples;
-    }
-  }
-
-  features->assign(kFeatureDims, 0.0f);
-  for (int part = 0; part < kNumBodyParts; ++part) {
-    if (!rhythms.present[part]) continue;
-    float* f = features->data() + part * kFeaturesPerPart;
-    f[0] = static_cast<float>(kRhythmScale *
-                              std::log2(rhythms.frequencies_hz[part][1]));
-    f[1] = static_cast<float>(std::log2(1.0 + rhythms.amplitude_mm[part] / 10.0));
-    f[2] = static_cast<float>(kPostureScale * posture[part]);
-  }
+  Motion part;
+  MOTIONDB_RETURN_IF_ERROR(SliceMotion(motion, segment.start, segment.end, &part));
+  FeatureFrames frames;
+  MOTIONDB_RETURN_IF_ERROR(FeatureFrames::Build(part, &frames));
+  WindowFeatures(frames, 0, part.frames(), rhythms, features);
   return Status::OK();
 }
 

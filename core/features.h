@@ -37,8 +37,6 @@ struct PartRhythms {
   std::array<bool, kNumBodyParts> present{};  // false: no complete column
   // The part's own two frequencies, ascending.
   std::array<std::array<double, 2>, kNumBodyParts> frequencies_hz{};
-  // RMS displacement of its root-relative, detrended coordinates.
-  std::array<double, kNumBodyParts> amplitude_mm{};
 };
 
 // Runs a 2-oscillator frequency search on each part's root-relative
@@ -47,8 +45,9 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
                           PartRhythms* out);
 
 // Computes kFeatureDims features for frames [segment.start, segment.end) of
-// `motion`. A part with no points gets zeros (it then matches only parts
-// that are also absent).
+// `motion` (the segment's part searches, then core/window_features.h on
+// its frames). A part with no points gets zeros (it then matches only
+// parts that are also absent).
 Status ComputeSegmentFeatures(const Motion& motion,
                               const SegmentModel& segment,
                               std::vector<float>* features);

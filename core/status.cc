@@ -14,6 +14,7 @@ std::string Status::ToString() const {
     case Code::kResourceExhausted: name = "ResourceExhausted"; break;
     case Code::kUnimplemented: name = "Unimplemented"; break;
     case Code::kInternal: name = "Internal"; break;
+    case Code::kFailedPrecondition: name = "FailedPrecondition"; break;
   }
   return std::string(name) + ": " + message_;
 }

@@ -21,6 +21,7 @@ class Status {
     kResourceExhausted,
     kUnimplemented,
     kInternal,
+    kFailedPrecondition,  // the call cannot run on this state (e.g. nothing kept to redo it from)
   };
 
   Status() = default;
@@ -33,6 +34,9 @@ class Status {
   static Status ResourceExhausted(std::string m) { return Status(Code::kResourceExhausted, std::move(m)); }
   static Status Unimplemented(std::string m) { return Status(Code::kUnimplemented, std::move(m)); }
   static Status Internal(std::string m) { return Status(Code::kInternal, std::move(m)); }
+  static Status FailedPrecondition(std::string m) {
+    return Status(Code::kFailedPrecondition, std::move(m));
+  }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }

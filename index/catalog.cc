@@ -31,117 +31,12 @@
 
 #include "core/features.h"
 #include "index/blob_codec.h"
+#include "index/catalog_rows.h"
 #include "index/catalog_schema.h"
 #include "index/sqlite_util.h"
 
 namespace motiondb {
 namespace {
-
-// One of two values that must agree; 0 means "not set".
-template <typename T>
-Status Reconcile(T a, T b, const std::string& what, T* out) {
-  if (a != 0 && b != 0 && a != b) {
-    return Status::InvalidArgument(what + " differs: " + std::to_string(a) +
-                                   " in the motion, " + std::to_string(b) +
-                                   " in its model");
-  }
-  *out = a != 0 ? a : b;
-  return Status::OK();
-}
-
-constexpr const char* kMotionColumns =
-    "id, name, label, source_file, source_format, content_hash, fps, frames, "
-    "points, point_names, point_parts, fit_settings, relative_error, "
-    "mpjpe_mm, fit_seconds, created, blend_frames";
-
-Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
-  *m = StoredMotion();
-  m->id = st.Int(0);
-  m->name = st.Text(1);
-  m->label = st.Text(2);
-  m->source_file = st.Text(3);
-  m->source_format = st.Text(4);
-  m->content_hash = st.Text(5);
-  m->fps = st.Double(6);
-  m->frames = static_cast<int>(st.Int(7));
-  m->model.fps = m->fps;
-  m->model.frames = m->frames;
-  m->model.points = static_cast<int>(st.Int(8));
-  const std::string what = "motion '" + m->name + "'";
-  MOTIONDB_RETURN_IF_ERROR(
-      DecodeNames(st.Text(9), what + " point_names", &m->point_names));
-  MOTIONDB_RETURN_IF_ERROR(
-      DecodeInts(st.Blob(10), what + " point_parts", &m->point_parts));
-  if (!m->point_parts.empty() && m->point_parts.size() != m->point_names.size()) {
-    return Status::Corruption(what + " has " +
-                              std::to_string(m->point_parts.size()) +
-                              " point parts for " +
-                              std::to_string(m->point_names.size()) +
-                              " point names");
-  }
-  m->fit_settings_json = st.Text(11);
-  m->model.relative_error = st.Double(12);
-  m->model.mpjpe_mm = st.Double(13);
-  m->model.fit_seconds = st.Double(14);
-  m->created_unix = st.Int(15);
-  m->model.blend_frames = static_cast<int>(st.Int(16));
-  return Status::OK();
-}
-
-Status LoadSegments(sqlite3* db, StoredMotion* m) {
-  const std::string what = "motion '" + m->name + "'";
-  Stmt st(db);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "SELECT idx, start, \"end\", frequencies, basis_kind, oscillators, "
-      "per_axis, sharpness, weights, features, relative_error, rmse_mm, "
-      "mpjpe_mm, COALESCE(origin, start) FROM segments WHERE motion_id = ? "
-      "ORDER BY idx",
-      "reading the segments of " + what));
-  MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, m->id));
-  for (;;) {
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (!row) break;
-    const int64_t idx = st.Int(0);
-    const std::string seg = what + " segment " + std::to_string(idx);
-    if (idx != static_cast<int64_t>(m->model.segments.size())) {
-      return Status::Corruption(what + " has segment " + std::to_string(idx) +
-                                " where segment " +
-                                std::to_string(m->model.segments.size()) +
-                                " was expected");
-    }
-    SegmentModel s;
-    s.start = static_cast<int>(st.Int(1));
-    s.end = static_cast<int>(st.Int(2));
-    s.origin = static_cast<int>(st.Int(13));
-    MOTIONDB_RETURN_IF_ERROR(
-        DecodeDoubles(st.Blob(3), seg + " frequencies", &s.frequencies_hz));
-    const int64_t kind = st.Int(4);
-    if (kind < 0 || kind > static_cast<int>(BasisKind::kPolynomial)) {
-      return Status::Corruption(seg + " has unknown basis kind " +
-                                std::to_string(kind));
-    }
-    s.basis.kind = static_cast<BasisKind>(kind);
-    s.basis.oscillators = static_cast<int>(st.Int(5));
-    s.basis.per_axis = static_cast<int>(st.Int(6));
-    s.basis.sharpness = st.Double(7);
-    MOTIONDB_RETURN_IF_ERROR(DecodeMatrix(st.Blob(8), seg + " weights", &s.weights));
-    std::vector<float> features;
-    MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(9), seg + " features", &features));
-    if (features.size() != static_cast<size_t>(kFeatureDims)) {
-      return Status::Corruption(seg + " features blob has " +
-                                std::to_string(features.size() * 4) +
-                                " bytes, expected " +
-                                std::to_string(kFeatureDims * 4));
-    }
-    s.relative_error = st.Double(10);
-    s.rmse_mm = st.Double(11);
-    s.mpjpe_mm = st.Double(12);
-    m->model.segments.push_back(std::move(s));
-    m->segment_features.push_back(std::move(features));
-  }
-  return Status::OK();
-}
 
 // Loads the motion selected by `sql` (one bound parameter, `bind`).
 template <typename BindFn>
@@ -216,32 +111,11 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     return Status::InvalidArgument("storing a motion: the name is empty");
   }
   const MotionModel& model = motion->model;
-  if (!motion->point_parts.empty() &&
-      motion->point_parts.size() != motion->point_names.size()) {
-    return Status::InvalidArgument(
-        what + ": " + std::to_string(motion->point_parts.size()) +
-        " point parts for " + std::to_string(motion->point_names.size()) +
-        " point names");
-  }
-  if (motion->segment_features.size() != model.segments.size()) {
-    return Status::InvalidArgument(
-        what + ": " + std::to_string(motion->segment_features.size()) +
-        " feature vectors for " + std::to_string(model.segments.size()) +
-        " segments");
-  }
-  for (size_t i = 0; i < model.segments.size(); ++i) {
-    if (motion->segment_features[i].size() != static_cast<size_t>(kFeatureDims)) {
-      return Status::InvalidArgument(
-          what + ": segment " + std::to_string(i) + " has " +
-          std::to_string(motion->segment_features[i].size()) +
-          " features, expected " + std::to_string(kFeatureDims));
-    }
-    const Eigen::MatrixXd& w = model.segments[i].weights;
-    if (w.rows() > std::numeric_limits<int32_t>::max() ||
-        w.cols() > std::numeric_limits<int32_t>::max()) {
-      return Status::InvalidArgument(what + ": segment " + std::to_string(i) +
-                                     " weights are too large");
-    }
+  MOTIONDB_RETURN_IF_ERROR(CheckStoredShape(*motion, what));
+  std::string source;
+  if (motion->source.size() > 0) {
+    Status st = EncodePositions(motion->source, &source);
+    if (!st.ok()) return Status::InvalidArgument(what + ": " + st.message());
   }
   double fps = 0;
   int frames = 0;
@@ -291,8 +165,8 @@ Status Catalog::PutMotion(StoredMotion* motion) {
         "INSERT INTO motions (name, label, source_file, source_format, "
         "content_hash, fps, frames, points, point_names, point_parts, "
         "fit_settings, relative_error, mpjpe_mm, fit_seconds, created, "
-        "blend_frames) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "blend_frames, segmentation, source, features, features_version) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         what));
     MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
     MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion->label));
@@ -310,39 +184,17 @@ Status Catalog::PutMotion(StoredMotion* motion) {
     MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, model.fit_seconds));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, created));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, model.blend_frames));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(17, motion->segmentation));
+    MOTIONDB_RETURN_IF_ERROR(source.empty() ? st.BindNull(18) : st.BindBlob(18, source));
+    const bool whole = !motion->whole_features.empty();
+    MOTIONDB_RETURN_IF_ERROR(whole ? st.BindBlob(19, EncodeFloats(motion->whole_features))
+                                   : st.BindNull(19));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(20, whole ? kWindowFeaturesVersion : 0));
     MOTIONDB_RETURN_IF_ERROR(st.Run());
     id = sqlite3_last_insert_rowid(db_);
   }
-  {
-    Stmt st(db_);
-    MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-        "INSERT INTO segments (motion_id, idx, start, \"end\", frequencies, "
-        "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-        "relative_error, rmse_mm, mpjpe_mm, origin, features_version) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-        what + ": inserting segments"));
-    for (size_t i = 0; i < model.segments.size(); ++i) {
-      const SegmentModel& s = model.segments[i];
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, id));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, static_cast<int64_t>(i)));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(3, s.start));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(4, s.end));
-      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(5, EncodeDoubles(s.frequencies_hz)));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(6, static_cast<int>(s.basis.kind)));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(7, s.basis.oscillators));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(8, s.basis.per_axis));
-      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(9, s.basis.sharpness));
-      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(10, EncodeMatrix(s.weights)));
-      MOTIONDB_RETURN_IF_ERROR(st.BindBlob(11, EncodeFloats(motion->segment_features[i])));
-      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, s.relative_error));
-      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, s.rmse_mm));
-      MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, s.mpjpe_mm));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, s.origin));
-      MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, kFeaturesVersion));
-      MOTIONDB_RETURN_IF_ERROR(st.Run());
-      MOTIONDB_RETURN_IF_ERROR(st.Reset());
-    }
-  }
+  MOTIONDB_RETURN_IF_ERROR(InsertSegments(db_, id, *motion, what));
+  MOTIONDB_RETURN_IF_ERROR(InsertWindows(db_, id, motion->window_features, what));
   MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
   motion->id = id;
   motion->created_unix = created;
@@ -389,7 +241,8 @@ Status Catalog::ListMotions(std::vector<MotionSummary>* out) {
   MOTIONDB_RETURN_IF_ERROR(st.Prepare(
       "SELECT m.id, m.name, m.label, m.source_file, m.fps, m.frames, m.points, "
       "(SELECT COUNT(*) FROM segments s WHERE s.motion_id = m.id), "
-      "m.relative_error, m.mpjpe_mm, m.created FROM motions m ORDER BY m.name",
+      "m.relative_error, m.mpjpe_mm, m.created, m.segmentation, "
+      "m.source IS NOT NULL FROM motions m ORDER BY m.name",
       "listing motions in " + path_));
   for (;;) {
     bool row = false;
@@ -407,6 +260,8 @@ Status Catalog::ListMotions(std::vector<MotionSummary>* out) {
     s.relative_error = st.Double(8);
     s.mpjpe_mm = st.Double(9);
     s.created_unix = st.Int(10);
+    s.segmentation = st.Text(11);
+    s.has_source = st.Int(12) != 0;
     out->push_back(std::move(s));
   }
   return Status::OK();
@@ -428,7 +283,7 @@ Status Catalog::DeleteMotion(const std::string& name, int64_t* id) {
     found = st.Int(0);
   }
   {
-    // Segments go with it (ON DELETE CASCADE).
+    // Segments and windows go with it (ON DELETE CASCADE).
     Stmt st(db_);
     MOTIONDB_RETURN_IF_ERROR(st.Prepare("DELETE FROM motions WHERE id = ?", what));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, found));
@@ -437,96 +292,6 @@ Status Catalog::DeleteMotion(const std::string& name, int64_t* id) {
   MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
   *id = found;
   return Status::OK();
-}
-
-Status Catalog::ForEachSegmentFeatures(
-    const std::function<void(int64_t, int, const std::vector<float>&)>& fn) {
-  std::lock_guard<std::mutex> lock(mu_);
-  Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "SELECT motion_id, idx, features FROM segments ORDER BY motion_id, idx",
-      "reading segment features from " + path_));
-  std::vector<float> features;
-  for (;;) {
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (!row) break;
-    const int64_t motion_id = st.Int(0);
-    const int idx = static_cast<int>(st.Int(1));
-    const std::string what = "motion id " + std::to_string(motion_id) +
-                             " segment " + std::to_string(idx) + " features";
-    MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(2), what, &features));
-    if (features.size() != static_cast<size_t>(kFeatureDims)) {
-      return Status::Corruption(what + " blob has " +
-                                std::to_string(features.size() * 4) +
-                                " bytes, expected " +
-                                std::to_string(kFeatureDims * 4));
-    }
-    fn(motion_id, idx, features);
-  }
-  return Status::OK();
-}
-
-Status Catalog::ListStaleFeatures(std::vector<int64_t>* motion_ids) {
-  std::lock_guard<std::mutex> lock(mu_);
-  motion_ids->clear();
-  Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "SELECT DISTINCT motion_id FROM segments WHERE features_version != ? "
-      "ORDER BY motion_id",
-      "listing stale segment features in " + path_));
-  MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, kFeaturesVersion));
-  for (;;) {
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (!row) break;
-    motion_ids->push_back(st.Int(0));
-  }
-  return Status::OK();
-}
-
-Status Catalog::ReplaceSegmentFeatures(
-    int64_t motion_id, const std::vector<std::vector<float>>& features) {
-  std::lock_guard<std::mutex> lock(mu_);
-  const std::string what = "replacing features of motion id " +
-                           std::to_string(motion_id) + " in " + path_;
-  for (const std::vector<float>& f : features)
-    if (f.size() != static_cast<size_t>(kFeatureDims))
-      return Status::InvalidArgument(what + ": a vector has " +
-                                     std::to_string(f.size()) +
-                                     " values, expected " +
-                                     std::to_string(kFeatureDims));
-  Transaction txn(db_);
-  MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
-  int64_t segments = 0;
-  {
-    Stmt st(db_);
-    MOTIONDB_RETURN_IF_ERROR(
-        st.Prepare("SELECT COUNT(*) FROM segments WHERE motion_id = ?", what));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, motion_id));
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (row) segments = st.Int(0);
-  }
-  if (segments == 0) return Status::NotFound(what + ": no such motion");
-  if (segments != static_cast<int64_t>(features.size()))
-    return Status::InvalidArgument(what + ": " + std::to_string(features.size()) +
-                                   " vectors for " + std::to_string(segments) +
-                                   " segments");
-  Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "UPDATE segments SET features = ?, features_version = ? "
-      "WHERE motion_id = ? AND idx = ?",
-      what));
-  for (size_t i = 0; i < features.size(); ++i) {
-    MOTIONDB_RETURN_IF_ERROR(st.BindBlob(1, EncodeFloats(features[i])));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, kFeaturesVersion));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(3, motion_id));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(4, static_cast<int64_t>(i)));
-    MOTIONDB_RETURN_IF_ERROR(st.Run());
-    MOTIONDB_RETURN_IF_ERROR(st.Reset());
-  }
-  return txn.Commit(what);
 }
 
 namespace {

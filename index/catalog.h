@@ -3,6 +3,7 @@
 #ifndef MOTIONDB_INDEX_CATALOG_H_
 #define MOTIONDB_INDEX_CATALOG_H_
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -12,12 +13,13 @@
 
 #include "core/fit.h"
 #include "core/status.h"
+#include "core/window_features.h"
 
 struct sqlite3;
 
 namespace motiondb {
 
-// Everything stored about one motion except its per-frame positions.
+// Everything stored about one motion.
 struct StoredMotion {
   int64_t id = 0;  // assigned by PutMotion
   std::string name;
@@ -32,8 +34,36 @@ struct StoredMotion {
   std::string fit_settings_json;
   int64_t created_unix = 0;
   MotionModel model;
-  // One feature vector (kFeatureDims floats) per model segment.
+  // How the model was segmented: "auto", "cuts" or "none" ("" when it was
+  // stored before schema version 4).
+  std::string segmentation;
+  // One feature vector (kFeatureDims floats) per model segment; GetMotion
+  // sets segment_features_current when all are of the current layout.
   std::vector<std::vector<float>> segment_features;
+  bool segment_features_current = true;
+  // The whole motion's vector and, per window scale, its windows' vectors
+  // concatenated (core/window_features.h). GetMotion fills whole_features
+  // only; ForEachMotionIndex gives the windows.
+  std::vector<float> whole_features;
+  std::array<std::vector<float>, kWindowScales> window_features;
+  // The recorded positions (frames x 3 * points, mm) kept for re-segmenting:
+  // PutMotion stores them when not empty, to 0.01 mm. GetMotion leaves this
+  // empty and sets has_source; GetSource reads them.
+  Eigen::MatrixXd source;
+  bool has_source = false;
+};
+
+// What the in-memory index of one motion is built from.
+struct MotionIndexEntry {
+  int64_t id = 0;
+  std::string name;
+  std::string label;
+  double fps = 0.0;
+  int frames = 0;
+  std::vector<int> segment_starts;  // ascending; segment i ends at i + 1's start
+  std::vector<std::vector<float>> segment_features;
+  std::vector<float> whole_features;
+  std::array<std::vector<float>, kWindowScales> window_features;
 };
 
 // What List returns: no weights, no features.
@@ -49,6 +79,8 @@ struct MotionSummary {
   double relative_error = 0.0;
   double mpjpe_mm = 0.0;
   int64_t created_unix = 0;
+  std::string segmentation;  // as StoredMotion
+  bool has_source = false;
 };
 
 struct CatalogStats {
@@ -76,8 +108,10 @@ class Catalog {
   // An empty content_hash means "unknown" and never clashes. fps/frames of
   // the motion and of its model must agree where both are non-zero (the
   // stored value fills in the other). InvalidArgument unless there is one
-  // kFeatureDims-float vector per segment and point_parts is empty or has
-  // one entry per point name. created_unix == 0 is set to the current time.
+  // kFeatureDims-float vector per segment, the whole vector is empty or
+  // kFeatureDims floats, each window scale holds whole vectors, a source
+  // has frames x 3 * points values and point_parts is empty or has one
+  // entry per point name. created_unix == 0 is set to the current time.
   Status PutMotion(StoredMotion* motion);
   // NotFound when no motion has that name. Restores every stored field
   // exactly: blobs (weights, frequencies, features) bit for bit, REAL
@@ -85,25 +119,33 @@ class Catalog {
   // Corruption when a stored blob has the wrong size.
   Status GetMotion(const std::string& name, StoredMotion* motion);
   Status GetMotionById(int64_t id, StoredMotion* motion);
+  // The kept recording of motion `id`; NotFound when none was kept.
+  Status GetSource(int64_t id, Eigen::MatrixXd* positions);
   // Sets *name to the motion holding `content_hash`, or NotFound.
   Status FindByHash(const std::string& content_hash, std::string* name);
   Status ListMotions(std::vector<MotionSummary>* out);
-  // Deletes the motion and its segments; NotFound if absent. Sets *id.
+  // Deletes the motion and everything stored with it; NotFound if absent.
+  // Sets *id.
   Status DeleteMotion(const std::string& name, int64_t* id);
-  // Calls fn(motion_id, segment_index, features) for every stored segment,
-  // ordered by motion id then segment. fn must not call this Catalog (the
-  // internal mutex is held). Corruption stops the walk part way.
-  Status ForEachSegmentFeatures(
-      const std::function<void(int64_t, int, const std::vector<float>&)>& fn);
-  // Ids (ascending) of motions with a segment whose features were computed
-  // with another layout than kFeaturesVersion (e.g. rows migrated from
-  // schema version 2, which hold layout 1).
+  // Replaces the model of motion `motion.id` atomically: segments, blend,
+  // errors, fit settings, segmentation and every feature vector (checked as
+  // in PutMotion); name, content, source and creation time stay.
+  // NotFound for an unknown id.
+  Status ReplaceModel(const StoredMotion& motion);
+  // Calls fn for every stored motion in id order. fn must not call this
+  // Catalog (the internal mutex is held). Corruption stops the walk.
+  Status ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn);
+  // Ids (ascending) of motions whose feature vectors were computed with
+  // another layout than the current one (kFeaturesVersion for segments,
+  // kWindowFeaturesVersion for the whole motion and its windows), e.g.
+  // every motion stored before schema version 4.
   Status ListStaleFeatures(std::vector<int64_t>* motion_ids);
-  // Replaces every segment's features of the motion (one vector per
-  // segment, in order) and marks them kFeaturesVersion, atomically.
+  // Replaces every feature vector of the motion (one per segment, in order;
+  // the whole motion's; its windows') and marks them current, atomically.
   // NotFound for an unknown id; InvalidArgument for a wrong count or size.
-  Status ReplaceSegmentFeatures(int64_t motion_id,
-                                const std::vector<std::vector<float>>& features);
+  Status ReplaceFeatures(int64_t motion_id, const std::vector<std::vector<float>>& segments,
+                         const std::vector<float>& whole,
+                         const std::array<std::vector<float>, kWindowScales>& windows);
   // Counts, size (pages plus WAL), PRAGMA integrity_check and user_version,
   // all from one snapshot. A file database is read on a read-only
   // connection of its own, without the internal mutex, so a long check

@@ -8,7 +8,7 @@ namespace motiondb {
 
 namespace {
 
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -81,10 +81,32 @@ Status MigrateToV3(sqlite3* db) {
               "migrating to schema version 3");
 }
 
+// Version 4: sub-sequence retrieval and re-segmenting. A motion keeps its
+// recording (NULL when stored before: only its network is left), how it
+// was segmented ('' before), the whole motion's features and, per window
+// scale, its windows' features (core/window_features.h); features_version
+// 0 marks motions whose features MotionStore::Open must compute.
+Status MigrateToV4(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE motions ADD COLUMN source BLOB;"
+              "ALTER TABLE motions ADD COLUMN features BLOB;"
+              "ALTER TABLE motions ADD COLUMN features_version INTEGER NOT NULL "
+              "DEFAULT 0;"
+              "ALTER TABLE motions ADD COLUMN segmentation TEXT NOT NULL "
+              "DEFAULT '';"
+              "CREATE TABLE windows ("
+              "  motion_id INTEGER NOT NULL REFERENCES motions(id) ON DELETE CASCADE,"
+              "  scale     INTEGER NOT NULL,"
+              "  features  BLOB NOT NULL,"  // float32 LE, kFeatureDims per window
+              "  PRIMARY KEY (motion_id, scale));",
+              "migrating to schema version 4");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
     {3, MigrateToV3},
+    {4, MigrateToV4},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");

@@ -18,148 +18,16 @@
 #include <gtest/gtest.h>
 
 #include "core/features.h"
+#include "index/catalog_test_util.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
 namespace {
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(a)) == 0; }
-
-// Doubles that a text or REAL round trip would get wrong.
-double Awkward(int i) {
-  switch (i % 7) {
-    case 0: return -0.0;
-    case 1: return std::numeric_limits<double>::denorm_min();
-    case 2: return 0.1 + 0.2;
-    case 3: return -std::numeric_limits<double>::max();
-    case 4: return std::numeric_limits<double>::infinity();
-    case 5: return std::nextafter(1.0, 2.0);
-    default: return std::numeric_limits<double>::quiet_NaN();
-  }
-}
-
-StoredMotion MakeMotion(const std::string& name, const std::string& hash,
-                        int segments, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 100.0);
-  StoredMotion m;
-  m.name = name;
-  m.label = "walk";
-  m.source_file = name + ".bvh";
-  m.source_format = "bvh";
-  m.content_hash = hash;
-  m.fps = 120.0;
-  m.frames = 50 * segments;
-  m.point_names = {"Hips", "a\"b", "c\\d", "new\nline", "tab\there",
-                   std::string("nul\0byte", 8), "\xc3\xbcnic\xc3\xb6" "de",
-                   "\x01\x1f" "ctrl\x7f", "\xff\xfe not utf8", "[],{}:", ""};
-  m.point_parts = {1, 0, 2, 3, 4, 5, -1, 0, 1, 2, 3};
-  m.fit_settings_json = "{\"oscillators\": 2, \"satellites\": 100}";
-  m.created_unix = 1700000000 + seed;
-  m.model.fps = 120.0;
-  m.model.frames = m.frames;
-  m.model.points = static_cast<int>(m.point_names.size());
-  m.model.relative_error = 0.0123456789;
-  m.model.mpjpe_mm = 12.5 + seed;
-  m.model.fit_seconds = 3.25;
-  m.model.blend_frames = segments > 1 ? 7 : 0;
-  for (int s = 0; s < segments; ++s) {
-    SegmentModel seg;
-    seg.start = 50 * s;
-    seg.end = 50 * (s + 1);
-    seg.frequencies_hz = {0.5 + s, 1.0 / 3.0};
-    seg.basis.kind = static_cast<BasisKind>(s % 4);
-    seg.basis.oscillators = 2;
-    seg.basis.per_axis = 10 + s;
-    seg.basis.sharpness = 1.0 / 7.0;
-    seg.weights.resize(101, 3 * m.model.points);
-    for (Eigen::Index i = 0; i < seg.weights.size(); ++i) {
-      seg.weights.data()[i] = i % 13 == 0 ? Awkward(static_cast<int>(i / 13)) : n(rng);
-    }
-    seg.relative_error = 0.01 * (s + 1);
-    seg.rmse_mm = 3.0 + s;
-    seg.mpjpe_mm = 4.0 / 3.0 + s;
-    seg.origin = std::max(0, seg.start - 7);
-    m.model.segments.push_back(seg);
-    std::vector<float> f(kFeatureDims);
-    for (int d = 0; d < kFeatureDims; ++d) f[d] = static_cast<float>(n(rng));
-    f[0] = -0.0f;
-    m.segment_features.push_back(f);
-  }
-  return m;
-}
-
-void ExpectSameMotion(const StoredMotion& a, const StoredMotion& b) {
-  EXPECT_EQ(a.id, b.id);
-  EXPECT_EQ(a.name, b.name);
-  EXPECT_EQ(a.label, b.label);
-  EXPECT_EQ(a.source_file, b.source_file);
-  EXPECT_EQ(a.source_format, b.source_format);
-  EXPECT_EQ(a.content_hash, b.content_hash);
-  EXPECT_TRUE(SameBits(a.fps, b.fps));
-  EXPECT_EQ(a.frames, b.frames);
-  EXPECT_EQ(a.point_names, b.point_names);
-  EXPECT_EQ(a.point_parts, b.point_parts);
-  EXPECT_EQ(a.fit_settings_json, b.fit_settings_json);
-  EXPECT_EQ(a.created_unix, b.created_unix);
-  EXPECT_TRUE(SameBits(a.model.fps, b.model.fps));
-  EXPECT_EQ(a.model.frames, b.model.frames);
-  EXPECT_EQ(a.model.points, b.model.points);
-  EXPECT_TRUE(SameBits(a.model.relative_error, b.model.relative_error));
-  EXPECT_TRUE(SameBits(a.model.mpjpe_mm, b.model.mpjpe_mm));
-  EXPECT_TRUE(SameBits(a.model.fit_seconds, b.model.fit_seconds));
-  EXPECT_EQ(a.model.blend_frames, b.model.blend_frames);
-  ASSERT_EQ(a.model.segments.size(), b.model.segments.size());
-  for (size_t s = 0; s < a.model.segments.size(); ++s) {
-    const SegmentModel& x = a.model.segments[s];
-    const SegmentModel& y = b.model.segments[s];
-    EXPECT_EQ(x.start, y.start);
-    EXPECT_EQ(x.origin, y.origin);
-    EXPECT_EQ(x.end, y.end);
-    ASSERT_EQ(x.frequencies_hz.size(), y.frequencies_hz.size());
-    for (size_t i = 0; i < x.frequencies_hz.size(); ++i)
-      EXPECT_TRUE(SameBits(x.frequencies_hz[i], y.frequencies_hz[i]));
-    EXPECT_EQ(x.basis.kind, y.basis.kind);
-    EXPECT_EQ(x.basis.oscillators, y.basis.oscillators);
-    EXPECT_EQ(x.basis.per_axis, y.basis.per_axis);
-    EXPECT_TRUE(SameBits(x.basis.sharpness, y.basis.sharpness));
-    ASSERT_EQ(x.weights.rows(), y.weights.rows());
-    ASSERT_EQ(x.weights.cols(), y.weights.cols());
-    EXPECT_EQ(std::memcmp(x.weights.data(), y.weights.data(),
-                          sizeof(double) * x.weights.size()),
-              0)
-        << "weights of segment " << s << " differ in some bit";
-    EXPECT_TRUE(SameBits(x.relative_error, y.relative_error));
-    EXPECT_TRUE(SameBits(x.rmse_mm, y.rmse_mm));
-    EXPECT_TRUE(SameBits(x.mpjpe_mm, y.mpjpe_mm));
-  }
-  ASSERT_EQ(a.segment_features.size(), b.segment_features.size());
-  for (size_t s = 0; s < a.segment_features.size(); ++s) {
-    ASSERT_EQ(a.segment_features[s].size(), b.segment_features[s].size());
-    EXPECT_EQ(std::memcmp(a.segment_features[s].data(),
-                          b.segment_features[s].data(),
-                          sizeof(float) * a.segment_features[s].size()),
-              0);
-  }
-}
-
-std::unique_ptr<Catalog> OpenOrDie(const std::string& path) {
-  std::unique_ptr<Catalog> c;
-  Status st = Catalog::Open(path, &c);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  return c;
-}
-
-// Runs SQL on the file directly, behind the Catalog's back.
-void RawExec(const std::string& path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  char* err = nullptr;
-  int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
-  EXPECT_EQ(rc, SQLITE_OK) << (err ? err : "");
-  sqlite3_free(err);
-  sqlite3_close(db);
-}
+using catalog_test::ExpectSameMotion;
+using catalog_test::MakeMotion;
+using catalog_test::OpenOrDie;
+using catalog_test::RawExec;
 
 TEST(CatalogTest, PutGetRoundTripIsExact) {
   auto c = OpenOrDie(":memory:");
@@ -225,7 +93,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 3);
+  EXPECT_EQ(stats.schema_version, 4);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -351,27 +219,32 @@ TEST(CatalogTest, ReopenFindsEverything) {
   ASSERT_TRUE(c->ListMotions(&list).ok());
   EXPECT_EQ(list.size(), 4u);
 
-  // Features come back in (motion id, segment) order, bit for bit.
-  std::vector<std::pair<int64_t, int>> keys;
-  ASSERT_TRUE(c->ForEachSegmentFeatures([&](int64_t id, int seg,
-                                            const std::vector<float>& f) {
-                 keys.emplace_back(id, seg);
+  // Index entries come back in motion id order, every vector bit for bit.
+  std::vector<int64_t> ids;
+  ASSERT_TRUE(c->ForEachMotionIndex([&](const MotionIndexEntry& e) {
+                 ids.push_back(e.id);
                  for (const StoredMotion& m : stored) {
-                   if (m.id != id) continue;
-                   EXPECT_EQ(std::memcmp(f.data(), m.segment_features[seg].data(),
-                                         sizeof(float) * f.size()),
-                             0);
+                   if (m.id != e.id) continue;
+                   EXPECT_EQ(e.name, m.name);
+                   ASSERT_EQ(e.segment_features.size(), m.segment_features.size());
+                   for (size_t s = 0; s < m.segment_features.size(); ++s) {
+                     EXPECT_EQ(std::memcmp(e.segment_features[s].data(),
+                                           m.segment_features[s].data(),
+                                           sizeof(float) * kFeatureDims),
+                               0);
+                     EXPECT_EQ(e.segment_starts[s], m.model.segments[s].start);
+                   }
+                   EXPECT_EQ(e.whole_features, m.whole_features);
+                   EXPECT_EQ(e.window_features, m.window_features);
                  }
                }).ok());
-  size_t expected_segments = 0;
-  for (const StoredMotion& m : stored) expected_segments += m.model.segments.size();
-  EXPECT_EQ(keys.size(), expected_segments);
-  EXPECT_TRUE(std::is_sorted(keys.begin(), keys.end()));
+  EXPECT_EQ(ids.size(), stored.size());
+  EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
 
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 3);
+  EXPECT_EQ(stats.schema_version, 4);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
 }
@@ -389,6 +262,9 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
     char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, catalog_test::kBackToVersion3, nullptr, nullptr, &err),
+              SQLITE_OK)
+        << (err ? err : "");
     ASSERT_EQ(sqlite3_exec(db,
                            "ALTER TABLE segments DROP COLUMN origin;"
                            "ALTER TABLE motions DROP COLUMN blend_frames;"
@@ -402,7 +278,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 3);
+  EXPECT_EQ(stats.schema_version, 4);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -431,27 +307,37 @@ TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
     ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
     EXPECT_TRUE(stale.empty());  // written with the current layout
   }
+  RawExec(path, catalog_test::kBackToVersion3);
   RawExec(path,
           "ALTER TABLE segments DROP COLUMN features_version;"
           "PRAGMA user_version = 2;");
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 3);
+  EXPECT_EQ(stats.schema_version, 4);
   EXPECT_EQ(stats.integrity, "ok");
   std::vector<int64_t> stale;
   ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
   EXPECT_EQ(stale, (std::vector<int64_t>{a.id, b.id}));
+  // Motions from before version 4 have no windows or whole features yet.
+  StoredMotion before;
+  ASSERT_TRUE(c->GetMotion("old_a", &before).ok());
+  EXPECT_FALSE(before.segment_features_current);
+  EXPECT_TRUE(before.whole_features.empty());
+  EXPECT_FALSE(before.has_source);
+  EXPECT_EQ(before.segmentation, "");
 
   // Replacing needs one vector per segment, of kFeatureDims values.
   std::vector<std::vector<float>> f(2, std::vector<float>(kFeatureDims, 0.5f));
-  EXPECT_EQ(c->ReplaceSegmentFeatures(a.id, {f[0]}).code(),
+  EXPECT_EQ(c->ReplaceFeatures(a.id, {f[0]}, a.whole_features, a.window_features).code(),
             Status::Code::kInvalidArgument);
-  EXPECT_EQ(c->ReplaceSegmentFeatures(a.id, {f[0], {1.0f}}).code(),
+  EXPECT_EQ(c->ReplaceFeatures(a.id, {f[0], {1.0f}}, a.whole_features, a.window_features)
+                .code(),
             Status::Code::kInvalidArgument);
-  EXPECT_EQ(c->ReplaceSegmentFeatures(999, f).code(), Status::Code::kNotFound);
+  EXPECT_EQ(c->ReplaceFeatures(999, f, a.whole_features, a.window_features).code(),
+            Status::Code::kNotFound);
   f[1][3] = 7.0f;
-  ASSERT_TRUE(c->ReplaceSegmentFeatures(a.id, f).ok());
+  ASSERT_TRUE(c->ReplaceFeatures(a.id, f, a.whole_features, a.window_features).ok());
   ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
   EXPECT_EQ(stale, (std::vector<int64_t>{b.id}));
   StoredMotion got;
@@ -483,8 +369,7 @@ TEST(CatalogTest, WrongSizedBlobIsCorruption) {
   RawExec(path, "UPDATE segments SET features = x'00000000' WHERE idx = 0");
   {
     auto c = OpenOrDie(path);
-    Status st = c->ForEachSegmentFeatures(
-        [](int64_t, int, const std::vector<float>&) {});
+    Status st = c->ForEachMotionIndex([](const MotionIndexEntry&) {});
     EXPECT_EQ(st.code(), Status::Code::kCorruption);
     EXPECT_NE(st.message().find("features"), std::string::npos) << st.message();
   }
@@ -511,7 +396,7 @@ TEST(CatalogTest, StatsOnItsOwnConnectionSeesCommitsAndCorruption) {
     EXPECT_EQ(stats.motions, 1);
     EXPECT_EQ(stats.segments, 2);
     EXPECT_EQ(stats.integrity, "ok");
-    EXPECT_EQ(stats.schema_version, 3);
+    EXPECT_EQ(stats.schema_version, 4);
     StoredMotion b = MakeMotion("second", "s", 3, 2);
     ASSERT_TRUE(c->PutMotion(&b).ok());
     ASSERT_TRUE(c->Stats(&stats).ok());

@@ -28,6 +28,7 @@
 #include "core/fit.h"
 #include "core/motion_io.h"
 #include "core/synth.h"
+#include "core/window_features.h"
 #include "index/motion_store.h"
 #include "tests/test_util.h"
 
@@ -287,6 +288,21 @@ DbReport CheckDatabase(const std::string& path,
             }
           }
         });
+  // Windows and the kept recording belong to the same transaction.
+  query("SELECT m.name, (SELECT COUNT(*) FROM windows w WHERE w.motion_id = m.id), "
+        "m.source IS NOT NULL, m.features IS NOT NULL FROM motions m",
+        [&](sqlite3_stmt* st) {
+          const std::string name = ColumnText(st, 0);
+          if (sqlite3_column_int64(st, 1) != kWindowScales)
+            problem("motion '" + name + "' has " +
+                    std::to_string(sqlite3_column_int64(st, 1)) + " window rows");
+          if (sqlite3_column_int64(st, 2) == 0) problem("motion '" + name + "' has no recording");
+          if (sqlite3_column_int64(st, 3) == 0) problem("motion '" + name + "' has no features");
+        });
+  query("SELECT COUNT(*) FROM windows WHERE motion_id NOT IN (SELECT id FROM motions)",
+        [&](sqlite3_stmt* st) {
+          if (sqlite3_column_int64(st, 0) != 0) problem("orphan window rows");
+        });
   for (const auto& [id, m] : by_id) {
     const std::vector<int64_t>& got = seg_indexes[id];
     bool ok = static_cast<int>(got.size()) == m->segments;
@@ -340,12 +356,12 @@ void RecoverAndReingest(const std::string& db,
   EXPECT_EQ(stats.catalog.motions, static_cast<int64_t>(corpus.size()));
   EXPECT_EQ(stats.catalog.segments, expected_segments);
   EXPECT_EQ(stats.indexed_segments, expected_segments);
-  // Every motion finds its own segments' neighbours, i.e. it is indexed.
+  // Every motion finds its neighbours, i.e. it is indexed.
   for (const PlannedMotion& m : corpus) {
     std::vector<QueryHit> hits;
     QueryOptions q;
     q.k = 3;
-    ASSERT_TRUE(store->QueryByMotion(m.name, 0, q, &hits).ok());
+    ASSERT_TRUE(store->QueryByMotion(m.name, -1, q, &hits).ok());
     EXPECT_EQ(hits.size(), 3u) << m.name;
   }
   store.reset();

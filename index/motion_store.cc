@@ -3,16 +3,21 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstddef>
 #include <functional>
-#include <map>
 #include <utility>
 
 #include "core/features.h"
+#include "core/window_features.h"
 
 namespace motiondb {
 
 namespace {
+
+// "auto", "cuts" or "none": how `o` segments a motion.
+std::string SegmentationName(const FitOptions& o) {
+  if (!o.cuts.empty()) return "cuts";
+  return o.auto_segments ? "auto" : "none";
+}
 
 std::string FitSettingsJson(const FitOptions& o) {
   std::string s = "{\"oscillators\": " + std::to_string(o.oscillators) +
@@ -22,7 +27,9 @@ std::string FitSettingsJson(const FitOptions& o) {
     if (i) s += ", ";
     s += std::to_string(o.cuts[i]);
   }
-  return s + "]}";
+  s += "], \"segments\": \"" + SegmentationName(o) + "\", \"size\": \"" +
+       (o.auto_size ? "auto" : "fixed") + "\"}";
+  return s;
 }
 
 MotionSummary Summarize(const StoredMotion& m) {
@@ -38,6 +45,8 @@ MotionSummary Summarize(const StoredMotion& m) {
   s.relative_error = m.model.relative_error;
   s.mpjpe_mm = m.model.mpjpe_mm;
   s.created_unix = m.created_unix;
+  s.segmentation = m.segmentation;
+  s.has_source = m.has_source || m.source.size() > 0;
   return s;
 }
 
@@ -52,6 +61,52 @@ Status CheckPositions(const Motion& motion) {
   return Status::OK();
 }
 
+MotionIndexEntry EntryFor(const StoredMotion& m) {
+  MotionIndexEntry e;
+  e.id = m.id;
+  e.name = m.name;
+  e.label = m.label;
+  e.fps = m.fps;
+  e.frames = m.frames;
+  for (const SegmentModel& s : m.model.segments) e.segment_starts.push_back(s.start);
+  e.segment_features = m.segment_features;
+  e.whole_features = m.whole_features;
+  e.window_features = m.window_features;
+  return e;
+}
+
+// `stored` as a Motion with `positions` (its recording or reconstruction).
+Motion AsMotion(const StoredMotion& stored, Eigen::MatrixXd positions) {
+  Motion motion;
+  motion.name = stored.name;
+  motion.label = stored.label;
+  motion.source_format = stored.source_format;
+  motion.source_file = stored.source_file;
+  motion.fps = stored.fps;
+  motion.point_names = stored.point_names;
+  motion.point_parts = stored.point_parts;
+  if (motion.point_parts.empty()) motion.point_parts.assign(stored.point_names.size(), -1);
+  motion.positions = std::move(positions);
+  return motion;
+}
+
+// Fits `motion` and computes everything it is retrieved by into `m`.
+Status FitAndDescribe(const Motion& motion, const IngestOptions& options, StoredMotion* m) {
+  const std::function<Status()> fit = [&]() -> Status {
+    MOTIONDB_RETURN_IF_ERROR(FitMotion(motion, options.fit, &m->model));
+    MotionFeatures features;
+    MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m->model, &features));
+    m->segment_features = std::move(features.segments);
+    m->whole_features = std::move(features.whole);
+    m->window_features = std::move(features.windows);
+    return Status::OK();
+  };
+  MOTIONDB_RETURN_IF_ERROR(options.fit_runner ? options.fit_runner(fit) : fit());
+  m->segmentation = SegmentationName(options.fit);
+  m->fit_settings_json = FitSettingsJson(options.fit);
+  return Status::OK();
+}
+
 }  // namespace
 
 Status MotionStore::Open(const std::string& db_path,
@@ -61,43 +116,23 @@ Status MotionStore::Open(const std::string& db_path,
 
 Status MotionStore::Open(const std::string& db_path, const StoreOptions& options,
                          std::unique_ptr<MotionStore>* out) {
-  std::unique_ptr<FeatureIndex> index;
-  if (options.index == "flann") {
-    index = NewFlannIndex();
-  } else if (options.index == "kdtree") {
-    index = NewKdTreeIndex();
-  } else {
+  if (options.index != "flann" && options.index != "kdtree")
     return Status::InvalidArgument("index: unknown index '" + options.index +
                                    "' (expected flann or kdtree)");
-  }
   std::unique_ptr<MotionStore> store(new MotionStore());
+  for (auto& index : store->index_)
+    index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
   MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
-  store->index_ = std::move(index);
-  std::vector<MotionSummary> all;
-  MOTIONDB_RETURN_IF_ERROR(store->catalog_->ListMotions(&all));
-  for (const MotionSummary& m : all) {
-    IndexedMotion& entry = store->motions_[m.id];
-    entry.name = m.name;
-    entry.label = m.label;
-    entry.features.reserve(static_cast<size_t>(m.segments) * kFeatureDims);
-    store->ids_by_name_[m.name] = m.id;
-  }
   Status add_status;
-  MOTIONDB_RETURN_IF_ERROR(store->catalog_->ForEachSegmentFeatures(
-      [&](int64_t motion_id, int segment, const std::vector<float>& f) {
-        if (!add_status.ok()) return;
-        add_status = store->index_->Add(SegmentKey{motion_id, segment}, f);
-        // Segments arrive in order, so position i holds segment i.
-        auto it = store->motions_.find(motion_id);
-        if (it != store->motions_.end())
-          it->second.features.insert(it->second.features.end(), f.begin(), f.end());
-      }));
+  MOTIONDB_RETURN_IF_ERROR(store->catalog_->ForEachMotionIndex([&](const MotionIndexEntry& e) {
+    if (add_status.ok()) add_status = store->AddToIndex(e);
+  }));
   if (!add_status.ok())
     return Status::Corruption("rebuilding the index from " + db_path + ": " +
                               add_status.message());
   // From here on searches run concurrently: trees are built off the lock.
-  store->index_->SetDeferredMaintenance(true);
+  for (auto& index : store->index_) index->SetDeferredMaintenance(true);
   *out = std::move(store);
   return Status::OK();
 }
@@ -108,22 +143,61 @@ Status MotionStore::RecomputeStaleFeatures() {
   for (int64_t id : stale) {
     StoredMotion m;
     MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
-    // The recording itself is not stored: features come from the network's
-    // reconstruction of it.
-    Motion motion;
-    motion.name = m.name;
-    motion.fps = m.fps;
-    motion.point_names = m.point_names;
-    motion.point_parts = m.point_parts;
-    if (motion.point_parts.empty()) motion.point_parts.assign(m.point_names.size(), -1);
-    MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &motion.positions));
-    std::vector<std::vector<float>> features(m.model.segments.size());
-    for (size_t i = 0; i < features.size(); ++i)
-      MOTIONDB_RETURN_IF_ERROR(
-          ComputeSegmentFeatures(motion, m.model.segments[i], &features[i]));
-    MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceSegmentFeatures(id, features));
+    // The kept recording when there is one, else the networks' replay.
+    Eigen::MatrixXd positions;
+    Status source = m.has_source ? catalog_->GetSource(id, &positions)
+                                 : Status::NotFound("no recording");
+    if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
+    const Motion motion = AsMotion(m, std::move(positions));
+    MotionFeatures f;
+    if (m.segment_features_current) {
+      // Only the windows are new: the segments' rhythms are in their vectors.
+      std::vector<PartRhythms> rhythms;
+      for (const std::vector<float>& v : m.segment_features)
+        rhythms.push_back(RhythmsFromFeatures(v));
+      MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, rhythms, &f));
+      f.segments = m.segment_features;  // as ingested, from the recording
+    } else {
+      MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
+    }
+    MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows));
   }
   return Status::OK();
+}
+
+Status MotionStore::AddToIndex(const MotionIndexEntry& e) {
+  for (int s = 0; s < kWindowScales; ++s) {
+    const std::vector<float>& all = e.window_features[s];
+    for (size_t i = 0; i * kFeatureDims < all.size(); ++i) {
+      const std::vector<float> one(all.begin() + i * kFeatureDims,
+                                   all.begin() + (i + 1) * kFeatureDims);
+      Status st = index_[s]->Add(SegmentKey{e.id, static_cast<int>(i)}, one);
+      if (!st.ok()) {
+        RemoveFromIndex(e.id);
+        return st;
+      }
+    }
+  }
+  IndexedMotion& m = motions_[e.id];
+  m.name = e.name;
+  m.label = e.label;
+  m.fps = e.fps;
+  m.frames = e.frames;
+  m.segment_starts = e.segment_starts;
+  m.segment_features.clear();
+  for (const std::vector<float>& f : e.segment_features)
+    m.segment_features.insert(m.segment_features.end(), f.begin(), f.end());
+  m.whole_features = e.whole_features;
+  ids_by_name_[e.name] = e.id;
+  return Status::OK();
+}
+
+void MotionStore::RemoveFromIndex(int64_t id) {
+  for (auto& index : index_) index->RemoveMotion(id);
+  auto it = motions_.find(id);
+  if (it == motions_.end()) return;
+  ids_by_name_.erase(it->second.name);
+  motions_.erase(it);
 }
 
 Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash,
@@ -159,15 +233,7 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
 
   // The expensive part runs without any lock held.
   StoredMotion m;
-  const std::function<Status()> fit = [&]() -> Status {
-    MOTIONDB_RETURN_IF_ERROR(FitMotion(motion, options.fit, &m.model));
-    m.segment_features.resize(m.model.segments.size());
-    for (size_t i = 0; i < m.model.segments.size(); ++i)
-      MOTIONDB_RETURN_IF_ERROR(ComputeSegmentFeatures(
-          motion, m.model.segments[i], &m.segment_features[i]));
-    return Status::OK();
-  };
-  MOTIONDB_RETURN_IF_ERROR(options.fit_runner ? options.fit_runner(fit) : fit());
+  MOTIONDB_RETURN_IF_ERROR(FitAndDescribe(motion, options, &m));
   m.name = motion.name;
   m.label = options.label.empty() ? motion.label : options.label;
   m.source_file = motion.source_file;
@@ -177,7 +243,7 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
   m.frames = motion.frames();
   m.point_names = motion.point_names;
   m.point_parts = motion.point_parts;
-  m.fit_settings_json = FitSettingsJson(options.fit);
+  if (options.keep_source) m.source = motion.positions;
   m.created_unix = std::chrono::duration_cast<std::chrono::seconds>(
                        std::chrono::system_clock::now().time_since_epoch())
                        .count();
@@ -190,27 +256,15 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
       return report_skip(existing);
   }
   MOTIONDB_RETURN_IF_ERROR(put);
-  IndexedMotion entry;
-  entry.name = m.name;
-  entry.label = m.label;
-  entry.features.reserve(m.segment_features.size() * kFeatureDims);
-  for (const std::vector<float>& f : m.segment_features)
-    entry.features.insert(entry.features.end(), f.begin(), f.end());
   {
     std::unique_lock<std::shared_mutex> lock(index_mu_);
-    for (size_t i = 0; i < m.segment_features.size(); ++i) {
-      Status st = index_->Add(SegmentKey{m.id, static_cast<int>(i)},
-                              m.segment_features[i]);
-      if (!st.ok()) {
-        // Keep catalog and index in step: undo the whole motion.
-        index_->RemoveMotion(m.id);
-        int64_t ignored = 0;
-        catalog_->DeleteMotion(m.name, &ignored);
-        return st;
-      }
+    Status st = AddToIndex(EntryFor(m));
+    if (!st.ok()) {
+      // Keep catalog and index in step: undo the whole motion.
+      int64_t ignored = 0;
+      catalog_->DeleteMotion(m.name, &ignored);
+      return st;
     }
-    motions_[m.id] = std::move(entry);
-    ids_by_name_[m.name] = m.id;
   }
   MaintainIndex();
   result->stored_name = m.name;
@@ -219,137 +273,38 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
   return Status::OK();
 }
 
-Status MotionStore::SearchIndex(
-    const std::vector<std::vector<float>>& queries, int64_t exclude_id,
-    const QueryOptions& options, std::vector<QueryHit>* hits) {
-  if (options.k < 1) return Status::InvalidArgument("k must be at least 1");
-  if (options.offset < 0)
-    return Status::InvalidArgument("offset must not be negative");
-  for (int p = 0; p < kNumBodyParts; ++p) {
-    const double w = options.part_weights[p];
-    if (!std::isfinite(w) || w < 0)
-      return Status::InvalidArgument(std::string("weight for ") +
-                                     BodyPartName(p) +
-                                     " must be a finite number >= 0");
+Status MotionStore::Resegment(const std::string& name, const IngestOptions& options,
+                              ResegmentResult* result) {
+  *result = ResegmentResult();
+  StoredMotion m;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotion(name, &m));
+  if (!m.has_source)
+    return Status::FailedPrecondition(
+        "motion '" + name + "' has no kept recording (stored before schema version 4 "
+        "or without one), so it cannot be re-segmented; delete it and ingest its file again");
+  if (m.segmentation == SegmentationName(options.fit) &&
+      m.fit_settings_json == FitSettingsJson(options.fit)) {
+    result->unchanged = true;
+    result->summary = Summarize(m);
+    result->model = std::move(m.model);
+    return Status::OK();
   }
-  const int64_t wanted = static_cast<int64_t>(options.k) + options.offset;
-  std::shared_lock<std::shared_mutex> lock(index_mu_);
-  const int64_t total = index_->size();
-  // With a label filter, widen the search until it is exact: every query
-  // vector's own list holds `wanted` hits that pass the filter (then any
-  // passing segment it left out is farther than `wanted` merged hits), or
-  // the lists hold everything.
-  int64_t request = std::min<int64_t>(std::max<int64_t>(wanted, 1), std::max<int64_t>(total, 1));
-  // The stored motion of a hit if it passes the label filter, else null.
-  auto passing_motion = [&](int64_t motion_id) -> const IndexedMotion* {
-    auto it = motions_.find(motion_id);
-    if (it == motions_.end()) return nullptr;
-    if (!options.label_filter.empty() && it->second.label != options.label_filter)
-      return nullptr;
-    return &it->second;
-  };
-  std::map<std::pair<int64_t, int>, SegmentHit> best;
-  while (true) {
-    best.clear();
-    SearchParams params;
-    params.k = static_cast<int>(std::min<int64_t>(request, 1 << 30));
-    params.part_weights = options.part_weights;
-    params.exclude_motion_id = exclude_id;
-    int64_t fewest_passing = request;
-    for (const std::vector<float>& q : queries) {
-      std::vector<SegmentHit> found;
-      MOTIONDB_RETURN_IF_ERROR(index_->Search(q, params, &found));
-      if (!options.label_filter.empty()) {
-        int64_t passing = 0;
-        for (const SegmentHit& h : found)
-          passing += passing_motion(h.key.motion_id) != nullptr ? 1 : 0;
-        fewest_passing = std::min(fewest_passing, passing);
-      }
-      for (const SegmentHit& h : found) {
-        auto key = std::make_pair(h.key.motion_id, h.key.segment);
-        auto it = best.find(key);
-        if (it == best.end() || h.distance < it->second.distance)
-          best[key] = h;
-      }
-    }
-    if (fewest_passing >= wanted || request >= total) break;
-    request = std::min<int64_t>(total, request * 4);
-  }
-  std::vector<QueryHit> merged;
-  for (const auto& [key, h] : best) {
-    const IndexedMotion* m = passing_motion(key.first);
-    if (m == nullptr) continue;
-    QueryHit q;
-    q.motion = m->name;
-    q.segment = key.second;
-    q.distance = h.distance;
-    q.label = m->label;
-    q.part_distances = h.part_distances;
-    merged.push_back(std::move(q));
-  }
-  std::sort(merged.begin(), merged.end(), [](const QueryHit& a, const QueryHit& b) {
-    if (a.distance != b.distance) return a.distance < b.distance;
-    if (a.motion != b.motion) return a.motion < b.motion;
-    return a.segment < b.segment;
-  });
-  hits->clear();
-  for (int64_t i = options.offset;
-       i < static_cast<int64_t>(merged.size()) && i < wanted; ++i)
-    hits->push_back(std::move(merged[i]));
-  return Status::OK();
-}
+  Eigen::MatrixXd positions;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetSource(m.id, &positions));
+  const Motion motion = AsMotion(m, std::move(positions));
+  MOTIONDB_RETURN_IF_ERROR(FitAndDescribe(motion, options, &m));
 
-Status MotionStore::QueryByMotion(const std::string& name, int segment,
-                                  const QueryOptions& options,
-                                  std::vector<QueryHit>* hits) {
-  std::vector<std::vector<float>> queries;
-  int64_t id = 0;
+  std::lock_guard<std::mutex> writer(write_mu_);
+  MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceModel(m));
   {
-    std::shared_lock<std::shared_mutex> lock(index_mu_);
-    auto by_name = ids_by_name_.find(name);
-    if (by_name == ids_by_name_.end())
-      return Status::NotFound("motion '" + name + "' not found");
-    id = by_name->second;
-    const std::vector<float>& features = motions_.at(id).features;
-    const int segments = static_cast<int>(features.size() / kFeatureDims);
-    auto copy_segment = [&](int s) {
-      queries.emplace_back(features.begin() + static_cast<ptrdiff_t>(s) * kFeatureDims,
-                           features.begin() + static_cast<ptrdiff_t>(s + 1) * kFeatureDims);
-    };
-    if (segment < 0) {
-      for (int s = 0; s < segments; ++s) copy_segment(s);
-    } else {
-      if (segment >= segments)
-        return Status::InvalidArgument(
-            "segment " + std::to_string(segment) + " out of range: motion '" +
-            name + "' has " + std::to_string(segments) + " segments");
-      copy_segment(segment);
-    }
+    std::unique_lock<std::shared_mutex> lock(index_mu_);
+    RemoveFromIndex(m.id);
+    MOTIONDB_RETURN_IF_ERROR(AddToIndex(EntryFor(m)));
   }
-  return SearchIndex(queries, id, options, hits);
-}
-
-Status MotionStore::QueryByFeatures(const std::vector<float>& features,
-                                    const QueryOptions& options,
-                                    std::vector<QueryHit>* hits) {
-  if (static_cast<int>(features.size()) != kFeatureDims)
-    return Status::InvalidArgument("feature vector has " +
-                                   std::to_string(features.size()) +
-                                   " values, expected " +
-                                   std::to_string(kFeatureDims));
-  return SearchIndex({features}, -1, options, hits);
-}
-
-Status MotionStore::QueryByClip(const Motion& clip, const QueryOptions& options,
-                                std::vector<QueryHit>* hits) {
-  MOTIONDB_RETURN_IF_ERROR(CheckPositions(clip));
-  MotionModel model;
-  MOTIONDB_RETURN_IF_ERROR(FitMotion(clip, FitOptions(), &model));
-  std::vector<std::vector<float>> queries(model.segments.size());
-  for (size_t i = 0; i < model.segments.size(); ++i)
-    MOTIONDB_RETURN_IF_ERROR(
-        ComputeSegmentFeatures(clip, model.segments[i], &queries[i]));
-  return SearchIndex(queries, -1, options, hits);
+  MaintainIndex();
+  result->summary = Summarize(m);
+  result->model = std::move(m.model);
+  return Status::OK();
 }
 
 Status MotionStore::GetMotion(const std::string& name, StoredMotion* motion) {
@@ -364,36 +319,37 @@ Status MotionStore::DeleteMotion(const std::string& name) {
   std::lock_guard<std::mutex> writer(write_mu_);
   int64_t id = 0;
   MOTIONDB_RETURN_IF_ERROR(catalog_->DeleteMotion(name, &id));
-  std::unique_lock<std::shared_mutex> lock(index_mu_);
-  auto it = motions_.find(id);
-  if (it != motions_.end()) {
-    ids_by_name_.erase(it->second.name);
-    motions_.erase(it);
+  {
+    std::unique_lock<std::shared_mutex> lock(index_mu_);
+    RemoveFromIndex(id);
   }
-  Status st = index_->RemoveMotion(id);
-  lock.unlock();
   MaintainIndex();
-  return st;
+  return Status::OK();
 }
 
 void MotionStore::MaintainIndex() {
-  // Only the writer (holding write_mu_) changes the index and searches only
-  // read it, so planning (the tree build, up to seconds at 1M segments)
-  // needs no index lock; queries wait only for the swap.
-  while (std::unique_ptr<FeatureIndex::Maintenance> plan =
-             index_->PlanMaintenance()) {
-    {
-      std::unique_lock<std::shared_mutex> lock(index_mu_);
-      index_->CommitMaintenance(plan.get());
+  // Only the writer (holding write_mu_) changes the indexes and searches
+  // only read them, so planning (the tree build, up to seconds at 1M
+  // entries) needs no index lock; queries wait only for the swap.
+  for (auto& index : index_) {
+    while (std::unique_ptr<FeatureIndex::Maintenance> plan = index->PlanMaintenance()) {
+      {
+        std::unique_lock<std::shared_mutex> lock(index_mu_);
+        index->CommitMaintenance(plan.get());
+      }
+      plan.reset();  // frees the replaced trees while queries run
     }
-    plan.reset();  // frees the replaced trees while queries run
   }
 }
 
 Status MotionStore::Stats(StoreStats* stats) {
   MOTIONDB_RETURN_IF_ERROR(catalog_->Stats(&stats->catalog));
   std::shared_lock<std::shared_mutex> lock(index_mu_);
-  stats->indexed_segments = index_->size();
+  stats->indexed_segments = 0;
+  for (const auto& [id, m] : motions_)
+    stats->indexed_segments += static_cast<int64_t>(m.segment_starts.size());
+  stats->indexed_windows = 0;
+  for (const auto& index : index_) stats->indexed_windows += index->size();
   return Status::OK();
 }
 

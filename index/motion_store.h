@@ -1,7 +1,10 @@
-// MotionStore: the database as the server sees it. Ingest fits a motion,
-// stores it in the Catalog and adds its segments to the FeatureIndex;
-// queries search the index under per-call weights. Thread-safe: queries run
-// concurrently, writers are serialised and exclude readers only briefly.
+// MotionStore: the database as the server sees it. Ingest fits a motion
+// (segmented by content unless told otherwise), stores it in the Catalog
+// with its recording, and adds windows of several lengths over it to one
+// FeatureIndex per length; queries search the windows whose length is
+// nearest the query's under per-call weights and report where in each
+// stored motion the match lies. Thread-safe: queries run concurrently,
+// writers are serialised and exclude readers only briefly.
 #ifndef MOTIONDB_INDEX_MOTION_STORE_H_
 #define MOTIONDB_INDEX_MOTION_STORE_H_
 
@@ -17,10 +20,15 @@
 #include "core/fit.h"
 #include "core/motion.h"
 #include "core/status.h"
+#include "core/window_features.h"
 #include "index/catalog.h"
 #include "index/feature_index.h"
 
 namespace motiondb {
+
+// Queries shorter than this (clips, stored segments or motions) are
+// refused: the shortest windows are 1 s (core/window_features.h).
+constexpr double kMinQuerySeconds = 1.0;
 
 struct IngestOptions {
   FitOptions fit;
@@ -30,6 +38,8 @@ struct IngestOptions {
   // running it; lets a server fit on threads of its own. Empty: `fit` runs
   // on the calling thread.
   std::function<Status(const std::function<Status()>& fit)> fit_runner;
+  // Keep the recording (to 0.01 mm) so that Resegment can refit it.
+  bool keep_source = true;
 };
 
 struct IngestResult {
@@ -48,15 +58,21 @@ struct QueryOptions {
 
 struct QueryHit {
   std::string motion;
-  int segment = 0;
+  int segment = 0;  // the stored segment covering most of the span
   double distance = 0.0;
   std::string label;
   std::array<double, kNumBodyParts> part_distances{};
+  // The matched span of the stored motion: frames [start, end), seconds.
+  int start = 0;
+  int end = 0;
+  double start_s = 0.0;
+  double end_s = 0.0;
 };
 
 struct StoreStats {
   CatalogStats catalog;
-  int64_t indexed_segments = 0;
+  int64_t indexed_segments = 0;  // segments of the motions queries reach
+  int64_t indexed_windows = 0;   // index entries over every window length
 };
 
 struct StoreOptions {
@@ -67,11 +83,18 @@ struct StoreOptions {
   std::string index = "kdtree";
 };
 
+struct ResegmentResult {
+  bool unchanged = false;  // already segmented with these settings
+  MotionSummary summary;
+  MotionModel model;
+};
+
 class MotionStore {
  public:
-  // Opens the catalog at `db_path` and rebuilds the index from it. Features
-  // stored with an older layout (core/features.h kFeaturesVersion) are first
-  // recomputed from each motion's stored networks and written back.
+  // Opens the catalog at `db_path` and rebuilds the index from it. Motions
+  // whose features are of an older layout (core/features.h,
+  // core/window_features.h) first get them recomputed from the kept
+  // recording, else from the stored networks, and written back.
   static Status Open(const std::string& db_path,
                      std::unique_ptr<MotionStore>* out);
   // As above with `options`; InvalidArgument for an unknown index name.
@@ -82,20 +105,29 @@ class MotionStore {
 
   // Fits and stores `motion` (positions in mm). `content_hash` identifies
   // the uploaded bytes; an identical hash is a skip, not a duplicate.
-  // AlreadyExists when another motion holds the name.
+  // AlreadyExists when another motion holds the name. Nothing is stored
+  // when it fails.
   Status Ingest(const Motion& motion, const std::string& content_hash,
                 const IngestOptions& options, IngestResult* result);
+  // Refits a stored motion from its kept recording with `options.fit` and
+  // replaces its model and windows atomically; unchanged (nothing written)
+  // when it was segmented automatically with the same settings already.
+  // NotFound for an unknown name; FailedPrecondition when no recording was
+  // kept (stored before schema version 4, or keep_source off).
+  Status Resegment(const std::string& name, const IngestOptions& options,
+                   ResegmentResult* result);
 
-  // Hits for every segment of a stored motion (segment < 0) or one segment;
-  // the motion itself is excluded; best hit per (motion, segment) kept.
-  // Reads only memory (never the catalog), so it does not wait on SQLite.
+  // Hits for a stored motion: the whole motion (segment < 0) or one segment
+  // as the query; the motion itself is excluded. Reads only memory (never
+  // the catalog), so it does not wait on SQLite.
   Status QueryByMotion(const std::string& name, int segment,
                        const QueryOptions& options,
                        std::vector<QueryHit>* hits);
+  // A raw feature vector of unknown duration: every window length.
   Status QueryByFeatures(const std::vector<float>& features,
                          const QueryOptions& options,
                          std::vector<QueryHit>* hits);
-  // Fits `clip` on the fly (default fit options) and queries with it.
+  // The features of `clip` as a whole (part searches over all its frames).
   Status QueryByClip(const Motion& clip, const QueryOptions& options,
                      std::vector<QueryHit>* hits);
 
@@ -110,30 +142,40 @@ class MotionStore {
   }
 
  private:
-  MotionStore() = default;
-  Status RecomputeStaleFeatures();
-  // Runs due index maintenance (FeatureIndex::PlanMaintenance); the caller
-  // holds write_mu_ and not index_mu_.
-  void MaintainIndex();
-  Status SearchIndex(const std::vector<std::vector<float>>& queries,
-                      int64_t exclude_id, const QueryOptions& options,
-                      std::vector<QueryHit>* hits);
-
   // What a hit needs to be reported, and what a query by this motion
-  // searches with, by motion id.
+  // searches with, by motion id (copies of the catalog's, so queries never
+  // read SQLite).
   struct IndexedMotion {
     std::string name;
     std::string label;
-    // The segments' feature vectors in segment order, kFeatureDims floats
-    // each (a copy of the catalog's, so queries never read SQLite).
-    std::vector<float> features;
+    double fps = 0.0;
+    int frames = 0;
+    std::vector<int> segment_starts;
+    std::vector<float> segment_features;  // kFeatureDims per segment
+    std::vector<float> whole_features;
   };
 
+  MotionStore() = default;
+  Status RecomputeStaleFeatures();
+  // Adds a motion's windows to the indexes and its entry to motions_; on
+  // failure removes whatever it added. The caller holds index_mu_.
+  Status AddToIndex(const MotionIndexEntry& entry);
+  void RemoveFromIndex(int64_t id);
+  // Runs due index maintenance (FeatureIndex::PlanMaintenance); the caller
+  // holds write_mu_ and not index_mu_.
+  void MaintainIndex();
+  // The k + offset best windows over `scales` after merging overlapping
+  // windows of one motion into the nearest of them; exact (see .cc).
+  Status SearchWindows(const std::vector<float>& query, const std::vector<int>& scales,
+                       int64_t exclude_id, const QueryOptions& options,
+                       std::vector<QueryHit>* hits);
+
   std::unique_ptr<Catalog> catalog_;  // internally serialised (SQLite)
-  std::unique_ptr<FeatureIndex> index_;
+  std::string index_kind_;
+  std::array<std::unique_ptr<FeatureIndex>, kWindowScales> index_;
   std::unordered_map<int64_t, IndexedMotion> motions_;
   std::unordered_map<std::string, int64_t> ids_by_name_;  // of motions_
-  std::mutex write_mu_;                 // one writer at a time
+  std::mutex write_mu_;  // one writer at a time
   // Guards index_, motions_ and ids_by_name_.
   mutable std::shared_mutex index_mu_;
 };

@@ -1,9 +1,8 @@
-// MotionStore tests: a query by a stored motion answers exactly as a query
-// by that motion's stored features (it searches with in-memory copies of
-// them), through deletes and reopening; Stats while ingesting.
+// MotionStore tests: every query answers exactly as a brute-force scan of
+// every stored window followed by greedy merging of overlapping windows of
+// one motion, through deletes, re-segmenting and reopening; spans; Stats
+// while ingesting; re-segmenting from the kept recording.
 #include "index/motion_store.h"
-
-#include <sqlite3.h>
 
 #include <algorithm>
 #include <atomic>
@@ -17,6 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "core/features.h"
+#include "core/motion_edit.h"
+#include "core/window_features.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -39,60 +40,94 @@ void IngestOrDie(MotionStore* store, const Motion& m, const IngestOptions& io) {
 }
 
 bool HitsEqual(const QueryHit& a, const QueryHit& b) {
-  return a.motion == b.motion && a.segment == b.segment &&
-         a.distance == b.distance && a.label == b.label &&
-         a.part_distances == b.part_distances;
+  return a.motion == b.motion && a.segment == b.segment && a.distance == b.distance &&
+         a.label == b.label && a.part_distances == b.part_distances && a.start == b.start &&
+         a.end == b.end;
 }
 
 std::string Describe(const std::vector<QueryHit>& hits) {
   std::string s;
   for (const QueryHit& h : hits)
-    s += h.motion + "#" + std::to_string(h.segment) + " " +
-         std::to_string(h.distance) + "\n";
+    s += h.motion + "#" + std::to_string(h.segment) + " [" + std::to_string(h.start) + ", " +
+         std::to_string(h.end) + ") " + std::to_string(h.distance) + "\n";
   return s;
 }
 
-// What QueryByMotion(name, segment) must return, from queries by the
-// stored features (read from the catalog): the motion's own segments left
-// out, best hit per (motion, segment) over the query segments, sorted.
-std::vector<QueryHit> ExpectedByFeatures(MotionStore* store, const std::string& name,
-                                         int segment, const QueryOptions& options) {
-  StoredMotion m;
-  Status st = store->GetMotion(name, &m);
-  EXPECT_TRUE(st.ok()) << st.ToString();
-  QueryOptions all = options;
-  all.k = 100000;  // every segment: nothing is cut off before merging
-  all.offset = 0;
-  std::map<std::pair<std::string, int>, QueryHit> best;
-  for (int s = 0; s < static_cast<int>(m.segment_features.size()); ++s) {
-    if (segment >= 0 && s != segment) continue;
-    std::vector<QueryHit> hits;
-    st = store->QueryByFeatures(m.segment_features[s], all, &hits);
-    EXPECT_TRUE(st.ok()) << st.ToString();
-    for (const QueryHit& h : hits) {
-      if (h.motion == name) continue;
-      auto key = std::make_pair(h.motion, h.segment);
-      auto it = best.find(key);
-      if (it == best.end() || h.distance < it->second.distance) best[key] = h;
+// What a query must return, from every window in the catalog at `db`
+// scored by brute force, sorted by (distance, motion, start, end) and
+// merged greedily: a window overlapping a kept one of its motion is left
+// out.
+std::vector<QueryHit> Reference(const std::string& db, const std::vector<float>& query,
+                                const std::vector<int>& scales, const std::string& exclude,
+                                const QueryOptions& o) {
+  std::unique_ptr<Catalog> catalog;
+  EXPECT_TRUE(Catalog::Open(db, &catalog).ok());
+  std::vector<MotionIndexEntry> entries;
+  EXPECT_TRUE(catalog->ForEachMotionIndex([&](const MotionIndexEntry& e) {
+                       entries.push_back(e);
+                     }).ok());
+  std::vector<QueryHit> all;
+  for (int s : scales) {
+    auto index = NewBruteForceIndex();
+    for (const MotionIndexEntry& e : entries) {
+      if (e.name == exclude || (!o.label_filter.empty() && e.label != o.label_filter)) continue;
+      const std::vector<float>& w = e.window_features[s];
+      for (size_t i = 0; i * kFeatureDims < w.size(); ++i)
+        EXPECT_TRUE(index->Add({e.id, static_cast<int>(i)},
+                               std::vector<float>(w.begin() + i * kFeatureDims,
+                                                  w.begin() + (i + 1) * kFeatureDims))
+                        .ok());
+    }
+    if (index->size() == 0) continue;
+    SearchParams p;
+    p.k = static_cast<int>(index->size());
+    p.part_weights = o.part_weights;
+    std::vector<SegmentHit> hits;
+    EXPECT_TRUE(index->Search(query, p, &hits).ok());
+    for (const SegmentHit& h : hits) {
+      const MotionIndexEntry& e = *std::find_if(
+          entries.begin(), entries.end(), [&](const MotionIndexEntry& x) { return x.id == h.key.motion_id; });
+      const FrameSpan span = WindowSpanAt(e.frames, e.fps, s, h.key.segment);
+      QueryHit q;
+      q.motion = e.name;
+      q.label = e.label;
+      q.distance = h.distance;
+      q.part_distances = h.part_distances;
+      q.start = span.start;
+      q.end = span.end;
+      int best = -1;
+      for (size_t g = 0; g < e.segment_starts.size(); ++g) {
+        const int end = g + 1 < e.segment_starts.size() ? e.segment_starts[g + 1] : e.frames;
+        const int overlap = std::min(span.end, end) - std::max(span.start, e.segment_starts[g]);
+        if (overlap > best) {
+          best = overlap;
+          q.segment = static_cast<int>(g);
+        }
+      }
+      all.push_back(q);
     }
   }
-  std::vector<QueryHit> merged;
-  for (auto& [key, h] : best) merged.push_back(h);
-  std::sort(merged.begin(), merged.end(), [](const QueryHit& a, const QueryHit& b) {
+  std::sort(all.begin(), all.end(), [](const QueryHit& a, const QueryHit& b) {
     if (a.distance != b.distance) return a.distance < b.distance;
     if (a.motion != b.motion) return a.motion < b.motion;
-    return a.segment < b.segment;
+    return a.start != b.start ? a.start < b.start : a.end < b.end;
   });
+  std::vector<QueryHit> kept;
+  for (const QueryHit& h : all) {
+    bool overlaps = false;
+    for (const QueryHit& k : kept)
+      overlaps = overlaps || (k.motion == h.motion && h.start < k.end && k.start < h.end);
+    if (!overlaps) kept.push_back(h);
+  }
   std::vector<QueryHit> page;
-  for (size_t i = options.offset; i < merged.size() &&
-                                  i < static_cast<size_t>(options.offset + options.k);
-       ++i)
-    page.push_back(merged[i]);
+  for (size_t i = o.offset; i < kept.size() && i < static_cast<size_t>(o.offset + o.k); ++i)
+    page.push_back(kept[i]);
   return page;
 }
 
-// Every stored motion, whole and per segment, under three option sets.
-void ExpectQueryByMotionMatchesFeatures(MotionStore* store) {
+// Every stored motion, whole and per segment, under three option sets,
+// against Reference with the stored vectors and the query's scales.
+void ExpectQueriesMatchReference(MotionStore* store, const std::string& db) {
   std::vector<MotionSummary> list;
   ASSERT_TRUE(store->ListMotions(&list).ok());
   ASSERT_FALSE(list.empty());
@@ -105,17 +140,20 @@ void ExpectQueryByMotionMatchesFeatures(MotionStore* store) {
   QueryOptions filtered = weighted;
   filtered.label_filter = "walk";
   for (const MotionSummary& m : list) {
-    ASSERT_EQ(m.segments, 2) << m.name;
+    StoredMotion stored;
+    ASSERT_TRUE(store->GetMotion(m.name, &stored).ok());
     for (const QueryOptions& options : {plain, weighted, filtered}) {
       for (int segment = -1; segment < m.segments; ++segment) {
         std::vector<QueryHit> got;
         Status st = store->QueryByMotion(m.name, segment, options, &got);
         ASSERT_TRUE(st.ok()) << st.ToString();
+        const SegmentModel* seg = segment < 0 ? nullptr : &stored.model.segments[segment];
+        const double seconds = (seg ? seg->frames() : stored.frames) / stored.fps;
         const std::vector<QueryHit> want =
-            ExpectedByFeatures(store, m.name, segment, options);
-        ASSERT_EQ(got.size(), want.size())
-            << m.name << " segment " << segment << "\ngot:\n" << Describe(got)
-            << "want:\n" << Describe(want);
+            Reference(db, seg ? stored.segment_features[segment] : stored.whole_features,
+                      QueryScales(seconds), m.name, options);
+        ASSERT_EQ(got.size(), want.size()) << m.name << " segment " << segment << "\ngot:\n"
+                                           << Describe(got) << "want:\n" << Describe(want);
         for (size_t i = 0; i < got.size(); ++i)
           EXPECT_TRUE(HitsEqual(got[i], want[i]))
               << m.name << " segment " << segment << " hit " << i << "\ngot:\n"
@@ -125,7 +163,7 @@ void ExpectQueryByMotionMatchesFeatures(MotionStore* store) {
   }
 }
 
-TEST(MotionStoreTest, QueryByMotionEqualsQueryByItsStoredFeatures) {
+TEST(MotionStoreTest, QueriesEqualABruteForceScanOfEveryWindow) {
   const std::string dir = testing_util::MakeTempDir("motion-store-query");
   const std::string db = dir + "/motions.db";
   const std::vector<std::pair<std::string, std::string>> corpus = {
@@ -136,12 +174,13 @@ TEST(MotionStoreTest, QueryByMotionEqualsQueryByItsStoredFeatures) {
     ASSERT_TRUE(MotionStore::Open(db, &store).ok());
     uint64_t seed = 1;
     for (const auto& [style, name] : corpus) {
-      Motion m = SynthMotion(style, 2.0, seed++, name);
+      Motion m = SynthMotion(style, 2.0 + seed, seed, name);
+      ++seed;
       IngestOptions io = QuickTwoSegments(m);
       io.label = style;
       IngestOrDie(store.get(), m, io);
     }
-    ExpectQueryByMotionMatchesFeatures(store.get());
+    ExpectQueriesMatchReference(store.get(), db);
 
     // A deleted motion is gone from queries by name and from the hits.
     ASSERT_TRUE(store->DeleteMotion("walk_b").ok());
@@ -150,30 +189,71 @@ TEST(MotionStoreTest, QueryByMotionEqualsQueryByItsStoredFeatures) {
     EXPECT_EQ(st.code(), Status::Code::kNotFound);
     EXPECT_EQ(st.message(), "motion 'walk_b' not found");
     QueryOptions all;
-    all.k = 100;
+    all.k = 1000;
     ASSERT_TRUE(store->QueryByMotion("walk_a", -1, all, &hits).ok());
-    EXPECT_EQ(hits.size(), 2u * (corpus.size() - 2));
     for (const QueryHit& h : hits) EXPECT_NE(h.motion, "walk_b");
-    ExpectQueryByMotionMatchesFeatures(store.get());
+    ExpectQueriesMatchReference(store.get(), db);
 
     st = store->QueryByMotion("walk_a", 2, QueryOptions(), &hits);
     EXPECT_EQ(st.code(), Status::Code::kInvalidArgument);
     EXPECT_EQ(st.message(), "segment 2 out of range: motion 'walk_a' has 2 segments");
 
     // The name is free again and the new motion is queryable at once.
-    Motion again = SynthMotion("run", 2.0, 99, "walk_b");
+    Motion again = SynthMotion("run", 2.5, 99, "walk_b");
     IngestOptions io = QuickTwoSegments(again);
     io.label = "run";
     IngestOrDie(store.get(), again, io);
-    ExpectQueryByMotionMatchesFeatures(store.get());
+    ExpectQueriesMatchReference(store.get(), db);
   }
   // Reopening rebuilds the in-memory features from the catalog.
   std::unique_ptr<MotionStore> store;
   ASSERT_TRUE(MotionStore::Open(db, &store).ok());
-  ExpectQueryByMotionMatchesFeatures(store.get());
+  ExpectQueriesMatchReference(store.get(), db);
   std::vector<QueryHit> hits;
   EXPECT_EQ(store->QueryByMotion("nobody", 0, QueryOptions(), &hits).code(),
             Status::Code::kNotFound);
+}
+
+// Hits lie inside their motion, one motion never has two overlapping hits,
+// and a query shorter than a second is refused naming the minimum.
+TEST(MotionStoreTest, HitsCarryDisjointSpansAndShortQueriesAreRefused) {
+  const std::string dir = testing_util::MakeTempDir("motion-store-spans");
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(dir + "/motions.db", &store).ok());
+  for (int i = 0; i < 3; ++i) {
+    Motion m = SynthMotion(i == 1 ? "wave" : "walk", 12.0, 30 + i, "long" + std::to_string(i));
+    IngestOptions io;
+    io.fit.satellites = 25;
+    IngestOrDie(store.get(), m, io);
+  }
+  Motion clip = SynthMotion("walk", 3.0, 77, "clip");
+  QueryOptions o;
+  o.k = 50;
+  std::vector<QueryHit> hits;
+  ASSERT_TRUE(store->QueryByClip(clip, o, &hits).ok());
+  ASSERT_FALSE(hits.empty());
+  for (size_t i = 0; i < hits.size(); ++i) {
+    const QueryHit& h = hits[i];
+    EXPECT_LT(h.start, h.end);
+    EXPECT_GE(h.start, 0);
+    EXPECT_LE(h.end, 12 * 60);
+    EXPECT_DOUBLE_EQ(h.start_s, h.start / 60.0);
+    EXPECT_DOUBLE_EQ(h.end_s, h.end / 60.0);
+    if (i > 0) {
+      EXPECT_LE(hits[i - 1].distance, h.distance);
+    }
+    for (size_t j = 0; j < i; ++j)
+      EXPECT_FALSE(hits[j].motion == h.motion && hits[j].start < h.end && h.start < hits[j].end)
+          << Describe(hits);
+  }
+  // A 3 s clip is matched by windows of 2 and 4 s.
+  EXPECT_TRUE(hits[0].end - hits[0].start == 120 || hits[0].end - hits[0].start == 240);
+  Motion tiny;
+  ASSERT_TRUE(SliceMotion(clip, 0, 50, &tiny).ok());
+  Status st = store->QueryByClip(tiny, o, &hits);
+  EXPECT_EQ(st.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(st.message().find("0.83 s (50 frames at 60 fps)"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("minimum query length of 1 s"), std::string::npos) << st.message();
 }
 
 // Stats runs its integrity_check on a connection of its own; ingests
@@ -216,9 +296,11 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
   ASSERT_TRUE(store->Stats(&stats).ok());
   EXPECT_EQ(stats.catalog.motions, kMotions);
   EXPECT_EQ(stats.indexed_segments, kMotions);
+  // A 1 s motion has one window at every scale.
+  EXPECT_EQ(stats.indexed_windows, kMotions * kWindowScales);
   EXPECT_EQ(stats.catalog.integrity, "ok");
   EXPECT_GT(stats.catalog.db_bytes, 0);
-  EXPECT_EQ(stats.catalog.schema_version, 3);
+  EXPECT_EQ(stats.catalog.schema_version, 4);
   RecordProperty("stats_calls", calls);
 }
 
@@ -226,9 +308,10 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
 // one it computed, on whichever thread it ran.
 TEST(MotionStoreTest, FitRunnerRunsTheFitElsewhere) {
   const std::string dir = testing_util::MakeTempDir("motion-store-runner");
+  const std::string db = dir + "/motions.db";
   std::unique_ptr<MotionStore> store;
-  ASSERT_TRUE(MotionStore::Open(dir + "/motions.db", &store).ok());
-  Motion m = SynthMotion("wave", 1.5, 5, "waver");
+  ASSERT_TRUE(MotionStore::Open(db, &store).ok());
+  Motion m = SynthMotion("wave", 2.5, 5, "waver");
   IngestOptions io = QuickTwoSegments(m);
   int runs = 0;
   std::thread::id fit_thread;
@@ -248,7 +331,9 @@ TEST(MotionStoreTest, FitRunnerRunsTheFitElsewhere) {
   EXPECT_EQ(runs, 1);
   EXPECT_NE(fit_thread, std::this_thread::get_id());
   EXPECT_EQ(r.model.segments.size(), 2u);
-  ExpectQueryByMotionMatchesFeatures(store.get());
+  Motion second = SynthMotion("walk", 2.5, 7, "second");
+  IngestOrDie(store.get(), second, QuickTwoSegments(second));
+  ExpectQueriesMatchReference(store.get(), db);
 
   // A failing runner fails the ingest and stores nothing.
   Motion other = SynthMotion("walk", 1.5, 6, "walker");

@@ -13,6 +13,7 @@
 
 #include "core/motion_io.h"
 #include "core/synth.h"
+#include "index/catalog_test_util.h"
 #include "index/motion_store.h"
 #include "tests/test_util.h"
 
@@ -216,6 +217,8 @@ TEST(RetrievalTest, OpenRecomputesFeaturesOfAnOlderLayoutFromTheNetworks) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
     char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, catalog_test::kBackToVersion3, nullptr, nullptr, &err), SQLITE_OK)
+        << (err ? err : "");
     const std::string sql = "ALTER TABLE segments DROP COLUMN features_version;"
                             "UPDATE segments SET features = zeroblob(" +
                             std::to_string(4 * kFeatureDims) +
@@ -242,6 +245,48 @@ TEST(RetrievalTest, OpenRecomputesFeaturesOfAnOlderLayoutFromTheNetworks) {
   ASSERT_FALSE(hits.empty());
   EXPECT_EQ(hits[0].motion, "wave_a");
   EXPECT_GT(hits[0].distance, 0.0);
+}
+
+// A version-3 database: segment features current, no windows and no kept
+// recording. Open computes the windows from the networks' replay with the
+// rhythms the segment vectors hold, and leaves the segment vectors as they
+// were.
+TEST(RetrievalTest, OpenAddsWindowsToAVersionThreeDatabase) {
+  const std::string path = testing_util::MakeTempDir("retrieval-v3") + "/m.db";
+  StoredMotion fresh;
+  {
+    std::unique_ptr<MotionStore> store;
+    ASSERT_TRUE(MotionStore::Open(path, &store).ok());
+    Ingest(store.get(), SynthMotion("wave", 6, 5, "wave_a"), "wave");
+    Ingest(store.get(), SynthMotion("walk", 6, 6, "walk_a"), "walk");
+    ASSERT_TRUE(store->GetMotion("wave_a", &fresh).ok());
+  }
+  catalog_test::RawExec(path, catalog_test::kBackToVersion3);
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(path, &store).ok());
+  StoredMotion got;
+  ASSERT_TRUE(store->GetMotion("wave_a", &got).ok());
+  EXPECT_EQ(got.segment_features, fresh.segment_features);
+  EXPECT_FALSE(got.has_source);
+  ASSERT_EQ(got.whole_features.size(), static_cast<size_t>(kFeatureDims));
+  for (int d = 0; d < kFeatureDims; ++d)
+    EXPECT_NEAR(got.whole_features[d], fresh.whole_features[d], 0.15) << "dim " << d;
+  StoreStats stats;
+  ASSERT_TRUE(store->Stats(&stats).ok());
+  EXPECT_EQ(stats.indexed_segments, 2);
+  EXPECT_GT(stats.indexed_windows, 2 * kWindowScales);
+  QueryOptions q;
+  std::vector<QueryHit> hits;
+  ASSERT_TRUE(store->QueryByMotion("walk_a", -1, q, &hits).ok());
+  ASSERT_FALSE(hits.empty());
+  EXPECT_EQ(hits[0].motion, "wave_a");
+  // Re-segmenting needs the recording, which a version-3 database lacks.
+  ResegmentResult r;
+  IngestOptions io;
+  io.fit.auto_segments = true;
+  Status st = store->Resegment("wave_a", io, &r);
+  EXPECT_EQ(st.code(), Status::Code::kFailedPrecondition);
+  EXPECT_NE(st.message().find("no kept recording"), std::string::npos) << st.message();
 }
 
 }  // namespace

@@ -49,6 +49,7 @@ class Stmt {
     if (v.empty()) return Check(sqlite3_bind_null(stmt_, i));
     return BindText(i, v);
   }
+  Status BindNull(int i) { return Check(sqlite3_bind_null(stmt_, i)); }
   Status BindBlob(int i, const std::string& bytes) {
     // zeroblob-free: an empty blob is a zero-length non-NULL value.
     return Check(sqlite3_bind_blob64(stmt_, i, bytes.data(), bytes.size(),

@@ -222,6 +222,7 @@ grpc::Status ToGrpcStatus(const Status& status) {
     case Status::Code::kResourceExhausted: code = StatusCode::RESOURCE_EXHAUSTED; break;
     case Status::Code::kUnimplemented: code = StatusCode::UNIMPLEMENTED; break;
     case Status::Code::kInternal: code = StatusCode::INTERNAL; break;
+    case Status::Code::kFailedPrecondition: code = StatusCode::FAILED_PRECONDITION; break;
   }
   return grpc::Status(code, status.message());
 }

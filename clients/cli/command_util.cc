@@ -20,6 +20,7 @@ int ExitCodeFor(const Status& status) {
       return kExitUsage;
     case Status::Code::kResourceExhausted:
     case Status::Code::kInternal:
+    case Status::Code::kFailedPrecondition:
       return kExitRuntime;
   }
   return kExitRuntime;

@@ -1,0 +1,299 @@
+#include "core/window_features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/body_frame.h"
+
+namespace motiondb {
+
+namespace {
+
+constexpr int kTrunk = static_cast<int>(BodyPart::kTrunk);
+
+// (frames + 1) x cols running sums of `x` (rows = frames) from row 0.
+Eigen::MatrixXd PrefixSums(const Eigen::MatrixXd& x) {
+  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(x.rows() + 1, x.cols());
+  for (int r = 0; r < x.rows(); ++r) s.row(r + 1) = s.row(r) + x.row(r);
+  return s;
+}
+
+// Frames where at least one of `points` has a finite sample: 1, else 0.
+Eigen::MatrixXd ValidFrames(const Eigen::MatrixXd& positions, const std::vector<int>& points) {
+  Eigen::MatrixXd v = Eigen::MatrixXd::Zero(positions.rows(), 1);
+  for (int r = 0; r < positions.rows(); ++r)
+    for (int k : points)
+      if (positions.block<1, 3>(r, 3 * k).allFinite()) {
+        v(r, 0) = 1.0;
+        break;
+      }
+  return v;
+}
+
+// Sum over a window [a, b) of the detrended squares of a column, from its
+// prefix sums (time t - origin in `timed`).
+double DetrendedSquares(double sum, double squares, double timed, int a, int b,
+                        double origin) {
+  const double n = b - a;
+  if (n < 2) return 0.0;
+  const double mean_t = 0.5 * (a + b - 1) - origin;
+  const double cov = timed - mean_t * sum;
+  const double var_t = n * (n * n - 1) / 12.0;
+  return std::max(0.0, squares - sum * sum / n - cov * cov / var_t);
+}
+
+}  // namespace
+
+double WindowScaleSeconds(int scale) { return std::ldexp(1.0, scale); }
+
+namespace {
+
+int WindowLength(double fps, int scale) {
+  return std::max(2, static_cast<int>(std::lround(WindowScaleSeconds(scale) * fps)));
+}
+
+// Windows of `length` frames stepping by half of it, plus one ending at the
+// last frame when the steps do not reach it.
+int WindowCount(int frames, int length) {
+  if (frames <= length) return 1;
+  const int hop = std::max(1, length / 2);
+  const int stepped = (frames - length) / hop + 1;
+  return stepped + ((stepped - 1) * hop + length < frames ? 1 : 0);
+}
+
+}  // namespace
+
+FrameSpan WindowSpanAt(int frames, double fps, int scale, int index) {
+  const int length = WindowLength(fps, scale);
+  if (index < 0 || index >= WindowCount(frames, length)) return {0, 0};
+  if (frames <= length) return {0, frames};
+  const int start = std::min(index * std::max(1, length / 2), frames - length);
+  return {start, start + length};
+}
+
+std::vector<FrameSpan> WindowSpans(int frames, double fps, int scale) {
+  std::vector<FrameSpan> out;
+  const int count = WindowCount(frames, WindowLength(fps, scale));
+  for (int i = 0; i < count; ++i) out.push_back(WindowSpanAt(frames, fps, scale, i));
+  return out;
+}
+
+std::vector<int> QueryScales(double seconds) {
+  int below = 0;
+  while (below + 1 < kWindowScales && WindowScaleSeconds(below + 1) <= seconds) ++below;
+  if (WindowScaleSeconds(below) >= seconds || below + 1 == kWindowScales) return {below};
+  return {below, below + 1};
+}
+
+Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
+  if (static_cast<int>(motion.point_parts.size()) != motion.points())
+    return Status::InvalidArgument(motion.name + ": body-part map has " +
+                                   std::to_string(motion.point_parts.size()) +
+                                   " entries for " + std::to_string(motion.points()) +
+                                   " points");
+  FeatureFrames f;
+  const Eigen::MatrixXd& x = motion.positions;
+  f.frames_ = motion.frames();
+  f.time_origin_ = 0.5 * f.frames_;
+  std::array<std::vector<int>, kNumBodyParts> members;
+  std::vector<int> all;
+  for (int k = 0; k < motion.points(); ++k) {
+    all.push_back(k);
+    if (motion.point_parts[k] >= 0 && motion.point_parts[k] < kNumBodyParts)
+      members[motion.point_parts[k]].push_back(k);
+  }
+  bool any = false;
+  Eigen::MatrixXd root = PointsCentroid(x, members[kTrunk], &any);
+  if (!any) root = PointsCentroid(x, all, &any);
+  Eigen::VectorXd t(f.frames_);
+  for (int r = 0; r < f.frames_; ++r) t(r) = r - f.time_origin_;
+  std::array<Eigen::MatrixXd, kNumBodyParts> centroid;
+  std::array<bool, kNumBodyParts> has{};
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    if (members[p].empty()) continue;
+    // Amplitude coordinates, centred so the sums stay well conditioned.
+    Eigen::MatrixXd z(f.frames_, 3 * members[p].size());
+    for (size_t i = 0; i < members[p].size(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        z.col(3 * i + a) = x.col(3 * members[p][i] + a);
+        if (p != kTrunk) z.col(3 * i + a) -= root.col(a);
+      }
+    Eigen::MatrixXd finite = z.array().isFinite().cast<double>().matrix();
+    for (int c = 0; c < z.cols(); ++c) {
+      const double n = finite.col(c).sum();
+      const double mean = n > 0 ? z.col(c).array().isFinite().select(z.col(c).array(), 0.0).sum() / n : 0;
+      z.col(c) = z.col(c).array().isFinite().select(z.col(c).array() - mean, 0.0).matrix();
+    }
+    Sums& s = f.amplitude_[p];
+    s.count = PrefixSums(finite);
+    s.value = PrefixSums(z);
+    s.square = PrefixSums(z.array().square().matrix());
+    s.timed = PrefixSums((z.array().colwise() * t.array()).matrix());
+    // Posture: centroid offsets from the root on frames with data.
+    centroid[p] = PointsCentroid(x, members[p], &has[p]);
+    const Eigen::MatrixXd valid = ValidFrames(x, members[p]);
+    f.valid_[p] = PrefixSums(valid);
+    f.offset_[p] = PrefixSums(centroid[p] - root);
+  }
+  // Body axis: legs (the mean of the leg parts' centroids) to root, else
+  // root to head; columns x, y, z, length.
+  Eigen::MatrixXd axis;
+  int legs = 0;
+  Eigen::MatrixXd leg_sum = Eigen::MatrixXd::Zero(f.frames_, 3);
+  for (int p : {static_cast<int>(BodyPart::kLeftLeg), static_cast<int>(BodyPart::kRightLeg)})
+    if (has[p]) {
+      leg_sum += centroid[p];
+      ++legs;
+    }
+  const int head = static_cast<int>(BodyPart::kHead);
+  if (legs > 0) {
+    axis = root - leg_sum / legs;
+    f.axis_from_legs_ = true;
+  } else if (has[head]) {
+    axis = centroid[head] - root;
+    f.axis_from_head_ = true;
+  }
+  if (axis.rows() > 0) {
+    Eigen::MatrixXd with_length(f.frames_, 4);
+    with_length << axis, axis.rowwise().norm();
+    f.axis_ = PrefixSums(with_length);
+  }
+  Eigen::MatrixXd outer(f.frames_, 9);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) outer.col(3 * a + b) = root.col(a).cwiseProduct(root.col(b));
+  f.root_ = PrefixSums(root);
+  f.root_outer_ = PrefixSums(outer);
+  f.root_timed_ = PrefixSums(root.array().colwise() * t.array());
+  *out = std::move(f);
+  return Status::OK();
+}
+
+FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
+  Shape shape;
+  const int n = b - a;
+  // The body's up axis and size over the window (core/descriptor.h).
+  Eigen::Vector3d up(0, 1, 0);
+  double size = 0.0;
+  if (axis_.rows() > 0) {
+    const Eigen::RowVector4d s = axis_.row(b) - axis_.row(a);
+    if (s.head<3>().norm() >= 1e-9) up = s.head<3>().transpose().normalized();
+    size = s(3) / n;
+  }
+  const double scale = size > 1e-6 ? 1.0 / size : 1.0;
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    const Sums& s = amplitude_[p];
+    if (s.count.cols() == 0) continue;
+    double squares = 0.0;
+    int complete = 0;
+    for (int c = 0; c < s.count.cols(); ++c) {
+      if (s.count(b, c) - s.count(a, c) < n) continue;
+      ++complete;
+      squares += DetrendedSquares(s.value(b, c) - s.value(a, c), s.square(b, c) - s.square(a, c),
+                                  s.timed(b, c) - s.timed(a, c), a, b, time_origin_);
+    }
+    if (complete == 0) continue;
+    shape.present[p] = true;
+    shape.amplitude_mm[p] = std::sqrt(squares / (static_cast<double>(n) * complete));
+    if (n < 2 || valid_[p](b, 0) - valid_[p](a, 0) <= 0) continue;
+    if (p != kTrunk) {
+      const Eigen::Vector3d mean = (offset_[p].row(b) - offset_[p].row(a)).transpose() / n;
+      shape.posture[p] = mean.dot(up) * scale;
+      continue;
+    }
+    // The trunk: RMS of the root's detrended height.
+    const Eigen::Vector3d sum = (root_.row(b) - root_.row(a)).transpose();
+    const Eigen::Vector3d timed = (root_timed_.row(b) - root_timed_.row(a)).transpose() -
+                                  (0.5 * (a + b - 1) - time_origin_) * sum;
+    Eigen::Matrix3d m;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) m(i, j) = root_outer_(b, 3 * i + j) - root_outer_(a, 3 * i + j);
+    const double var_t = n * (static_cast<double>(n) * n - 1) / 12.0;
+    m -= sum * sum.transpose() / n + timed * timed.transpose() / var_t;
+    shape.posture[p] = std::sqrt(std::max(0.0, up.dot(m * up)) / n) * scale;
+  }
+  return shape;
+}
+
+void WindowFeatures(const FeatureFrames& frames, int start, int end, const PartRhythms& rhythms,
+                    std::vector<float>* out) {
+  const FeatureFrames::Shape shape = frames.WindowShape(start, end);
+  out->assign(kFeatureDims, 0.0f);
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    if (!shape.present[p]) continue;
+    float* f = out->data() + p * kFeaturesPerPart;
+    if (rhythms.present[p])
+      f[0] = static_cast<float>(kRhythmScale * std::log2(rhythms.frequencies_hz[p][1]));
+    f[1] = static_cast<float>(std::log2(1.0 + shape.amplitude_mm[p] / 10.0));
+    f[2] = static_cast<float>(kPostureScale * shape.posture[p]);
+  }
+}
+
+int CoveringSegment(const MotionModel& model, int start, int end) {
+  int best = 0, best_overlap = -1;
+  for (size_t i = 0; i < model.segments.size(); ++i) {
+    const int overlap = std::min(end, model.segments[i].end) -
+                        std::max(start, model.segments[i].start);
+    if (overlap > best_overlap) {
+      best_overlap = overlap;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+PartRhythms RhythmsFromFeatures(const std::vector<float>& features) {
+  PartRhythms r;
+  for (int p = 0; p < kNumBodyParts && (p + 1) * kFeaturesPerPart <= static_cast<int>(features.size()); ++p) {
+    const float* f = features.data() + p * kFeaturesPerPart;
+    bool any = false;
+    for (int d = 0; d < kFeaturesPerPart; ++d) any = any || f[d] != 0.0f;
+    if (!any) continue;
+    r.present[p] = true;
+    const double hz = std::exp2(f[0] / kRhythmScale);
+    r.frequencies_hz[p] = {hz, hz};
+  }
+  return r;
+}
+
+Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
+                             MotionFeatures* out) {
+  std::vector<PartRhythms> rhythms(model.segments.size());
+  for (size_t i = 0; i < model.segments.size(); ++i)
+    MOTIONDB_RETURN_IF_ERROR(ComputePartRhythms(motion, model.segments[i], &rhythms[i]));
+  return ComputeMotionFeatures(motion, model, rhythms, out);
+}
+
+Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
+                             const std::vector<PartRhythms>& rhythms, MotionFeatures* out) {
+  if (model.segments.empty()) return Status::InvalidArgument(motion.name + ": no segments");
+  if (rhythms.size() != model.segments.size())
+    return Status::InvalidArgument(motion.name + ": " + std::to_string(rhythms.size()) +
+                                   " rhythms for " + std::to_string(model.segments.size()) +
+                                   " segments");
+  FeatureFrames frames;
+  MOTIONDB_RETURN_IF_ERROR(FeatureFrames::Build(motion, &frames));
+  MotionFeatures f;
+  f.segments.resize(model.segments.size());
+  for (size_t i = 0; i < model.segments.size(); ++i) {
+    const SegmentModel& s = model.segments[i];
+    if (s.start < 0 || s.end > motion.frames() || s.end <= s.start)
+      return Status::InvalidArgument(motion.name + ": segment " + std::to_string(i) +
+                                     " is outside the motion");
+    WindowFeatures(frames, s.start, s.end, rhythms[i], &f.segments[i]);
+  }
+  WindowFeatures(frames, 0, motion.frames(), rhythms[CoveringSegment(model, 0, motion.frames())],
+                 &f.whole);
+  for (int scale = 0; scale < kWindowScales; ++scale) {
+    std::vector<float> one;
+    for (const FrameSpan& w : WindowSpans(motion.frames(), motion.fps, scale)) {
+      WindowFeatures(frames, w.start, w.end, rhythms[CoveringSegment(model, w.start, w.end)], &one);
+      f.windows[scale].insert(f.windows[scale].end(), one.begin(), one.end());
+    }
+  }
+  *out = std::move(f);
+  return Status::OK();
+}
+
+}  // namespace motiondb

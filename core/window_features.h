@@ -1,0 +1,110 @@
+// Retrieval features of any window of a motion. Sub-sequence retrieval
+// indexes windows of several lengths over every stored take; their
+// amplitude and posture come from running sums over the frames (O(columns)
+// per window), their rhythm from the part searches of the segment that
+// covers most of the window (segments are cut where the motion changes, so
+// the rhythm inside one holds).
+#ifndef MOTIONDB_CORE_WINDOW_FEATURES_H_
+#define MOTIONDB_CORE_WINDOW_FEATURES_H_
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/features.h"
+#include "core/fit.h"
+#include "core/motion.h"
+#include "core/status.h"
+
+namespace motiondb {
+
+// Window lengths: kWindowScales lengths of 1, 2, 4, ... seconds; windows of
+// one length step by half of it. A motion shorter than a length has one
+// window there: the whole motion.
+constexpr int kWindowScales = 6;
+// Version of the window layout (scales, step) and of the whole motion's
+// vector, stored with them; bumped when either changes.
+constexpr int kWindowFeaturesVersion = 1;
+double WindowScaleSeconds(int scale);
+
+struct FrameSpan {
+  int start = 0;
+  int end = 0;  // exclusive
+};
+// The windows of `scale` over `frames` frames at `fps`, in order; the last
+// one ends at the last frame.
+std::vector<FrameSpan> WindowSpans(int frames, double fps, int scale);
+// Window `index` of WindowSpans(frames, fps, scale), without the list;
+// {0, 0} for an index out of range.
+FrameSpan WindowSpanAt(int frames, double fps, int scale, int index);
+// The scales a query of `seconds` searches: the longest length at or below
+// it and the shortest at or above (one scale at the ends of the range).
+std::vector<int> QueryScales(double seconds);
+
+// Running sums over a motion's frames from which the amplitude and posture
+// features (core/features.h) of any window follow.
+class FeatureFrames {
+ public:
+  // InvalidArgument when the body-part map does not match the points.
+  static Status Build(const Motion& motion, FeatureFrames* out);
+
+  int frames() const { return frames_; }
+  struct Shape {
+    // false: the part has no coordinate with data in every frame.
+    std::array<bool, kNumBodyParts> present{};
+    std::array<double, kNumBodyParts> amplitude_mm{};
+    std::array<double, kNumBodyParts> posture{};
+  };
+  // Frames [start, end), 0 <= start < end <= frames().
+  Shape WindowShape(int start, int end) const;
+
+ private:
+  struct Sums {  // prefix sums, frames + 1 rows
+    Eigen::MatrixXd count, value, square, timed;
+  };
+  int frames_ = 0;
+  double time_origin_ = 0.0;
+  // Per part: its amplitude coordinates (root-relative, the trunk's
+  // absolute), centred on their take means.
+  std::array<Sums, kNumBodyParts> amplitude_;
+  // Posture: per part the summed centroid offset from the root, frames
+  // with a centroid; the body axis (legs to root, else root to head) and
+  // its length; the root and its products for the trunk's bob.
+  std::array<Eigen::MatrixXd, kNumBodyParts> offset_, valid_;
+  Eigen::MatrixXd axis_, root_, root_outer_, root_timed_;
+  bool axis_from_legs_ = false, axis_from_head_ = false;
+};
+
+// kFeatureDims features of frames [start, end): rhythm from `rhythms` (the
+// covering segment's part searches), amplitude and posture of the window.
+// A part without a complete coordinate in the window gets zeros.
+void WindowFeatures(const FeatureFrames& frames, int start, int end,
+                    const PartRhythms& rhythms, std::vector<float>* out);
+
+// The part rhythms a segment's feature vector encodes (its rhythm
+// dimension per part; a part whose vector is all zeros has none), so that
+// windows can be recomputed from stored vectors without the part searches.
+PartRhythms RhythmsFromFeatures(const std::vector<float>& segment_features);
+
+// Everything a stored motion is retrieved by.
+struct MotionFeatures {
+  std::vector<std::vector<float>> segments;  // one vector per segment
+  std::vector<float> whole;                  // the whole motion
+  // Per scale: WindowSpans' windows, kFeatureDims floats each, in order.
+  std::array<std::vector<float>, kWindowScales> windows;
+};
+// Part searches once per segment of `model`, then every vector above.
+Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
+                             MotionFeatures* out);
+// The same with the segments' rhythms given (one per segment) instead of
+// searched; out->segments then come from them too.
+Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
+                             const std::vector<PartRhythms>& rhythms, MotionFeatures* out);
+
+// The index of the segment of `model` covering most of [start, end).
+int CoveringSegment(const MotionModel& model, int start, int end);
+
+}  // namespace motiondb
+
+#endif  // MOTIONDB_CORE_WINDOW_FEATURES_H_
