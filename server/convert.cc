@@ -64,6 +64,23 @@ Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out) {
     }
     options.basis = kind;
   }
+  const std::string& mode = settings.segments();
+  if (!mode.empty() && mode != "auto" && mode != "none" && mode != "cuts") {
+    return Status::InvalidArgument("fit.segments: unknown mode '" + mode +
+                                   "' (expected auto, none or cuts)");
+  }
+  if (settings.cuts_size() > 0 && !mode.empty() && mode != "cuts") {
+    return Status::InvalidArgument("fit.segments is '" + mode +
+                                   "' but fit.cuts are given (use 'cuts')");
+  }
+  if (mode == "cuts" && settings.cuts_size() == 0) {
+    return Status::InvalidArgument("fit.segments is 'cuts' but fit.cuts is empty");
+  }
+  // Automatic segmentation by default; its sizes are AICc's unless either
+  // is given.
+  options.auto_segments = settings.cuts_size() == 0 && mode != "none";
+  options.auto_size = options.auto_segments && settings.oscillators() == 0 &&
+                      settings.satellites() == 0;
   int previous = 0;
   for (int i = 0; i < settings.cuts_size(); ++i) {
     const int cut = settings.cuts(i);
@@ -159,6 +176,12 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out) {
     info->set_relative_error(seg.relative_error);
     info->set_rmse_mm(seg.rmse_mm);
     info->set_mpjpe_mm(seg.mpjpe_mm);
+    info->set_oscillators(seg.basis.oscillators);
+    info->set_satellites(seg.basis.satellites());
+    if (motion.fps > 0) {
+      info->set_start_s(seg.start / motion.fps);
+      info->set_end_s(seg.end / motion.fps);
+    }
     if (s < motion.segment_features.size()) {
       for (float v : motion.segment_features[s]) info->add_features(v);
     }
@@ -168,6 +191,8 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out) {
   out->set_created_unix(motion.created_unix);
   out->set_segment_count(static_cast<int>(model.segments.size()));
   out->set_point_count(static_cast<int>(motion.point_names.size()));
+  out->set_segmentation(motion.segmentation);
+  out->set_has_source(motion.has_source);
 }
 
 void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out) {
@@ -182,6 +207,8 @@ void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out) {
   out->set_created_unix(summary.created_unix);
   out->set_segment_count(summary.segments);
   out->set_point_count(summary.points);
+  out->set_segmentation(summary.segmentation);
+  out->set_has_source(summary.has_source);
 }
 
 void HitToProto(const QueryHit& hit, v1::QueryHit* out) {
@@ -192,6 +219,10 @@ void HitToProto(const QueryHit& hit, v1::QueryHit* out) {
   for (int p = 0; p < kNumBodyParts; ++p) {
     (*out->mutable_part_distances())[BodyPartName(p)] = hit.part_distances[p];
   }
+  out->set_start(hit.start);
+  out->set_end(hit.end);
+  out->set_start_s(hit.start_s);
+  out->set_end_s(hit.end_s);
 }
 
 namespace {

@@ -16,9 +16,12 @@
 
 namespace motiondb {
 
-// FitSettings -> FitOptions (zero/empty fields keep FitOptions' defaults).
-// InvalidArgument names the field: fit.oscillators (1..4), fit.satellites
-// (1..1024), fit.basis (a known basis), fit.cuts (strictly increasing, > 0).
+// FitSettings -> FitOptions (zero/empty fields keep FitOptions' defaults;
+// segments "" = auto: automatic segmentation, and AICc sizes when neither
+// oscillators nor satellites is set). InvalidArgument names the field:
+// fit.oscillators (1..4), fit.satellites (1..1024), fit.basis (a known
+// basis), fit.cuts (strictly increasing, > 0), fit.segments (auto, none,
+// cuts; cuts only with fit.cuts).
 // Cuts against the motion's length are checked by CheckCutsInRange.
 Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out);
 // InvalidArgument when a cut is not inside (0, frames).

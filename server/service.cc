@@ -393,6 +393,55 @@ grpc::Status MotionDbService::IngestImpl(grpc::ServerContext* ctx,
   return grpc::Status::OK;
 }
 
+// --- Resegment --------------------------------------------------------------
+
+grpc::Status MotionDbService::Resegment(grpc::ServerContext* ctx,
+                                        const v1::ResegmentRequest* request,
+                                        v1::ResegmentReply* reply) {
+  return Guarded([&] { return ResegmentImpl(ctx, request, reply); });
+}
+
+grpc::Status MotionDbService::ResegmentImpl(grpc::ServerContext* ctx,
+                                            const v1::ResegmentRequest* request,
+                                            v1::ResegmentReply* reply) {
+  grpc::Status auth = CheckAuth(ctx);
+  if (!auth.ok()) return auth;
+  if (request->motion().empty()) return Invalid("motion: a name is required");
+  IngestOptions options;
+  Status st = FitOptionsFromProto(request->fit(), &options.fit);
+  if (!st.ok()) return ToGrpcStatus(st);
+  if (!options.fit.cuts.empty()) {
+    StoredMotion stored;
+    st = store_->GetMotion(request->motion(), &stored);
+    if (!st.ok()) return ToGrpcStatus(st);
+    Motion shape;  // frames only: the cuts are checked against them
+    shape.positions.resize(stored.frames, 0);
+    st = CheckCutsInRange(options.fit, shape);
+    if (!st.ok()) return ToGrpcStatus(st);
+  }
+  options.fit_runner = [this](const std::function<Status()>& fit) {
+    return fit_pool_->Run(fit);
+  };
+  ResegmentResult result;
+  {
+    grpc::Status permit = AcquireFitPermit(ctx);
+    if (!permit.ok()) return permit;
+    SemaphorePermit hold(&fit_permits_);
+    st = store_->Resegment(request->motion(), options, &result);
+  }
+  if (!st.ok()) return ToGrpcStatus(st);
+  StoredMotion stored;
+  st = store_->GetMotion(request->motion(), &stored);
+  if (st.ok()) {
+    StoredMotionToProto(stored, reply->mutable_motion());
+  } else {
+    SummaryToProto(result.summary, reply->mutable_motion());
+  }
+  reply->set_unchanged(result.unchanged);
+  reply->set_fit_seconds(result.unchanged ? 0.0 : result.model.fit_seconds);
+  return grpc::Status::OK;
+}
+
 grpc::Status MotionDbService::ReceiveUpload(
     grpc::ServerContext* ctx, grpc::ServerReader<v1::IngestRequest>* reader,
     const v1::IngestHeader& header, Motion* motion, std::string* content_hash) {
@@ -768,6 +817,7 @@ grpc::Status MotionDbService::Stats(grpc::ServerContext* ctx,
     reply->set_db_bytes(stats.catalog.db_bytes);
     reply->set_integrity(stats.catalog.integrity);
     reply->set_schema_version(stats.catalog.schema_version);
+    reply->set_indexed_windows(stats.indexed_windows);
     return grpc::Status::OK;
   });
 }

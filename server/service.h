@@ -104,6 +104,9 @@ class MotionDbService final
   grpc::Status FindContent(grpc::ServerContext* ctx,
                            const v1::FindContentRequest* request,
                            v1::FindContentReply* reply) override;
+  grpc::Status Resegment(grpc::ServerContext* ctx,
+                         const v1::ResegmentRequest* request,
+                         v1::ResegmentReply* reply) override;
 
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
@@ -121,6 +124,9 @@ class MotionDbService final
                           v1::IngestReply* reply);
   grpc::Status QueryImpl(grpc::ServerContextBase* ctx,
                          const v1::QueryRequest* request, v1::QueryReply* reply);
+  grpc::Status ResegmentImpl(grpc::ServerContext* ctx,
+                             const v1::ResegmentRequest* request,
+                             v1::ResegmentReply* reply);
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);

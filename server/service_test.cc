@@ -511,15 +511,27 @@ TEST_F(ServiceCorpusTest, QueryOneSegmentAndByFeatures) {
   ASSERT_TRUE(Query(req, &reply).ok());
   EXPECT_EQ(reply.hits_size(), 2);
 
-  // A's own features find A first (nothing is excluded for a raw vector).
+  // A's own features find all of A first (nothing is excluded for a raw
+  // vector); a raw vector has no duration, so windows of every length
+  // answer, and shorter moments of a motion that do not overlap are hits
+  // of their own.
   v1::QueryRequest by_features;
   for (float v : info_a_.segments(0).features()) by_features.mutable_features()->add_values(v);
   reply.Clear();
   grpc::Status st = Query(by_features, &reply);
   ASSERT_TRUE(st.ok()) << st.error_message();
-  ASSERT_EQ(reply.hits_size(), 3);
+  ASSERT_GE(reply.hits_size(), 3);
   EXPECT_EQ(reply.hits(0).motion(), "walk_a");
+  EXPECT_EQ(reply.hits(0).start(), 0);
+  EXPECT_EQ(reply.hits(0).end(), 150);
   EXPECT_NEAR(reply.hits(0).distance(), 0.0, 1e-9);
+  for (int i = 0; i < reply.hits_size(); ++i)
+    for (int j = 0; j < i; ++j) {
+      const auto& a = reply.hits(i);
+      const auto& b = reply.hits(j);
+      EXPECT_FALSE(a.motion() == b.motion() && a.start() < b.end() && b.start() < a.end())
+          << a.motion() << " hits overlap";
+    }
 }
 
 TEST_F(ServiceCorpusTest, QueryByClipFitsOnTheFly) {

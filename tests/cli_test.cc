@@ -268,8 +268,24 @@ CheckHits(const JsonValue& reply, const std::string& query_motion, size_t k,
     }
     EXPECT_NEAR(d, sum, 1e-9 * std::max(1.0, std::fabs(sum)))
         << "distance != sum w*part_distance for " << motion;
-    out[motion + "#" + std::to_string(static_cast<int>(Num(hit, "segment")))] =
-        {d, pd};
+    // The matched span: frames and seconds of the stored motion.
+    const int start = static_cast<int>(Num(hit, "start"));
+    const int end = static_cast<int>(Num(hit, "end"));
+    EXPECT_GE(start, 0) << motion;
+    EXPECT_LT(start, end) << motion;
+    EXPECT_LT(Num(hit, "start_s"), Num(hit, "end_s")) << motion;
+    EXPECT_NEAR(Num(hit, "start_s") * (end - start), start * (Num(hit, "end_s") - Num(hit, "start_s")),
+                1e-6 * end)
+        << "start_s and end_s are not start and end at one frame rate for " << motion;
+    const std::string key = motion + "#" + std::to_string(start) + "-" + std::to_string(end);
+    for (const auto& [other, unused] : out) {
+      const size_t hash = other.find('#'), dash = other.find('-', hash);
+      if (other.substr(0, hash) != motion) continue;
+      const int s2 = std::stoi(other.substr(hash + 1, dash - hash - 1));
+      const int e2 = std::stoi(other.substr(dash + 1));
+      EXPECT_FALSE(start < e2 && s2 < end) << "overlapping hits " << key << " and " << other;
+    }
+    out[key] = {d, pd};
   }
   return out;
 }
@@ -353,7 +369,11 @@ TEST_F(CliTest, ServerRoundTrip) {
   r = RunClient({"query", "--motion", q, "-k", "1000", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto all = CheckHits(Json(r), q, 1000, {});
-  EXPECT_EQ(all.size(), 9u) << r.out;  // one segment per motion, minus q
+  // Every other motion, some with more than one moment that do not overlap.
+  std::set<std::string> hit_motions;
+  for (const auto& [key, hit] : all) hit_motions.insert(key.substr(0, key.find('#')));
+  EXPECT_EQ(hit_motions.size(), 9u) << r.out;
+  EXPECT_GE(all.size(), 9u) << r.out;
   // Weights: distance = sum w_p * part distance, same part distances.
   const std::map<std::string, double> weights = {
       {"left_arm", 3}, {"right_arm", 3}, {"head", 0}};
@@ -361,16 +381,20 @@ TEST_F(CliTest, ServerRoundTrip) {
                  "left_arm=3,right_arm=3,head=0", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto weighted = CheckHits(Json(r), q, 1000, weights);
-  EXPECT_EQ(weighted.size(), all.size());
+  // Under other weights another window of a motion may be its nearest; the
+  // windows in both lists have the same part distances.
   bool any_changed = false;
+  size_t shared = 0;
   for (const auto& [key, hit] : weighted) {
-    ASSERT_EQ(all.count(key), 1u) << key;
+    if (all.count(key) == 0) continue;
+    ++shared;
     for (const char* p : kParts) {
       EXPECT_NEAR(hit.second.at(p), all[key].second.at(p),
                   1e-9 * std::max(1.0, all[key].second.at(p)));
     }
     any_changed = any_changed || hit.first != all[key].first;
   }
+  EXPECT_GE(2 * shared, weighted.size()) << "few windows in common";
   EXPECT_TRUE(any_changed) << "weights changed no distance";
   // Label filter.
   r = RunClient({"query", "--motion", "synth_run_000", "--label",
@@ -840,12 +864,15 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
                  "left_leg=2,right_leg=2,head=0,left_arm=0.5", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto weighted = CheckHits(Json(r), q, 1000, legs);
-  EXPECT_EQ(weighted.size(), all.size());
+  EXPECT_GE(weighted.size(), static_cast<size_t>(clips - 1));
   bool changed = false;
+  size_t shared = 0;
   for (const auto& [key, hit] : weighted) {
-    ASSERT_EQ(all.count(key), 1u) << key;
+    if (all.count(key) == 0) continue;  // another window is nearest now
+    ++shared;
     changed = changed || hit.first != all[key].first;
   }
+  EXPECT_GE(2 * shared, weighted.size());
   EXPECT_TRUE(changed);
   // An AMC clip fitted on the fly (its ASF found beside it) finds itself.
   r = RunClient({"query", "--file", first_amcs[1], "-k", "1", "--json"});
@@ -897,7 +924,11 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << r.err;
   r = RunClient({"query", "--motion", other, "-k", "1000", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(CheckHits(Json(r), other, 1000, {}).size(), all.size() - 1);
+  std::set<std::string> others;
+  for (const auto& [key, hit] : CheckHits(Json(r), other, 1000, {}))
+    others.insert(key.substr(0, key.find('#')));
+  EXPECT_EQ(others.size(), static_cast<size_t>(clips - 2)) << r.out;
+  EXPECT_EQ(others.count(q), 0u);
   r = RunClient({"reconstruct", "--motion", other, "--out", tmp_ + "/other2.csv"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(ReadAll(tmp_ + "/other.csv"), ReadAll(tmp_ + "/other2.csv"));

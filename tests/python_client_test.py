@@ -90,7 +90,17 @@ class PythonClientTest(unittest.TestCase):
             self.assertEqual(set(h.part_distances), set(motiondb.BODY_PARTS))
             total = sum(weights.get(p, 1.0) * d for p, d in h.part_distances.items())
             self.assertAlmostEqual(h.distance, total, delta=1e-9 * max(1.0, total))
-        return {(h.motion, h.segment): h for h in hits}
+            # The matched span, in frames and seconds of one frame rate.
+            self.assertLess(h.start, h.end)
+            self.assertGreaterEqual(h.start, 0)
+            self.assertAlmostEqual(h.start_s * (h.end - h.start), h.start * (h.end_s - h.start_s),
+                                   delta=1e-6 * h.end)
+        spans = {}
+        for h in hits:
+            for s, e in spans.get(h.motion, []):
+                self.assertFalse(h.start < e and s < h.end, "overlapping hits of %s" % h.motion)
+            spans.setdefault(h.motion, []).append((h.start, h.end))
+        return {(h.motion, h.start, h.end): h for h in hits}
 
     def test_cmu_asf_amc_set_end_to_end(self):
         folders = cmu_amc_folders()
@@ -130,12 +140,15 @@ class PythonClientTest(unittest.TestCase):
         # Queries with and without weights.
         q = first.motion
         plain = self.check_hits(db.query(motion=q, k=1000), q, {})
-        self.assertGreaterEqual(len(plain), clips - 1)
+        self.assertEqual(len({key[0] for key in plain}), clips - 1)
         weights = {"left_leg": 2.0, "right_leg": 2.0, "head": 0.0}
         weighted = self.check_hits(db.query(motion=q, k=1000, weights=weights), q, weights)
-        self.assertEqual(set(weighted), set(plain))
-        self.assertTrue(any(weighted[k].distance != plain[k].distance for k in plain))
-        for key in plain:
+        # Other weights may make another window of a motion its nearest; the
+        # windows in both answers have the same part distances.
+        shared = set(weighted) & set(plain)
+        self.assertGreaterEqual(2 * len(shared), len(weighted))
+        self.assertTrue(any(weighted[k].distance != plain[k].distance for k in shared))
+        for key in shared:
             for part, d in plain[key].part_distances.items():
                 self.assertAlmostEqual(weighted[key].part_distances[part], d, delta=1e-9 * max(1, d))
         top = db.query(motion=q, k=3)
@@ -167,6 +180,22 @@ class PythonClientTest(unittest.TestCase):
         seg = db.reconstruct(q, segment=0)
         self.assertEqual(seg.first_frame, info.segments[0].start)
         np.testing.assert_array_equal(seg.positions, rec.positions[:seg.frames])
+
+        # Re-segmenting from the kept recording: one segment, then again (no
+        # change), then back to automatic.
+        self.assertEqual(info.segmentation, "auto")
+        self.assertTrue(info.has_source)
+        one = db.resegment(motion=q, fit={"segments": "none"})
+        self.assertEqual([(r.status, r.segments) for r in one], [("resegmented", 1)])
+        self.assertEqual(db.get(q).segmentation, "none")
+        again = db.resegment(motion=q, fit={"segments": "none"})
+        self.assertEqual(again[0].status, "unchanged")
+        back = db.resegment(motion=q)
+        self.assertEqual(back[0].status, "resegmented")
+        self.assertEqual(len(db.get(q).segments), len(info.segments))
+        with self.assertRaises(motiondb.MotionDbError) as err:
+            db.resegment(motion="no_such_motion")
+        self.assertEqual(err.exception.code.name, "NOT_FOUND")
 
         # Positions upload: the recording as frames (float32), no file.
         orig[5, 2, :] = np.nan  # one missing sample

@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "clients/cli/command_util.h"
+#include "core/fit.h"
 #include "core/motion_io.h"
 
 namespace motiondb {
@@ -48,8 +50,58 @@ const char* GrpcCodeName(grpc::StatusCode code) {
 int ReportRpcError(const grpc::Status& status) {
   std::cerr << "motiondb: " << GrpcCodeName(status.error_code()) << ": "
             << status.error_message() << "\n";
-  return kExitRuntime;
+  return status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ? kExitUsage
+                                                                   : kExitRuntime;
 }
+
+void AddFitFlags(FlagParser* flags) {
+  flags->AddValue("--oscillators", "N", "fit: oscillator centers");
+  flags->AddValue("--satellites", "M", "fit: satellites per segment");
+  flags->AddValue("--basis", "KIND", "fit: paper|torus|harmonic|polynomial");
+  flags->AddValue("--segments", "none|auto|F1,...",
+                  "fit: one segment, cut where the motion changes (default), "
+                  "or interior cut frames");
+}
+
+bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
+                          std::string* error) {
+  long long n = 0;
+  if (flags.Has("--oscillators")) {
+    if (!ParseIntFlag("--oscillators", flags.Get("--oscillators"), 1, 16, &n,
+                      error)) {
+      return false;
+    }
+    fit->set_oscillators(static_cast<int>(n));
+  }
+  if (flags.Has("--satellites")) {
+    if (!ParseIntFlag("--satellites", flags.Get("--satellites"), 1, 1000000,
+                      &n, error)) {
+      return false;
+    }
+    fit->set_satellites(static_cast<int>(n));
+  }
+  if (flags.Has("--basis")) {
+    BasisKind kind;
+    if (!ParseBasisKind(flags.Get("--basis"), &kind)) {
+      *error = "--basis: unknown basis '" + flags.Get("--basis") +
+               "' (expected paper, torus, harmonic or polynomial)";
+      return false;
+    }
+    fit->set_basis(BasisKindName(kind));
+  }
+  const std::string segments = flags.Get("--segments", "auto");
+  if (segments == "auto" || segments == "none") {
+    fit->set_segments(segments);
+  } else {
+    std::vector<int> cuts;
+    if (!ParseIntListFlag("--segments", segments, &cuts, error)) return false;
+    for (int c : cuts) fit->add_cuts(c);
+    fit->set_segments("cuts");
+  }
+  return true;
+}
+
+
 
 std::unique_ptr<Client> Client::FromFlags(const FlagParser& flags,
                                           std::string* error) {
@@ -106,6 +158,13 @@ void Client::Prepare(grpc::ClientContext* context) const {
         std::chrono::system_clock::now() +
         std::chrono::microseconds(static_cast<int64_t>(timeout_s_ * 1e6)));
   }
+}
+
+std::unique_ptr<Client> Connect(const FlagParser& flags, int* rc) {
+  std::string error;
+  std::unique_ptr<Client> client = Client::FromFlags(flags, &error);
+  if (client == nullptr) *rc = UsageError(flags.command(), error);
+  return client;
 }
 
 }  // namespace cli

@@ -23,8 +23,16 @@ void AddClientFlags(FlagParser* flags);
 // "NOT_FOUND", "UNAVAILABLE", ... for a gRPC status code.
 const char* GrpcCodeName(grpc::StatusCode code);
 
-// Prints "motiondb: <CODE>: <message>" on stderr; returns kExitRuntime.
+// Prints "motiondb: <CODE>: <message>" on stderr; returns kExitUsage for
+// INVALID_ARGUMENT (bad input), else kExitRuntime.
 int ReportRpcError(const grpc::Status& status);
+
+// Adds the fit flags of ingest and resegment: --oscillators, --satellites,
+// --basis and --segments none|auto|F1,... (default auto).
+void AddFitFlags(FlagParser* flags);
+// Parses them into *fit; false with a message in *error on a bad value.
+bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
+                          std::string* error);
 
 class Client {
  public:
@@ -53,6 +61,10 @@ class Client {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::MotionDb::Stub> stub_;
 };
+
+// Connects per the client flags; returns nullptr after reporting a usage
+// error (then *rc holds the exit code).
+std::unique_ptr<Client> Connect(const FlagParser& flags, int* rc);
 
 }  // namespace cli
 }  // namespace motiondb

@@ -52,25 +52,6 @@ std::string Fixed(double v, int digits) {
   return buf;
 }
 
-// Parses flags; returns -1 to continue or an exit code (help / usage).
-int ParseFlags(FlagParser* flags, const Args& args) {
-  std::string error;
-  if (!flags->Parse(args, &error)) return UsageError(flags->command(), error);
-  if (flags->help()) {
-    std::cout << flags->Usage();
-    return kExitOk;
-  }
-  return -1;
-}
-
-// Connects per the client flags; returns nullptr after reporting a usage
-// error (then *rc holds the exit code).
-std::unique_ptr<Client> Connect(const FlagParser& flags, int* rc) {
-  std::string error;
-  std::unique_ptr<Client> client = Client::FromFlags(flags, &error);
-  if (client == nullptr) *rc = UsageError(flags.command(), error);
-  return client;
-}
 
 bool IsMotionExtension(const std::string& path) {
   const std::string ext = ExtensionOf(path);
@@ -125,6 +106,8 @@ void WriteMotionSummaryJson(const v1::MotionInfo& m, bool detail,
   w->KeyDouble("relative_error", m.relative_error());
   w->KeyDouble("mpjpe_mm", m.mpjpe_mm());
   w->KeyInt("created_unix", m.created_unix());
+  w->KeyString("segmentation", m.segmentation());
+  w->KeyBool("has_source", m.has_source());
   if (detail) {
     w->Key("point_names").BeginArray();
     for (const std::string& n : m.point_names()) w->String(n);
@@ -145,6 +128,10 @@ void WriteMotionSummaryJson(const v1::MotionInfo& m, bool detail,
       w->KeyInt("index", s.index());
       w->KeyInt("start", s.start());
       w->KeyInt("end", s.end());
+      w->KeyDouble("start_s", s.start_s());
+      w->KeyDouble("end_s", s.end_s());
+      w->KeyInt("oscillators", s.oscillators());
+      w->KeyInt("satellites", s.satellites());
       w->Key("frequencies_hz").BeginArray();
       for (double f : s.frequencies_hz()) w->Double(f);
       w->EndArray();
@@ -333,46 +320,6 @@ class ProgressBar {
   bool drawn_ = false;
 };
 
-// Parses the fit flags shared by ingest into *fit; false on a bad value.
-bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
-                          std::string* error) {
-  long long n = 0;
-  if (flags.Has("--oscillators")) {
-    if (!ParseIntFlag("--oscillators", flags.Get("--oscillators"), 1, 16, &n,
-                      error)) {
-      return false;
-    }
-    fit->set_oscillators(static_cast<int>(n));
-  }
-  if (flags.Has("--satellites")) {
-    if (!ParseIntFlag("--satellites", flags.Get("--satellites"), 1, 1000000,
-                      &n, error)) {
-      return false;
-    }
-    fit->set_satellites(static_cast<int>(n));
-  }
-  if (flags.Has("--basis")) {
-    BasisKind kind;
-    if (!ParseBasisKind(flags.Get("--basis"), &kind)) {
-      *error = "--basis: unknown basis '" + flags.Get("--basis") +
-               "' (expected paper, torus, harmonic or polynomial)";
-      return false;
-    }
-    fit->set_basis(BasisKindName(kind));
-  }
-  const std::string segments = flags.Get("--segments", "none");
-  if (segments == "auto") {
-    *error = "--segments auto is not supported by ingest yet (use fit)";
-    return false;
-  }
-  if (segments != "none") {
-    std::vector<int> cuts;
-    if (!ParseIntListFlag("--segments", segments, &cuts, error)) return false;
-    for (int c : cuts) fit->add_cuts(c);
-  }
-  return true;
-}
-
 }  // namespace
 
 int RunIngest(const Args& args) {
@@ -381,7 +328,7 @@ int RunIngest(const Args& args) {
       "ingest PATH... [--jobs N] [--label TEXT] [--name NAME] [--asf FILE]\n"
       "           [--no-resume] [--json]\n"
       "           [--oscillators N] [--satellites M] [--basis KIND] "
-      "[--segments none|F1,...]\n"
+      "[--segments none|auto|F1,...]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Uploads motion files (directories are walked recursively for .bvh, "
       ".amc, .c3d\nand .trc files); the server fits and stores each one. An "
@@ -391,7 +338,10 @@ int RunIngest(const Args& args) {
       "(FindContent), so unchanged content is skipped without being\nsent "
       "again and an interrupted run can simply be repeated. A failing file "
       "is\nreported on stderr and the others continue; exit 1 if any failed. "
-      "On a terminal\na progress bar is drawn on stderr.");
+      "On a terminal\na progress bar is drawn on stderr. Long takes are cut "
+      "where the motion\nchanges (--segments auto, the default), each "
+      "segment at the size AICc picks\nunless --oscillators/--satellites "
+      "are given.");
   flags.AllowPositional("PATH...", "motion files or directories");
   flags.AddValue("--jobs", "N", "files uploaded in parallel (default 2)");
   flags.AddValue("--label", "TEXT", "label stored with every motion");
@@ -409,10 +359,7 @@ int RunIngest(const Args& args) {
   flags.AddBool("--no-resume",
                 "upload every file without asking the server for its content "
                 "hash first");
-  flags.AddValue("--oscillators", "N", "fit: oscillator centers");
-  flags.AddValue("--satellites", "M", "fit: satellites per segment");
-  flags.AddValue("--basis", "KIND", "fit: paper|torus|harmonic|polynomial");
-  flags.AddValue("--segments", "none|F1,...", "fit: interior cut frames");
+  AddFitFlags(&flags);
   flags.AddBool("--json", "print one JSON summary object at the end");
   AddClientFlags(&flags);
   int rc = ParseFlags(&flags, args);
@@ -623,13 +570,15 @@ int RunQuery(const Args& args) {
       "query (--motion NAME [--segment I] | --file FILE) [-k N]\n"
       "           [--weights part=w,...] [--label L] [--json] "
       "[--server HOST:PORT] [--token TOKEN]",
-      "Finds the stored segments most similar to a stored motion (or one "
-      "segment of\nit) or to a file fitted on the fly. distance = sum over "
-      "parts of weight x part\ndistance; parts: head, trunk, left_arm, "
-      "right_arm, left_leg, right_leg (weight\n1 unless given, 0 ignores the "
-      "part).");
+      "Finds the moments of stored motions most like a stored motion (or one "
+      "segment\nof it) or a motion file, and where they are: every hit has "
+      "the matched span\n(start, end frames; start_s, end_s seconds) in its "
+      "motion, and overlapping\nmatches in one motion are one hit. Queries "
+      "must be at least 1 s long.\ndistance = sum over parts of weight x part "
+      "distance; parts: head, trunk,\nleft_arm, right_arm, left_leg, right_leg "
+      "(weight 1 unless given, 0 ignores\nthe part).");
   flags.AddValue("--motion", "NAME", "query with a stored motion");
-  flags.AddValue("--segment", "I", "only segment I of --motion (default all)");
+  flags.AddValue("--segment", "I", "only segment I of --motion (default: the whole motion)");
   flags.AddValue("--file", "FILE", "query with a motion file");
   flags.AddValue("--format", "FORMAT", "format of --file (default: extension)");
   flags.AddValue("--asf", "FILE",
@@ -769,6 +718,10 @@ int RunQuery(const Args& args) {
         w.KeyDouble(part, hit.part_distances().at(part));
       }
       w.EndObject();
+      w.KeyInt("start", hit.start());
+      w.KeyInt("end", hit.end());
+      w.KeyDouble("start_s", hit.start_s());
+      w.KeyDouble("end_s", hit.end_s());
       w.EndObject();
     }
     w.EndArray();
@@ -790,7 +743,7 @@ int RunQuery(const Args& args) {
   std::vector<std::string> parts;
   for (int p = 0; p < kNumBodyParts; ++p) parts.push_back(BodyPartName(p));
   std::cout << Pad("rank", 5) << Pad("motion", name_w) << Pad("seg", 4)
-            << Pad("distance", 10) << Pad("label", label_w);
+            << Pad("span_s", 16) << Pad("distance", 10) << Pad("label", label_w);
   for (const std::string& p : parts) std::cout << Pad(p, 10);
   std::cout << "\n";
   for (int i = 0; i < reply.hits_size(); ++i) {
@@ -798,6 +751,7 @@ int RunQuery(const Args& args) {
     std::cout << Pad(std::to_string(req.offset() + i + 1), 5)
               << Pad(hit.motion(), name_w)
               << Pad(std::to_string(hit.segment()), 4)
+              << Pad(Fixed(hit.start_s(), 2) + "-" + Fixed(hit.end_s(), 2), 16)
               << Pad(Fixed(hit.distance(), 4), 10)
               << Pad(hit.label().empty() ? "-" : hit.label(), label_w);
     for (const std::string& p : parts) {
@@ -1041,13 +995,17 @@ int RunInfo(const Args& args) {
             << m.frames() << " frames at " << Fixed(m.fps(), 3) << " fps, "
             << PointCount(m) << " points, hash " << m.content_hash()
             << "\n";
-  std::cout << "fit: " << m.basis() << " basis, " << m.oscillators()
-            << " oscillators, " << m.satellites() << " satellites; mpjpe "
-            << Fixed(m.mpjpe_mm(), 2) << " mm, relative_error "
+  std::cout << "fit: " << m.basis() << " basis, "
+            << (m.segmentation().empty() ? "stored before segmentation modes"
+                                         : "segments " + m.segmentation())
+            << (m.has_source() ? ", recording kept" : ", no recording kept")
+            << "; mpjpe " << Fixed(m.mpjpe_mm(), 2) << " mm, relative_error "
             << Fixed(m.relative_error(), 5) << "\n";
   for (const v1::SegmentInfo& s : m.segments()) {
     std::cout << "  segment " << s.index() << " [" << s.start() << ", "
-              << s.end() << "): frequencies";
+              << s.end() << ") " << Fixed(s.start_s(), 2) << "-"
+              << Fixed(s.end_s(), 2) << " s, " << s.oscillators() << " x "
+              << s.satellites() << ": frequencies";
     for (double f : s.frequencies_hz()) std::cout << " " << Fixed(f, 4);
     std::cout << " Hz, mpjpe " << Fixed(s.mpjpe_mm(), 2) << " mm\n";
   }
@@ -1105,6 +1063,7 @@ int RunStats(const Args& args) {
     w.KeyInt("motions", reply.motions());
     w.KeyInt("segments", reply.segments());
     w.KeyInt("indexed_segments", reply.indexed_segments());
+    w.KeyInt("indexed_windows", reply.indexed_windows());
     w.KeyInt("db_bytes", reply.db_bytes());
     w.KeyString("integrity", reply.integrity());
     w.KeyInt("schema_version", reply.schema_version());
@@ -1115,6 +1074,7 @@ int RunStats(const Args& args) {
   std::cout << "motions:          " << reply.motions() << "\n"
             << "segments:         " << reply.segments() << "\n"
             << "indexed segments: " << reply.indexed_segments() << "\n"
+            << "indexed windows:  " << reply.indexed_windows() << "\n"
             << "database bytes:   " << reply.db_bytes() << "\n"
             << "integrity:        " << reply.integrity() << "\n"
             << "schema version:   " << reply.schema_version() << "\n";

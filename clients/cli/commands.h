@@ -26,6 +26,7 @@ int RunList(const Args& args);
 int RunInfo(const Args& args);
 int RunDelete(const Args& args);
 int RunStats(const Args& args);
+int RunResegment(const Args& args);  // resegment_command.cc
 
 // Dispatches argv[1] to the subcommand (motiondb_main.cc calls this).
 int RunMain(int argc, char** argv);

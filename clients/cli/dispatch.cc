@@ -23,12 +23,13 @@ const Command kCommands[] = {
     {"convert", RunConvert, "write a motion file's positions as CSV or TRC"},
     {"synth", RunSynth, "write a synthetic (generated) BVH corpus"},
     {"ingest", RunIngest, "upload files/directories to the server"},
-    {"query", RunQuery, "find similar stored segments (per-part weights)"},
+    {"query", RunQuery, "find the moments of stored motions like a motion, with spans"},
     {"reconstruct", RunReconstruct, "write a stored motion's reconstruction"},
     {"list", RunList, "list stored motions"},
     {"info", RunInfo, "show one stored motion"},
     {"delete", RunDelete, "delete a stored motion"},
     {"stats", RunStats, "catalog counts and integrity"},
+    {"resegment", RunResegment, "refit stored motions from their kept recordings"},
 };
 
 std::string TopUsage() {

@@ -142,6 +142,16 @@ int UsageError(const std::string& command, const std::string& message) {
   return kExitUsage;
 }
 
+int ParseFlags(FlagParser* flags, const std::vector<std::string>& args) {
+  std::string error;
+  if (!flags->Parse(args, &error)) return UsageError(flags->command(), error);
+  if (flags->help()) {
+    std::cout << flags->Usage();
+    return kExitOk;
+  }
+  return -1;
+}
+
 bool ParseIntFlag(const std::string& flag, const std::string& text,
                   long long min_value, long long max_value, long long* out,
                   std::string* error) {

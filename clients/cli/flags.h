@@ -82,6 +82,10 @@ class FlagParser {
 // Prints "motiondb <command>: <message>" on stderr and returns kExitUsage.
 int UsageError(const std::string& command, const std::string& message);
 
+// Parses `args` into *flags; returns -1 to continue, or the exit code after
+// printing the help (--help) or reporting a usage error.
+int ParseFlags(FlagParser* flags, const std::vector<std::string>& args);
+
 // Strict number parsing for flag values. On failure they store a message
 // naming `flag`, the text and the accepted range in *error.
 bool ParseIntFlag(const std::string& flag, const std::string& text,

@@ -30,12 +30,8 @@ std::string Fixed(double v, int digits) {
 // Parses flags and the single FILE argument; returns -1 to continue, or an
 // exit code (help printed, usage error reported).
 int ParseWithOneFile(FlagParser* flags, const Args& args) {
-  std::string error;
-  if (!flags->Parse(args, &error)) return UsageError(flags->command(), error);
-  if (flags->help()) {
-    std::cout << flags->Usage();
-    return kExitOk;
-  }
+  const int rc = ParseFlags(flags, args);
+  if (rc >= 0) return rc;
   if (flags->positional().size() != 1) {
     return UsageError(flags->command(),
                       flags->positional().empty()

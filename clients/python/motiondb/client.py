@@ -88,11 +88,25 @@ class IngestResult:
 
 @dataclasses.dataclass
 class Hit:
+    """A moment of a stored motion near the query: frames [start, end) of
+    `motion` (start_s, end_s in seconds), inside its segment `segment`."""
     motion: str
     segment: int
     distance: float
     label: str
     part_distances: Dict[str, float]
+    start: int = 0
+    end: int = 0
+    start_s: float = 0.0
+    end_s: float = 0.0
+
+
+@dataclasses.dataclass
+class ResegmentResult:
+    motion: str
+    status: str                 # "resegmented", "unchanged" or "failed"
+    segments: int = 0
+    error: str = ""
 
 
 @dataclasses.dataclass
@@ -129,13 +143,18 @@ class Reconstruction:
 
 
 def _fit_settings(fit: Optional[dict]):
+    """fit: {"oscillators", "satellites", "basis", "cuts", "segments"}; segments
+    "auto" (the default: cut where the motion changes; AICc sizes unless
+    oscillators or satellites are given), "none" or "cuts" (implied by cuts)."""
     fit = fit or {}
-    unknown = set(fit) - {"oscillators", "satellites", "basis", "cuts"}
+    unknown = set(fit) - {"oscillators", "satellites", "basis", "cuts", "segments"}
     if unknown:
         raise ValueError("fit: unknown settings %s" % sorted(unknown))
+    segments = fit.get("segments", "cuts" if fit.get("cuts") else "")
     return pb2.FitSettings(oscillators=fit.get("oscillators", 0),
                            satellites=fit.get("satellites", 0),
-                           basis=fit.get("basis", ""), cuts=fit.get("cuts", []))
+                           basis=fit.get("basis", ""), cuts=fit.get("cuts", []),
+                           segments=segments)
 
 
 def _result(path: str, reply) -> IngestResult:
@@ -261,9 +280,12 @@ class Client:
               features: Optional[Sequence[float]] = None, file: Optional[str] = None,
               k: Optional[int] = None, weights: Optional[Dict[str, float]] = None,
               label: str = "", offset: int = 0, asf: Optional[str] = None) -> List[Hit]:
-        """k nearest stored segments to a stored motion (or one segment), a
-        feature vector or a file fitted on the fly. weights: part -> w >= 0
-        (missing parts weigh 1). Sorted by distance, the query motion excluded."""
+        """The k moments of stored motions nearest a stored motion (or one of
+        its segments), a feature vector or a motion file, each with its span
+        (Hit.start/end frames, start_s/end_s seconds); overlapping moments of
+        one motion are one hit. weights: part -> w >= 0 (missing parts weigh
+        1). Sorted by distance, the query motion excluded. Queries must be at
+        least 1 s long (INVALID_ARGUMENT otherwise)."""
         if sum(x is not None for x in (motion, features, file)) != 1:
             raise ValueError("query needs exactly one of motion, features or file")
         req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset)
@@ -283,8 +305,36 @@ class Client:
                 with open(asf or find_asf(file), "rb") as f:
                     req.clip.asf = f.read()
         reply = self._call(self._stub.Query, req)
-        return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances))
+        return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances),
+                    h.start, h.end, h.start_s, h.end_s)
                 for h in reply.hits]
+
+    def resegment(self, motion: Optional[str] = None, fit: Optional[dict] = None,
+                  all: bool = False) -> List[ResegmentResult]:
+        """Refits stored motions from their kept recordings (fit as for ingest;
+        automatic segmentation by default) and replaces their models. One
+        motion, or every one with all=True (motions already segmented with
+        these settings come back "unchanged", so a broken run can be repeated;
+        one without a kept recording is "failed")."""
+        if (motion is None) == (not all):
+            raise ValueError("resegment needs exactly one of motion or all=True")
+        names = [m.name for m in self.list()] if all else [motion]
+        out = []
+        for name in names:
+            req = pb2.ResegmentRequest(motion=name, fit=_fit_settings(fit))
+            try:
+                reply = self._stub.Resegment(req, metadata=self._metadata,
+                                             timeout=self._timeout)
+            except grpc.RpcError as err:
+                if not all:
+                    _raise(err)
+                out.append(ResegmentResult(name, "failed", error="%s: %s" % (
+                    err.code().name, err.details())))
+                continue
+            out.append(ResegmentResult(
+                name, "unchanged" if reply.unchanged else "resegmented",
+                max(reply.motion.segment_count, len(reply.motion.segments))))
+        return out
 
     def reconstruct(self, motion: str, segment: Optional[int] = None,
                     frames_per_chunk: int = 0) -> Reconstruction:
@@ -328,5 +378,6 @@ class Client:
     def stats(self) -> dict:
         r = self._call(self._stub.Stats, pb2.StatsRequest())
         return {"motions": r.motions, "segments": r.segments,
-                "indexed_segments": r.indexed_segments, "db_bytes": r.db_bytes,
+                "indexed_segments": r.indexed_segments,
+                "indexed_windows": r.indexed_windows, "db_bytes": r.db_bytes,
                 "integrity": r.integrity, "schema_version": r.schema_version}
