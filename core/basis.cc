@@ -16,9 +16,11 @@ int IntPow(int base, int exp) {
   return r;
 }
 
-// One oscillator's factor: rows = times, cols = per_axis. The torus bumps
-// use cos(theta - c_j) = cos(theta) cos(c_j) + sin(theta) sin(c_j), so a
-// row costs one sine and cosine and per_axis vectorised exponentials.
+}  // namespace
+
+// The torus bumps use cos(theta - c_j) = cos(theta) cos(c_j) +
+// sin(theta) sin(c_j): a row costs one sine and cosine and per_axis
+// vectorised exponentials.
 void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
                 Eigen::MatrixXd* out) {
   const int m = spec.per_axis;
@@ -51,8 +53,6 @@ void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
   }
 }
 
-}  // namespace
-
 int BasisSatellites(const BasisSpec& spec) {
   const int full = IntPow(spec.per_axis, spec.oscillators);
   return DropsZeroOrder(spec.kind) ? full - 1 : full;
@@ -60,13 +60,20 @@ int BasisSatellites(const BasisSpec& spec) {
 
 void EvaluateBasis(const BasisSpec& spec, const std::vector<double>& freqs_hz,
                    const Eigen::VectorXd& t, Eigen::MatrixXd* phi) {
+  std::vector<Eigen::MatrixXd> factors(spec.oscillators);
+  for (int i = 0; i < spec.oscillators; ++i) AxisFactor(spec, freqs_hz[i], t, &factors[i]);
+  std::vector<const Eigen::MatrixXd*> pointers;
+  for (const Eigen::MatrixXd& f : factors) pointers.push_back(&f);
+  CombineFactors(spec, pointers, phi);
+}
+
+void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
+                    Eigen::MatrixXd* phi) {
   const int n = spec.oscillators;
   const int m = spec.per_axis;
-  const int rows = static_cast<int>(t.size());
+  const int rows = static_cast<int>(factors[0]->rows());
   const int full = IntPow(m, n);
   const bool drop = DropsZeroOrder(spec.kind);
-  std::vector<Eigen::MatrixXd> factors(n);
-  for (int i = 0; i < n; ++i) AxisFactor(spec, freqs_hz[i], t, &factors[i]);
   phi->resize(rows, 1 + BasisSatellites(spec));
   phi->col(0).setOnes();
   // Row-wise Kronecker product of the factors, oscillator 0 slowest.
@@ -81,9 +88,9 @@ void EvaluateBasis(const BasisSpec& spec, const std::vector<double>& freqs_hz,
       if (idx[i] != 0) all_zero = false;
     }
     if (drop && all_zero) continue;
-    Eigen::VectorXd v = factors[0].col(idx[0]);
-    for (int i = 1; i < n; ++i) v.array() *= factors[i].col(idx[i]).array();
-    phi->col(col++) = v;
+    auto out = phi->col(col++);
+    out = factors[0]->col(idx[0]);
+    for (int i = 1; i < n; ++i) out.array() *= factors[i]->col(idx[i]).array();
   }
 }
 

@@ -31,6 +31,15 @@ int BasisSatellites(const BasisSpec& spec);
 void EvaluateBasis(const BasisSpec& spec, const std::vector<double>& freqs_hz,
                    const Eigen::VectorXd& t, Eigen::MatrixXd* phi);
 
+// EvaluateBasis in two steps, so that a search can reuse one oscillator's
+// factor across the frequency vectors it scores: the factor of one
+// oscillator at `freq_hz` (t.size() x per_axis), and phi from the factors
+// of every oscillator in order.
+void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
+                Eigen::MatrixXd* out);
+void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
+                    Eigen::MatrixXd* phi);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_BASIS_H_

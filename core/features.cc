@@ -12,13 +12,16 @@ namespace motiondb {
 
 namespace {
 
-// Settings of the per-part frequency search: a small network is enough to
-// locate a part's own rhythm and keeps ingest cheap (6 searches a segment).
+// Settings of the per-part frequency search: a 3 x 3 network on 80 frames
+// is enough to locate a part's own rhythm (as good as 6 x 6 on 240 on
+// bench/retrieval_bench and subsequence_bench) and costs ~1 ms, so a clip
+// query's features take a few ms (6 searches; bench/README.md).
 FitOptions PartSearchOptions() {
   FitOptions o;
   o.oscillators = 2;
-  o.satellites = 36;
+  o.satellites = 9;
   o.basis = BasisKind::kTorus;
+  o.search_frames = 80;
   return o;
 }
 

@@ -26,8 +26,9 @@ constexpr double kRhythmScale = 0.5;
 constexpr double kPostureScale = 10.0;
 constexpr int kFeatureDims = kNumBodyParts * kFeaturesPerPart;
 // Version of the layout above, stored with every segment's features.
-// 1: per part log2 f1, log2 f2, amplitude (before posture was added).
-constexpr int kFeaturesVersion = 2;
+// 1: per part log2 f1, log2 f2, amplitude (before posture was added);
+// 2: rhythm from a 6 x 6 network on 240 frames; 3: on 3 x 3 and 80.
+constexpr int kFeaturesVersion = 3;
 
 // The body part (0..5) that feature dimension `dim` belongs to.
 inline int FeaturePart(int dim) { return dim / kFeaturesPerPart; }

@@ -16,8 +16,6 @@ namespace motiondb {
 
 namespace {
 
-// The search fits at least this many frames (more when the basis is big).
-constexpr int kSearchFramesFloor = 240;
 // Principal components kept for the search target.
 constexpr int kMaxComponents = 24;
 // Spectral peaks turned into candidates.
@@ -83,7 +81,8 @@ SearchTarget MakeTarget(const Eigen::MatrixXd& x, double fps, int stride) {
 
 // The search's objective for a frequency vector. A pattern search comes
 // back to points it has scored (a step out and the step back), so scores
-// are remembered by the exact vector.
+// are remembered by the exact vector; candidate vectors share frequencies,
+// so one oscillator's basis factor is remembered by its frequency.
 class Objective {
  public:
   Objective(const SearchTarget& target, const BasisSpec& spec)
@@ -93,8 +92,17 @@ class Objective {
     auto seen = scores_.find(freqs);
     if (seen != scores_.end()) return seen->second;
     ++evaluations_;
+    std::vector<const Eigen::MatrixXd*> factors;
+    for (double f : freqs) {
+      auto it = factors_.find(f);
+      if (it == factors_.end()) {
+        it = factors_.emplace(f, Eigen::MatrixXd()).first;
+        AxisFactor(spec_, f, target_.t, &it->second);
+      }
+      factors.push_back(&it->second);
+    }
     Eigen::MatrixXd phi;
-    EvaluateBasis(spec_, freqs, target_.t, &phi);
+    CombineFactors(spec_, factors, &phi);
     Eigen::MatrixXd w =
         RidgeSolve(Gram(phi), phi.transpose() * target_.y, kSearchLambda);
     const double sse = (target_.y - phi * w).squaredNorm() + target_.discarded;
@@ -109,6 +117,7 @@ class Objective {
   BasisSpec spec_;
   int evaluations_ = 0;
   std::map<std::vector<double>, double> scores_;
+  std::map<double, Eigen::MatrixXd> factors_;  // one oscillator's, by frequency
 };
 
 // Frequencies of the strongest peaks of the pooled power spectrum of
@@ -227,7 +236,7 @@ SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
   const std::vector<double> sharp = SharpnessCandidates(plan.spec);
   plan.spec.sharpness = sharp[sharp.size() / 2];
   const int p = plan.spec.satellites() + 1;
-  const int target = std::max(kSearchFramesFloor, 2 * p);
+  const int target = std::max(options.search_frames, 2 * p);
   plan.stride = std::max(1, static_cast<int>(std::lround(static_cast<double>(frames) / target)));
   const double duration = frames / fps;
   plan.lo_hz = options.min_hz > 0 ? options.min_hz : 0.5 / duration;

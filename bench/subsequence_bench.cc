@@ -1,0 +1,288 @@
+// Sub-sequence retrieval (issue 13): find the moments of long takes that
+// look like a clip, and where they are.
+//
+// Usage: subsequence_bench [--takes N] [--seed S] [--queries-per-label Q]
+//                          [--k K] [--no-dtw]
+// CMU ASF/AMC clips of catalog.csv (one skeleton, bench/labelled_clips.h)
+// are split per label: up to Q held-out clips per label are the queries,
+// the rest build N composite takes of 5 action spans (2-3 repetitions
+// each, the root carried on, joins blended over 0.5 s), ingested into a
+// MotionStore as `ingest` does (segments and sizes automatic). Each query
+// clip asks for K hits; a hit is right when at least half of its span lies
+// inside a span of the query's label. The baseline is subsequence DTW
+// (open begin and end) on per-frame poses at 10 Hz: each part's centroid
+// relative to the root in the body's own frame, in body sizes; its best
+// non-overlapping matches over every take, by mean cost along the path.
+// Costs are thread CPU time per query.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "bench/bench_util.h"
+#include "bench/labelled_clips.h"
+#include "core/body_frame.h"
+#include "core/features.h"
+#include "index/motion_store.h"
+
+using namespace motiondb;
+using namespace motiondb::bench;
+
+namespace {
+
+struct Flags {
+  int takes = 12;
+  uint64_t seed = 5;
+  int queries_per_label = 6;
+  int k = 3;
+  bool dtw = true;
+};
+
+bool ParseFlags(int argc, char** argv, Flags* f) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> long long { return i + 1 < argc ? std::atoll(argv[++i]) : 0; };
+    if (a == "--takes") f->takes = static_cast<int>(value());
+    else if (a == "--seed") f->seed = static_cast<uint64_t>(value());
+    else if (a == "--queries-per-label") f->queries_per_label = static_cast<int>(value());
+    else if (a == "--k") f->k = static_cast<int>(value());
+    else if (a == "--no-dtw") f->dtw = false;
+    else return false;
+  }
+  return f->takes > 0 && f->queries_per_label > 0 && f->k > 0;
+}
+
+// samples x 15 poses at 10 Hz: the non-trunk parts' centroids relative to
+// the root along the body's left, up and forward, in body sizes.
+Eigen::MatrixXf DtwPoses(const Motion& m) {
+  const BodyFrame body = EstimateBodyFrame(m);
+  const int step = std::max(1, static_cast<int>(std::lround(m.fps / 10.0)));
+  const int samples = m.frames() / step;
+  std::vector<Eigen::MatrixXd> centroids;
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    if (p == static_cast<int>(BodyPart::kTrunk)) continue;
+    bool any = false;
+    centroids.push_back(PointsCentroid(m.positions, PartPoints(m.point_parts, p), &any));
+  }
+  Eigen::MatrixXf out(samples, 3 * centroids.size());
+  for (int s = 0; s < samples; ++s) {
+    const int r = s * step;
+    const Eigen::Vector3d left = body.left.row(r).transpose();
+    const Eigen::Vector3d forward = left.cross(body.up);
+    for (size_t p = 0; p < centroids.size(); ++p) {
+      const Eigen::Vector3d v = (centroids[p].row(r) - body.root.row(r)).transpose() / body.size_mm;
+      out.block<1, 3>(s, 3 * p) = Eigen::Vector3f(static_cast<float>(v.dot(left)),
+                                                  static_cast<float>(v.dot(body.up)),
+                                                  static_cast<float>(v.dot(forward)));
+    }
+  }
+  return out;
+}
+
+struct Match {
+  int take = 0;
+  int start = 0, end = 0;  // frames
+  double cost = 0.0;
+};
+
+// Subsequence DTW of `query` (n x d) in `take` (m x d): for every end sample
+// the cheapest open-begin path, by mean cell cost along it; the best
+// non-overlapping ends are kept (at most `keep`).
+std::vector<Match> SubsequenceDtw(const Eigen::MatrixXf& query, const Eigen::MatrixXf& take,
+                                  int take_index, int step, int keep) {
+  const int n = static_cast<int>(query.rows()), m = static_cast<int>(take.rows());
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> cost_prev(m, inf), cost_cur(m);
+  std::vector<int> len_prev(m, 0), len_cur(m), start_prev(m), start_cur(m);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      const double c = (query.row(i) - take.row(j)).norm();
+      double best = inf;
+      int len = 0, start = j;
+      auto consider = [&](double total, int l, int s) {
+        if (l > 0 && total / l < (len > 0 ? best / len : inf)) {
+          best = total;
+          len = l;
+          start = s;
+        }
+      };
+      if (i == 0) {
+        best = 0.0;  // open begin
+      } else {
+        consider(cost_prev[j], len_prev[j], start_prev[j]);
+        if (j > 0) consider(cost_prev[j - 1], len_prev[j - 1], start_prev[j - 1]);
+      }
+      if (j > 0 && i > 0) consider(cost_cur[j - 1], len_cur[j - 1], start_cur[j - 1]);
+      cost_cur[j] = best + c;
+      len_cur[j] = len + 1;
+      start_cur[j] = i == 0 ? j : start;
+    }
+    std::swap(cost_prev, cost_cur);
+    std::swap(len_prev, len_cur);
+    std::swap(start_prev, start_cur);
+  }
+  std::vector<Match> ends;
+  for (int j = 0; j < m; ++j)
+    ends.push_back({take_index, start_prev[j] * step, (j + 1) * step, cost_prev[j] / len_prev[j]});
+  std::sort(ends.begin(), ends.end(), [](const Match& a, const Match& b) { return a.cost < b.cost; });
+  std::vector<Match> kept;
+  for (const Match& e : ends) {
+    if (static_cast<int>(kept.size()) == keep) break;
+    bool overlaps = false;
+    for (const Match& k : kept) overlaps = overlaps || (e.start < k.end && k.start < e.end);
+    if (!overlaps) kept.push_back(e);
+  }
+  return kept;
+}
+
+// At least half of [start, end) inside spans of `label` of the take.
+bool Right(const CompositeTake& take, const std::string& label, int start, int end) {
+  int inside = 0;
+  for (size_t s = 0; s < take.spans.size(); ++s)
+    if (take.labels[s] == label)
+      inside += std::max(0, std::min(end, take.spans[s].second) - std::max(start, take.spans[s].first));
+  return 2 * inside >= end - start;
+}
+
+struct Score {
+  double p1 = 0, pk = 0, cpu_s = 0;
+  int queries = 0;
+  void Add(const std::vector<bool>& right, int k, double cpu) {
+    ++queries;
+    cpu_s += cpu;
+    if (!right.empty() && right[0]) p1 += 1;
+    int n = 0;
+    for (int i = 0; i < static_cast<int>(right.size()) && i < k; ++i) n += right[i] ? 1 : 0;
+    pk += static_cast<double>(n) / k;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Flags flags;
+  if (!ParseFlags(argc, argv, &flags)) {
+    std::fprintf(stderr, "usage: see the header of bench/subsequence_bench.cc\n");
+    return 2;
+  }
+  const std::string dir = DataDir();
+  std::vector<LabelledClip> clips;
+  Status st = dir.empty() ? Status::NotFound("no shared data (set MOTIONDB_DATA)")
+                          : LoadAmcClips(dir, &clips);
+  if (!st.ok()) {
+    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  // Held-out queries: every other clip of a label (shuffled), up to Q; a
+  // label needs a clip left for the takes.
+  Rng rng(flags.seed);
+  std::map<std::string, std::vector<const LabelledClip*>> by_label;
+  for (const LabelledClip& c : clips) by_label[c.label].push_back(&c);
+  std::vector<const LabelledClip*> pool, queries;
+  for (auto& [label, list] : by_label) {
+    for (size_t i = list.size(); i > 1; --i) std::swap(list[i - 1], list[rng.Below(static_cast<int>(i))]);
+    const int held = std::min<int>(flags.queries_per_label, static_cast<int>(list.size()) / 2);
+    for (int i = 0; i < static_cast<int>(list.size()); ++i)
+      (i < held ? queries : pool).push_back(list[i]);
+  }
+  std::unique_ptr<MotionStore> store;
+  st = MotionStore::Open(":memory:", &store);
+  std::vector<CompositeTake> takes(flags.takes);
+  std::vector<Eigen::MatrixXf> take_poses;
+  double stored_s = 0, ingest_cpu = 0;
+  for (int t = 0; t < flags.takes && st.ok(); ++t) {
+    st = BuildComposite(pool, 5, 2, 3, 0.5, &rng, &takes[t]);
+    if (!st.ok()) break;
+    takes[t].motion.name = "take_" + std::to_string(t);
+    IngestOptions io;
+    io.fit.auto_segments = io.fit.auto_size = true;
+    IngestResult r;
+    const double c0 = ThreadCpuSeconds();
+    st = store->Ingest(takes[t].motion, "", io, &r);
+    ingest_cpu += ThreadCpuSeconds() - c0;
+    stored_s += takes[t].motion.duration_s();
+    take_poses.push_back(DtwPoses(takes[t].motion));
+  }
+  if (!st.ok()) {
+    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  std::map<std::string, Score> ours, dtw;  // by label; "" = overall
+  double feature_cpu = 0;
+  QueryOptions options;
+  options.k = flags.k;
+  for (const LabelledClip* q : queries) {
+    const double c0 = ThreadCpuSeconds();
+    std::vector<QueryHit> hits;
+    st = store->QueryByClip(q->motion, options, &hits);
+    const double cpu = ThreadCpuSeconds() - c0;
+    if (!st.ok()) {
+      std::fprintf(stderr, "subsequence_bench: %s: %s\n", q->motion.name.c_str(),
+                   st.ToString().c_str());
+      return 1;
+    }
+    const double f0 = ThreadCpuSeconds();
+    std::vector<float> unused;
+    SegmentModel whole;
+    whole.end = q->motion.frames();
+    ComputeSegmentFeatures(q->motion, whole, &unused);
+    feature_cpu += ThreadCpuSeconds() - f0;
+    std::vector<bool> right;
+    for (const QueryHit& h : hits)
+      right.push_back(Right(takes[std::atoi(h.motion.c_str() + 5)], q->label, h.start, h.end));
+    ours[""].Add(right, flags.k, cpu);
+    ours[q->label].Add(right, flags.k, cpu);
+    if (!flags.dtw) continue;
+    const double d0 = ThreadCpuSeconds();
+    const Eigen::MatrixXf qp = DtwPoses(q->motion);
+    const int step = std::max(1, static_cast<int>(std::lround(q->motion.fps / 10.0)));
+    std::vector<Match> all;
+    for (int t = 0; t < flags.takes; ++t) {
+      std::vector<Match> m = SubsequenceDtw(qp, take_poses[t], t, step, flags.k);
+      all.insert(all.end(), m.begin(), m.end());
+    }
+    std::sort(all.begin(), all.end(), [](const Match& a, const Match& b) { return a.cost < b.cost; });
+    const double dcpu = ThreadCpuSeconds() - d0;
+    std::vector<bool> dright;
+    for (int i = 0; i < flags.k && i < static_cast<int>(all.size()); ++i)
+      dright.push_back(Right(takes[all[i].take], q->label, all[i].start, all[i].end));
+    dtw[""].Add(dright, flags.k, dcpu);
+    dtw[q->label].Add(dright, flags.k, dcpu);
+  }
+  StoreStats stats;
+  store->Stats(&stats);
+  std::printf("%d composite takes (seed %llu): %.0f s of motion, %lld segments, %lld windows; "
+              "ingest %.1f s CPU (%.0fx real time); %zu held-out query clips, k = %d\n\n",
+              flags.takes, static_cast<unsigned long long>(flags.seed), stored_s,
+              static_cast<long long>(stats.indexed_segments),
+              static_cast<long long>(stats.indexed_windows), ingest_cpu, stored_s / ingest_cpu,
+              queries.size(), flags.k);
+  std::printf("| label | queries | ours P@1 | P@%d | sDTW P@1 | P@%d |\n|---|---:|---:|---:|---:|---:|\n",
+              flags.k, flags.k);
+  for (const auto& [label, s] : ours) {
+    const Score& d = dtw[label];
+    std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f |\n", label.empty() ? "**overall**" : label.c_str(),
+                s.queries, s.p1 / s.queries, s.pk / s.queries,
+                d.queries ? d.p1 / d.queries : 0.0, d.queries ? d.pk / d.queries : 0.0);
+  }
+  const Score& o = ours[""];
+  const Score& d = dtw[""];
+  const double ours_ms = 1e3 * o.cpu_s / o.queries, feat_ms = 1e3 * feature_cpu / o.queries;
+  std::printf("\nquery cost (thread CPU): ours %.2f ms (clip features %.2f ms, search %.2f ms)",
+              ours_ms, feat_ms, ours_ms - feat_ms);
+  if (d.queries) {
+    const double dtw_ms = 1e3 * d.cpu_s / d.queries;
+    std::printf("; sDTW %.1f ms over %.0f s stored (%.2f ms per stored second): %.1fx ours\n",
+                dtw_ms, stored_s, dtw_ms / stored_s, dtw_ms / ours_ms);
+  } else {
+    std::printf("\n");
+  }
+  return 0;
+}
