@@ -167,8 +167,8 @@ int main(int argc, char** argv) {
   std::vector<const LabelledClip*> pool;
   for (const LabelledClip& c : clips) pool.push_back(&c);
   Rng rng(flags.seed);
-  Tally ours, grid2, grid_mean;
-  double seconds = 0, cpu = 0;
+  Tally ours, fitted, grid2, grid_mean;
+  double seconds = 0, cpu = 0, fit_cpu = 0;
   int truth_count = 0;
   for (int t = 0; t < flags.takes; ++t) {
     CompositeTake take;
@@ -191,6 +191,21 @@ int main(int argc, char** argv) {
     seconds += m.duration_s();
     truth_count += static_cast<int>(take.boundaries.size());
     ours.Add(found.cuts, take.boundaries, tolerance);
+    // What ingest stores: content cuts plus the model pass's splits.
+    FitOptions fit;
+    fit.auto_segments = fit.auto_size = true;
+    fit.change_points = flags.change;
+    MotionModel model;
+    const double f0 = ThreadCpuSeconds();
+    st = FitMotion(m, fit, &model);
+    fit_cpu += ThreadCpuSeconds() - f0;
+    if (!st.ok()) {
+      std::fprintf(stderr, "segment_bench: %s\n", st.ToString().c_str());
+      return 1;
+    }
+    std::vector<int> cuts;
+    for (size_t i = 1; i < model.segments.size(); ++i) cuts.push_back(model.segments[i].start);
+    fitted.Add(cuts, take.boundaries, tolerance);
     grid2.Add(GridCuts(m.frames(), m.fps, 2.0), take.boundaries, tolerance);
     grid_mean.Add(GridCuts(m.frames(), m.fps, m.duration_s() / flags.spans), take.boundaries,
                   tolerance);
@@ -203,10 +218,13 @@ int main(int argc, char** argv) {
   std::printf("| %-34s | %5s | %5s | %5s | %5s | %5s |\n", "method", "cuts", "hits",
               "prec", "recall", "F1");
   std::printf("|---|---:|---:|---:|---:|---:|\n");
-  ours.Print("ours (change points)");
+  ours.Print("ours: change points");
+  fitted.Print("ours: as stored (+ model splits)");
   grid2.Print("fixed 2 s grid");
   grid_mean.Print("fixed grid, true mean span length");
-  std::printf("\nchange points: %.1f ms CPU per take, %.0fx real time\n",
-              1e3 * cpu / flags.takes, seconds / std::max(cpu, 1e-9));
+  std::printf("\nchange points: %.1f ms CPU per take, %.0fx real time; segmentation + fit at "
+              "AICc sizes: %.0fx real time\n",
+              1e3 * cpu / flags.takes, seconds / std::max(cpu, 1e-9),
+              seconds / std::max(fit_cpu, 1e-9));
   return flags.long_takes ? LongTakes(dir, flags.repeats) : 0;
 }

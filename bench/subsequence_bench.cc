@@ -2,7 +2,7 @@
 // look like a clip, and where they are.
 //
 // Usage: subsequence_bench [--takes N] [--seed S] [--queries-per-label Q]
-//                          [--k K] [--no-dtw]
+//                          [--k K] [--no-dtw] [--scale-hours H]
 // CMU ASF/AMC clips of catalog.csv (one skeleton, bench/labelled_clips.h)
 // are split per label: up to Q held-out clips per label are the queries,
 // the rest build N composite takes of 5 action spans (2-3 repetitions
@@ -13,8 +13,14 @@
 // (open begin and end) on per-frame poses at 10 Hz: each part's centroid
 // relative to the root in the body's own frame, in body sizes; its best
 // non-overlapping matches over every take, by mean cost along the path.
-// Costs are thread CPU time per query.
+// Costs are thread CPU time per query. Subsequence DTW costs the same per
+// stored second at any corpus size; our search does not, so it is also
+// timed on indexes as large as H hours of stored motion (default 100) would
+// make, filled with the stored windows jittered.
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +36,8 @@
 #include "bench/labelled_clips.h"
 #include "core/body_frame.h"
 #include "core/features.h"
+#include "index/catalog.h"
+#include "index/feature_index.h"
 #include "index/motion_store.h"
 
 using namespace motiondb;
@@ -43,6 +51,7 @@ struct Flags {
   int queries_per_label = 6;
   int k = 3;
   bool dtw = true;
+  double scale_hours = 100;
 };
 
 bool ParseFlags(int argc, char** argv, Flags* f) {
@@ -54,6 +63,7 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
     else if (a == "--queries-per-label") f->queries_per_label = static_cast<int>(value());
     else if (a == "--k") f->k = static_cast<int>(value());
     else if (a == "--no-dtw") f->dtw = false;
+    else if (a == "--scale-hours" && i + 1 < argc) f->scale_hours = std::atof(argv[++i]);
     else return false;
   }
   return f->takes > 0 && f->queries_per_label > 0 && f->k > 0;
@@ -164,6 +174,39 @@ struct Score {
   }
 };
 
+// Per window scale, an index as `hours` of stored motion would make: the
+// windows of `db` copied with N(0, 0.05) noise until it holds 2 / length
+// windows per stored second.
+Status ScaledIndexes(const std::string& db, double hours,
+                     std::vector<std::unique_ptr<FeatureIndex>>* out) {
+  std::unique_ptr<Catalog> catalog;
+  MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db, &catalog));
+  std::array<std::vector<float>, kWindowScales> windows;
+  MOTIONDB_RETURN_IF_ERROR(catalog->ForEachMotionIndex([&](const MotionIndexEntry& e) {
+    for (int s = 0; s < kWindowScales; ++s)
+      windows[s].insert(windows[s].end(), e.window_features[s].begin(), e.window_features[s].end());
+  }));
+  Rng rng(99);
+  out->clear();
+  for (int s = 0; s < kWindowScales; ++s) {
+    out->push_back(NewKdTreeIndex());
+    const int64_t n = static_cast<int64_t>(hours * 3600 * 2 / WindowScaleSeconds(s));
+    const int64_t have = static_cast<int64_t>(windows[s].size() / kFeatureDims);
+    std::vector<float> v(kFeatureDims);
+    for (int64_t i = 0; i < n && have > 0; ++i) {
+      const float* src = windows[s].data() + (i % have) * kFeatureDims;
+      for (int d = 0; d < kFeatureDims; ++d) {
+        // Box-Muller from two uniform draws of the bench's own generator.
+        const double u1 = (rng.Next() >> 11) * 0x1.0p-53 + 1e-300, u2 = (rng.Next() >> 11) * 0x1.0p-53;
+        v[d] = src[d] + (i < have ? 0.0f : static_cast<float>(0.05 * std::sqrt(-2 * std::log(u1)) *
+                                                               std::cos(2 * M_PI * u2)));
+      }
+      MOTIONDB_RETURN_IF_ERROR((*out)[s]->Add(SegmentKey{i + 1, 0}, v));
+    }
+  }
+  return Status::OK();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -192,8 +235,9 @@ int main(int argc, char** argv) {
     for (int i = 0; i < static_cast<int>(list.size()); ++i)
       (i < held ? queries : pool).push_back(list[i]);
   }
+  const std::string db = std::string("/tmp/subsequence_bench_") + std::to_string(getpid()) + ".db";
   std::unique_ptr<MotionStore> store;
-  st = MotionStore::Open(":memory:", &store);
+  st = MotionStore::Open(db, &store);
   std::vector<CompositeTake> takes(flags.takes);
   std::vector<Eigen::MatrixXf> take_poses;
   double stored_s = 0, ingest_cpu = 0;
@@ -214,8 +258,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
     return 1;
   }
+  std::vector<std::unique_ptr<FeatureIndex>> scaled;
+  if (flags.scale_hours > 0) st = ScaledIndexes(db, flags.scale_hours, &scaled);
+  if (!st.ok()) {
+    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
   std::map<std::string, Score> ours, dtw;  // by label; "" = overall
-  double feature_cpu = 0;
+  double feature_cpu = 0, scaled_cpu = 0;
   QueryOptions options;
   options.k = flags.k;
   for (const LabelledClip* q : queries) {
@@ -234,6 +284,16 @@ int main(int argc, char** argv) {
     whole.end = q->motion.frames();
     ComputeSegmentFeatures(q->motion, whole, &unused);
     feature_cpu += ThreadCpuSeconds() - f0;
+    // The same search on the large indexes: the lengths bracketing the
+    // clip's, as many hits as MotionStore first asks each for.
+    const double s0 = ThreadCpuSeconds();
+    for (int scale : scaled.empty() ? std::vector<int>() : QueryScales(q->motion.duration_s())) {
+      SearchParams params;
+      params.k = 4 * flags.k;
+      std::vector<SegmentHit> found;
+      if (!scaled[scale]->Search(unused, params, &found).ok()) return 1;
+    }
+    scaled_cpu += ThreadCpuSeconds() - s0;
     std::vector<bool> right;
     for (const QueryHit& h : hits)
       right.push_back(Right(takes[std::atoi(h.motion.c_str() + 5)], q->label, h.start, h.end));
@@ -279,10 +339,22 @@ int main(int argc, char** argv) {
               ours_ms, feat_ms, ours_ms - feat_ms);
   if (d.queries) {
     const double dtw_ms = 1e3 * d.cpu_s / d.queries;
-    std::printf("; sDTW %.1f ms over %.0f s stored (%.2f ms per stored second): %.1fx ours\n",
+    std::printf("; sDTW %.1f ms over %.0f s stored (%.4f ms per stored second): %.2fx ours\n",
                 dtw_ms, stored_s, dtw_ms / stored_s, dtw_ms / ours_ms);
+    if (!scaled.empty()) {
+      int64_t windows = 0;
+      for (const auto& index : scaled) windows += index->size();
+      const double search_ms = 1e3 * scaled_cpu / o.queries;
+      const double scaled_dtw_ms = dtw_ms / stored_s * flags.scale_hours * 3600;
+      std::printf("at %.0f h stored (%lld windows): ours %.2f ms (clip features %.2f ms, search "
+                  "%.2f ms), sDTW %.0f ms (linear in the stored seconds): %.0fx ours\n",
+                  flags.scale_hours, static_cast<long long>(windows), feat_ms + search_ms, feat_ms,
+                  search_ms, scaled_dtw_ms, scaled_dtw_ms / (feat_ms + search_ms));
+    }
   } else {
     std::printf("\n");
   }
+  store.reset();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((db + suffix).c_str());
   return 0;
 }

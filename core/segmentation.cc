@@ -17,7 +17,9 @@ class Segmenter {
   Segmenter(const Motion& motion, const FitOptions& options, const ChangePoints& changes,
             int min_frames, int blend)
       : motion_(motion), options_(options), changes_(changes), min_frames_(min_frames),
-        blend_(blend) {}
+        blend_(blend),
+        shoulder_frames_(static_cast<int>(std::lround(0.5 * options.change_points.window_s *
+                                                      motion.fps))) {}
 
   // Fits [start, end) and appends it to `out`, or splits it first when its
   // network misses the error bound and both halves stay long enough.
@@ -39,18 +41,21 @@ class Segmenter {
   }
 
  private:
-  // The frame of strongest change in [start + min, end - min], by the
-  // change-point novelty; the middle where the novelty says nothing.
+  // The strongest local maximum of the change-point novelty inside the
+  // segment, half a novelty window away from its ends (nearer, the novelty
+  // still sees the cut there); the middle where the novelty has none.
   int SplitPoint(int start, int end) const {
-    const int lo = start + min_frames_, hi = end - min_frames_;
+    const int margin = std::max(min_frames_, shoulder_frames_);
+    const int lo = start + margin, hi = end - margin;
+    const std::vector<double>& v = changes_.novelty;
+    const int step = changes_.step;
     int best = (start + end) / 2;
     double best_novelty = 0.0;
-    const int step = changes_.step;
-    for (size_t s = 0; s < changes_.novelty.size(); ++s) {
-      const int frame = static_cast<int>(s) * step;
+    for (int s = 1; s + 1 < static_cast<int>(v.size()); ++s) {
+      const int frame = s * step;
       if (frame < lo || frame > hi) continue;
-      if (changes_.novelty[s] > best_novelty) {
-        best_novelty = changes_.novelty[s];
+      if (v[s] > v[s - 1] && v[s] >= v[s + 1] && v[s] > best_novelty) {
+        best_novelty = v[s];
         best = frame;
       }
     }
@@ -62,6 +67,7 @@ class Segmenter {
   const ChangePoints& changes_;
   int min_frames_;
   int blend_;
+  int shoulder_frames_;
 };
 
 }  // namespace
