@@ -189,7 +189,8 @@ Status FindChangePoints(const Motion& motion, const ChangePointOptions& options,
   std::vector<int> cuts;
   std::vector<double> strengths;
   for (int p : Peaks(out->novelty, gap, options.threshold)) {
-    const int s = Refine(dist, n, p, window, reach);
+    // Refined, but never nearer an end than the context a cut needs.
+    const int s = std::clamp(Refine(dist, n, p, window, reach), context, n - context);
     // Refinement may bring two cuts too close: the stronger one stays.
     if (!cuts.empty() && s - cuts.back() < gap) {
       if (out->novelty[p] <= strengths.back()) continue;

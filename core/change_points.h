@@ -23,7 +23,7 @@ namespace motiondb {
 struct ChangePointOptions {
   double rate_hz = 10.0;       // poses compared per second (block means)
   double window_s = 6.0;       // poses considered on each side of a cut
-  double min_context_s = 4.0;  // no cut closer than this to either end
+  double min_context_s = 5.0;  // no cut closer than this to either end
   double min_gap_s = 2.0;      // cuts at least this far apart
   // Novelty (RMS over points, in body sizes) a peak needs to be a cut.
   double threshold = 0.16;

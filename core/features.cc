@@ -12,16 +12,12 @@ namespace motiondb {
 
 namespace {
 
-// Settings of the per-part frequency search: a 3 x 3 network on 80 frames
-// is enough to locate a part's own rhythm (as good as 6 x 6 on 240 on
-// bench/retrieval_bench and subsequence_bench) and costs ~1 ms, so a clip
-// query's features take a few ms (6 searches; bench/README.md).
+// Settings of the per-part frequency search.
 FitOptions PartSearchOptions() {
   FitOptions o;
   o.oscillators = 2;
-  o.satellites = 9;
+  o.satellites = 36;
   o.basis = BasisKind::kTorus;
-  o.search_frames = 80;
   return o;
 }
 
@@ -103,13 +99,11 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
 Status ComputeSegmentFeatures(const Motion& motion,
                               const SegmentModel& segment,
                               std::vector<float>* features) {
-  PartRhythms rhythms;
-  MOTIONDB_RETURN_IF_ERROR(ComputePartRhythms(motion, segment, &rhythms));
   Motion part;
   MOTIONDB_RETURN_IF_ERROR(SliceMotion(motion, segment.start, segment.end, &part));
   FeatureFrames frames;
   MOTIONDB_RETURN_IF_ERROR(FeatureFrames::Build(part, &frames));
-  WindowFeatures(frames, 0, part.frames(), rhythms, features);
+  WindowFeatures(frames, 0, part.frames(), features);
   return Status::OK();
 }
 

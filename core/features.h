@@ -13,8 +13,9 @@
 namespace motiondb {
 
 // Per body part, in this order:
-//  [0] rhythm: kRhythmScale * log2 Hz of the faster of the part's own two
-//      oscillators (a 2-oscillator search on its root-relative points);
+//  [0] rhythm: kRhythmScale * log2 Hz of the part's dominant periodicity
+//      over the window (the peak of the spectrum of its root-relative
+//      points, the trunk's absolute ones; core/window_features.h);
 //  [1] amplitude: log2 of 1 + RMS root-relative displacement in cm;
 //  [2] posture: kPostureScale * the part's mean height above the root, in
 //      body sizes (root-to-legs distance), in the heading-normalised body
@@ -27,13 +28,15 @@ constexpr double kPostureScale = 10.0;
 constexpr int kFeatureDims = kNumBodyParts * kFeaturesPerPart;
 // Version of the layout above, stored with every segment's features.
 // 1: per part log2 f1, log2 f2, amplitude (before posture was added);
-// 2: rhythm from a 6 x 6 network on 240 frames; 3: on 3 x 3 and 80.
+// 2: rhythm = the faster of a 2-oscillator search's frequencies;
+// 3: rhythm = the window's own spectral peak.
 constexpr int kFeaturesVersion = 3;
 
 // The body part (0..5) that feature dimension `dim` belongs to.
 inline int FeaturePart(int dim) { return dim / kFeaturesPerPart; }
 
-// What the per-part oscillator search finds in one segment.
+// What a per-part oscillator search finds in one segment (the part's own
+// two centers; bench/retrieval_bench compares them as features alone).
 struct PartRhythms {
   std::array<bool, kNumBodyParts> present{};  // false: no complete column
   // The part's own two frequencies, ascending.
@@ -46,9 +49,8 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
                           PartRhythms* out);
 
 // Computes kFeatureDims features for frames [segment.start, segment.end) of
-// `motion` (the segment's part searches, then core/window_features.h on
-// its frames). A part with no points gets zeros (it then matches only
-// parts that are also absent).
+// `motion` (core/window_features.h on its frames). A part with no points
+// gets zeros (it then matches only parts that are also absent).
 Status ComputeSegmentFeatures(const Motion& motion,
                               const SegmentModel& segment,
                               std::vector<float>* features);

@@ -115,9 +115,6 @@ Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
     return Status::InvalidArgument("segments: last segment is shorter than " +
                                    std::to_string(kMinSegmentFrames) +
                                    " frames");
-  if (options.search_frames < 8 || options.search_frames > 100000)
-    return Status::InvalidArgument("search frames must be 8..100000, got " +
-                                   std::to_string(options.search_frames));
   if (!(options.noise_floor_mm >= 0) || !(options.max_segment_mpjpe_mm > 0))
     return Status::InvalidArgument("noise floor must be >= 0 and the segment error bound > 0");
   if (!(options.max_hz > 0) || (options.min_hz > 0 && options.min_hz >= options.max_hz))

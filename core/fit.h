@@ -103,9 +103,6 @@ struct FitOptions {
   double max_hz = 4.0;
   // How frequency candidates are drawn (core/frequency_search.h).
   FrequencySearchKind search = FrequencySearchKind::kSpectral;
-  // Frames the search fits at least (more when the network is larger);
-  // longer segments are subsampled to about this many. 8..100000.
-  int search_frames = 240;
   // kUniformGrid: grid points per oscillator over the search range (n <= 2;
   // n > 2 draws grid_points * n random vectors). 0 = spaced 1/(8 duration),
   // half the width of the error basins, at most 400 points; else 2..1000.

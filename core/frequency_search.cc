@@ -16,6 +16,8 @@ namespace motiondb {
 
 namespace {
 
+// The search fits at least this many frames (more when the basis is big).
+constexpr int kSearchFramesFloor = 240;
 // Principal components kept for the search target.
 constexpr int kMaxComponents = 24;
 // Spectral peaks turned into candidates.
@@ -236,7 +238,7 @@ SearchPlan PlanSearch(const FitOptions& options, int frames, double fps) {
   const std::vector<double> sharp = SharpnessCandidates(plan.spec);
   plan.spec.sharpness = sharp[sharp.size() / 2];
   const int p = plan.spec.satellites() + 1;
-  const int target = std::max(options.search_frames, 2 * p);
+  const int target = std::max(kSearchFramesFloor, 2 * p);
   plan.stride = std::max(1, static_cast<int>(std::lround(static_cast<double>(frames) / target)));
   const double duration = frames / fps;
   plan.lo_hz = options.min_hz > 0 ? options.min_hz : 0.5 / duration;
@@ -418,6 +420,18 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   out.error = best.error;
   out.evaluations = coarse.evaluations() + full.evaluations();
   return out;
+}
+
+double DominantFrequency(const Eigen::MatrixXd& coords, double fps, double lo_hz,
+                         double hi_hz, int rows) {
+  const int frames = static_cast<int>(coords.rows());
+  if (frames < 8 || coords.cols() == 0 || !(fps > 0)) return 0.0;
+  const int stride = std::max(1, static_cast<int>(std::lround(static_cast<double>(frames) / rows)));
+  const SearchTarget target = MakeTarget(coords, fps, stride);
+  const double hi = std::min(hi_hz, fps / stride / 4.0);
+  if (!(hi > lo_hz) || target.columns == 0) return 0.0;
+  const std::vector<double> peaks = SpectralPeaks(target, lo_hz, hi, 1.0 / (4.0 * frames / fps));
+  return peaks.empty() ? 0.0 : peaks.front();
 }
 
 }  // namespace motiondb

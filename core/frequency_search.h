@@ -52,6 +52,14 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
                                  const FitOptions& options,
                                  const std::vector<double>& known = {});
 
+// The strongest periodicity of `coords` (frames x C, no NaN): the highest
+// peak in [lo_hz, hi_hz] of the pooled power spectrum of the columns
+// (scaled as for the search, detrended, Hann-windowed) on a grid of
+// 1 / (4 duration), refined by parabolic interpolation; the frames are
+// subsampled to about `rows`. 0 when there is no peak in the range.
+double DominantFrequency(const Eigen::MatrixXd& coords, double fps, double lo_hz,
+                         double hi_hz, int rows);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_FREQUENCY_SEARCH_H_

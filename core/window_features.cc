@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/body_frame.h"
+#include "core/frequency_search.h"
 
 namespace motiondb {
 
@@ -96,6 +97,7 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
   FeatureFrames f;
   const Eigen::MatrixXd& x = motion.positions;
   f.frames_ = motion.frames();
+  f.fps_ = motion.fps;
   f.time_origin_ = 0.5 * f.frames_;
   std::array<std::vector<int>, kNumBodyParts> members;
   std::vector<int> all;
@@ -127,6 +129,7 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
       z.col(c) = z.col(c).array().isFinite().select(z.col(c).array() - mean, 0.0).matrix();
     }
     Sums& s = f.amplitude_[p];
+    f.coords_[p] = z;
     s.count = PrefixSums(finite);
     s.value = PrefixSums(z);
     s.square = PrefixSums(z.array().square().matrix());
@@ -170,6 +173,17 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
   return Status::OK();
 }
 
+double FeatureFrames::Rhythm(int part, int a, int b) const {
+  const Sums& s = amplitude_[part];
+  std::vector<int> cols;
+  for (int c = 0; c < s.count.cols(); ++c)
+    if (s.count(b, c) - s.count(a, c) == b - a) cols.push_back(c);
+  Eigen::MatrixXd x(b - a, cols.size());
+  for (size_t i = 0; i < cols.size(); ++i) x.col(i) = coords_[part].col(cols[i]).segment(a, b - a);
+  const double duration = (b - a) / fps_;
+  return DominantFrequency(x, fps_, 1.0 / duration, kMaxRhythmHz, kRhythmRows);
+}
+
 FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
   Shape shape;
   const int n = b - a;
@@ -196,6 +210,7 @@ FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
     if (complete == 0) continue;
     shape.present[p] = true;
     shape.amplitude_mm[p] = std::sqrt(squares / (static_cast<double>(n) * complete));
+    shape.rhythm_hz[p] = Rhythm(p, a, b);
     if (n < 2 || valid_[p](b, 0) - valid_[p](a, 0) <= 0) continue;
     if (p != kTrunk) {
       const Eigen::Vector3d mean = (offset_[p].row(b) - offset_[p].row(a)).transpose() / n;
@@ -216,62 +231,22 @@ FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
   return shape;
 }
 
-void WindowFeatures(const FeatureFrames& frames, int start, int end, const PartRhythms& rhythms,
-                    std::vector<float>* out) {
+void WindowFeatures(const FeatureFrames& frames, int start, int end, std::vector<float>* out) {
   const FeatureFrames::Shape shape = frames.WindowShape(start, end);
   out->assign(kFeatureDims, 0.0f);
   for (int p = 0; p < kNumBodyParts; ++p) {
     if (!shape.present[p]) continue;
     float* f = out->data() + p * kFeaturesPerPart;
-    if (rhythms.present[p])
-      f[0] = static_cast<float>(kRhythmScale * std::log2(rhythms.frequencies_hz[p][1]));
+    if (shape.rhythm_hz[p] > 0)
+      f[0] = static_cast<float>(kRhythmScale * std::log2(shape.rhythm_hz[p]));
     f[1] = static_cast<float>(std::log2(1.0 + shape.amplitude_mm[p] / 10.0));
     f[2] = static_cast<float>(kPostureScale * shape.posture[p]);
   }
 }
 
-int CoveringSegment(const MotionModel& model, int start, int end) {
-  int best = 0, best_overlap = -1;
-  for (size_t i = 0; i < model.segments.size(); ++i) {
-    const int overlap = std::min(end, model.segments[i].end) -
-                        std::max(start, model.segments[i].start);
-    if (overlap > best_overlap) {
-      best_overlap = overlap;
-      best = static_cast<int>(i);
-    }
-  }
-  return best;
-}
-
-PartRhythms RhythmsFromFeatures(const std::vector<float>& features) {
-  PartRhythms r;
-  for (int p = 0; p < kNumBodyParts && (p + 1) * kFeaturesPerPart <= static_cast<int>(features.size()); ++p) {
-    const float* f = features.data() + p * kFeaturesPerPart;
-    bool any = false;
-    for (int d = 0; d < kFeaturesPerPart; ++d) any = any || f[d] != 0.0f;
-    if (!any) continue;
-    r.present[p] = true;
-    const double hz = std::exp2(f[0] / kRhythmScale);
-    r.frequencies_hz[p] = {hz, hz};
-  }
-  return r;
-}
-
 Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
                              MotionFeatures* out) {
-  std::vector<PartRhythms> rhythms(model.segments.size());
-  for (size_t i = 0; i < model.segments.size(); ++i)
-    MOTIONDB_RETURN_IF_ERROR(ComputePartRhythms(motion, model.segments[i], &rhythms[i]));
-  return ComputeMotionFeatures(motion, model, rhythms, out);
-}
-
-Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
-                             const std::vector<PartRhythms>& rhythms, MotionFeatures* out) {
   if (model.segments.empty()) return Status::InvalidArgument(motion.name + ": no segments");
-  if (rhythms.size() != model.segments.size())
-    return Status::InvalidArgument(motion.name + ": " + std::to_string(rhythms.size()) +
-                                   " rhythms for " + std::to_string(model.segments.size()) +
-                                   " segments");
   FeatureFrames frames;
   MOTIONDB_RETURN_IF_ERROR(FeatureFrames::Build(motion, &frames));
   MotionFeatures f;
@@ -281,14 +256,13 @@ Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
     if (s.start < 0 || s.end > motion.frames() || s.end <= s.start)
       return Status::InvalidArgument(motion.name + ": segment " + std::to_string(i) +
                                      " is outside the motion");
-    WindowFeatures(frames, s.start, s.end, rhythms[i], &f.segments[i]);
+    WindowFeatures(frames, s.start, s.end, &f.segments[i]);
   }
-  WindowFeatures(frames, 0, motion.frames(), rhythms[CoveringSegment(model, 0, motion.frames())],
-                 &f.whole);
+  WindowFeatures(frames, 0, motion.frames(), &f.whole);
   for (int scale = 0; scale < kWindowScales; ++scale) {
     std::vector<float> one;
     for (const FrameSpan& w : WindowSpans(motion.frames(), motion.fps, scale)) {
-      WindowFeatures(frames, w.start, w.end, rhythms[CoveringSegment(model, w.start, w.end)], &one);
+      WindowFeatures(frames, w.start, w.end, &one);
       f.windows[scale].insert(f.windows[scale].end(), one.begin(), one.end());
     }
   }

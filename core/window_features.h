@@ -1,9 +1,9 @@
-// Retrieval features of any window of a motion. Sub-sequence retrieval
-// indexes windows of several lengths over every stored take; their
-// amplitude and posture come from running sums over the frames (O(columns)
-// per window), their rhythm from the part searches of the segment that
-// covers most of the window (segments are cut where the motion changes, so
-// the rhythm inside one holds).
+// Retrieval features (core/features.h) of any window of a motion.
+// Sub-sequence retrieval indexes windows of several lengths over every
+// stored take and compares them with queries of any length, so a window's
+// features come from its own frames only: amplitude and posture from
+// running sums over the frames (O(columns) per window), rhythm from the
+// window's own spectrum per part.
 #ifndef MOTIONDB_CORE_WINDOW_FEATURES_H_
 #define MOTIONDB_CORE_WINDOW_FEATURES_H_
 
@@ -55,6 +55,9 @@ class FeatureFrames {
     std::array<bool, kNumBodyParts> present{};
     std::array<double, kNumBodyParts> amplitude_mm{};
     std::array<double, kNumBodyParts> posture{};
+    // The part's dominant periodicity (DominantFrequency of its complete
+    // coordinates over [1 / duration, kMaxRhythmHz]); 0: none.
+    std::array<double, kNumBodyParts> rhythm_hz{};
   };
   // Frames [start, end), 0 <= start < end <= frames().
   Shape WindowShape(int start, int end) const;
@@ -63,8 +66,13 @@ class FeatureFrames {
   struct Sums {  // prefix sums, frames + 1 rows
     Eigen::MatrixXd count, value, square, timed;
   };
+  double Rhythm(int part, int start, int end) const;
+
   int frames_ = 0;
+  double fps_ = 0.0;
   double time_origin_ = 0.0;
+  // Per part its amplitude coordinates, centred, 0 where missing.
+  std::array<Eigen::MatrixXd, kNumBodyParts> coords_;
   // Per part: its amplitude coordinates (root-relative, the trunk's
   // absolute), centred on their take means.
   std::array<Sums, kNumBodyParts> amplitude_;
@@ -76,16 +84,15 @@ class FeatureFrames {
   bool axis_from_legs_ = false, axis_from_head_ = false;
 };
 
-// kFeatureDims features of frames [start, end): rhythm from `rhythms` (the
-// covering segment's part searches), amplitude and posture of the window.
-// A part without a complete coordinate in the window gets zeros.
-void WindowFeatures(const FeatureFrames& frames, int start, int end,
-                    const PartRhythms& rhythms, std::vector<float>* out);
+// Rhythms above this are not looked for; spectra use about this many
+// frames (subsampled).
+constexpr double kMaxRhythmHz = 4.0;
+constexpr int kRhythmRows = 120;
 
-// The part rhythms a segment's feature vector encodes (its rhythm
-// dimension per part; a part whose vector is all zeros has none), so that
-// windows can be recomputed from stored vectors without the part searches.
-PartRhythms RhythmsFromFeatures(const std::vector<float>& segment_features);
+// kFeatureDims features of frames [start, end): rhythm, amplitude and
+// posture of the window. A part without a complete coordinate in the
+// window gets zeros.
+void WindowFeatures(const FeatureFrames& frames, int start, int end, std::vector<float>* out);
 
 // Everything a stored motion is retrieved by.
 struct MotionFeatures {
@@ -94,16 +101,9 @@ struct MotionFeatures {
   // Per scale: WindowSpans' windows, kFeatureDims floats each, in order.
   std::array<std::vector<float>, kWindowScales> windows;
 };
-// Part searches once per segment of `model`, then every vector above.
+// Every vector above for `motion` segmented as `model`.
 Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
                              MotionFeatures* out);
-// The same with the segments' rhythms given (one per segment) instead of
-// searched; out->segments then come from them too.
-Status ComputeMotionFeatures(const Motion& motion, const MotionModel& model,
-                             const std::vector<PartRhythms>& rhythms, MotionFeatures* out);
-
-// The index of the segment of `model` covering most of [start, end).
-int CoveringSegment(const MotionModel& model, int start, int end);
 
 }  // namespace motiondb
 

@@ -150,16 +150,9 @@ Status MotionStore::RecomputeStaleFeatures() {
     if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
     const Motion motion = AsMotion(m, std::move(positions));
     MotionFeatures f;
-    if (m.segment_features_current) {
-      // Only the windows are new: the segments' rhythms are in their vectors.
-      std::vector<PartRhythms> rhythms;
-      for (const std::vector<float>& v : m.segment_features)
-        rhythms.push_back(RhythmsFromFeatures(v));
-      MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, rhythms, &f));
-      f.segments = m.segment_features;  // as ingested, from the recording
-    } else {
-      MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
-    }
+    MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
+    // Current segment vectors came from the recording at ingest: kept.
+    if (m.segment_features_current) f.segments = m.segment_features;
     MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows));
   }
   return Status::OK();
