@@ -534,6 +534,55 @@ TEST_F(ServiceCorpusTest, QueryOneSegmentAndByFeatures) {
     }
 }
 
+TEST_F(ServiceCorpusTest, ResegmentRefitsFromTheKeptRecordingAndIsResumable) {
+  auto get = [&](const std::string& name) {
+    auto ctx = Context();
+    v1::GetMotionRequest req;
+    req.set_motion(name);
+    v1::MotionInfo info;
+    EXPECT_TRUE(stub_->GetMotion(ctx.get(), req, &info).ok());
+    return info;
+  };
+  EXPECT_TRUE(info_a_.has_source());
+  EXPECT_EQ(info_a_.segmentation(), "auto");
+  v1::ResegmentRequest req;
+  req.set_motion("walk_a");
+  req.mutable_fit()->set_satellites(25);
+  req.mutable_fit()->add_cuts(75);
+  v1::ResegmentReply reply;
+  {
+    auto ctx = Context();
+    grpc::Status st = stub_->Resegment(ctx.get(), req, &reply);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  }
+  EXPECT_FALSE(reply.unchanged());
+  EXPECT_EQ(reply.motion().segments_size(), 2);
+  EXPECT_EQ(reply.motion().segments(1).start(), 75);
+  EXPECT_DOUBLE_EQ(reply.motion().segments(1).start_s(), 75 / 60.0);
+  EXPECT_EQ(get("walk_a").segmentation(), "cuts");
+  // The same settings again change nothing.
+  {
+    auto ctx = Context();
+    ASSERT_TRUE(stub_->Resegment(ctx.get(), req, &reply).ok());
+  }
+  EXPECT_TRUE(reply.unchanged());
+  EXPECT_EQ(reply.fit_seconds(), 0.0);
+  // Queries see the new segments at once.
+  v1::QueryRequest q;
+  q.set_motion("walk_a");
+  q.set_has_segment(true);
+  q.set_segment(1);
+  v1::QueryReply hits;
+  ASSERT_TRUE(Query(q, &hits).ok());
+  EXPECT_EQ(hits.hits_size(), 2);
+  v1::StatsReply stats;
+  auto ctx = Context();
+  ASSERT_TRUE(stub_->Stats(ctx.get(), v1::StatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.segments(), 4);
+  EXPECT_EQ(stats.indexed_segments(), 4);
+  EXPECT_GT(stats.indexed_windows(), stats.indexed_segments());
+}
+
 TEST_F(ServiceCorpusTest, QueryByClipFitsOnTheFly) {
   // The clip is fitted with default settings; b's own bytes find b.
   v1::QueryRequest req;
@@ -765,6 +814,18 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     fit.add_cuts(150);
     cases.push_back({"cut range", UploadBvh("f5.bvh", bvh_a_, &ingest, fit),
                      grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts"});
+    fit = FastFit();
+    fit.set_segments("grid");
+    cases.push_back({"segments mode", UploadBvh("f6.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.segments: unknown mode 'grid'"});
+    fit.set_segments("none");
+    fit.add_cuts(40);
+    cases.push_back({"segments none with cuts", UploadBvh("f7.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts are given"});
+    fit.clear_cuts();
+    fit.set_segments("cuts");
+    cases.push_back({"segments cuts without cuts", UploadBvh("f8.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts is empty"});
   }
 
   // Query.
@@ -816,6 +877,12 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     f.mutable_features()->add_values(1.0f);
     cases.push_back({"short features", Query(f, &qr), grpc::StatusCode::INVALID_ARGUMENT,
                      "features"});
+    // Shorter than the shortest windows: refused, naming the minimum.
+    v1::QueryRequest shorty;
+    shorty.mutable_clip()->set_file_name("short.bvh");
+    shorty.mutable_clip()->set_data(MakeBvh(1.0, 30.0, 40));
+    cases.push_back({"clip under 1 s", Query(shorty, &qr), grpc::StatusCode::INVALID_ARGUMENT,
+                     "0.67 s (40 frames at 60 fps), shorter than the minimum query length of 1 s"});
     v1::QueryRequest amc;
     amc.mutable_clip()->set_file_name("07_01.amc");
     amc.mutable_clip()->set_data(":FULLY-SPECIFIED\n:DEGREES\n1\n");
@@ -917,6 +984,22 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     cases.push_back({"asf with a bvh", Upload(b, bvh_a_, 500, &ingest),
                      grpc::StatusCode::INVALID_ARGUMENT,
                      "header.asf is only for AMC uploads (x.bvh is read as 'bvh')"});
+  }
+  {
+    auto ctx = Context();
+    v1::ResegmentRequest r;
+    v1::ResegmentReply reply;
+    cases.push_back({"resegment: no name", stub_->Resegment(ctx.get(), r, &reply),
+                     grpc::StatusCode::INVALID_ARGUMENT, "motion: a name is required"});
+    auto ctx2 = Context();
+    r.set_motion("no_such_motion");
+    cases.push_back({"resegment: unknown", stub_->Resegment(ctx2.get(), r, &reply),
+                     grpc::StatusCode::NOT_FOUND, "no_such_motion"});
+    auto ctx3 = Context();
+    r.set_motion("walk_a");
+    r.mutable_fit()->add_cuts(400);
+    cases.push_back({"resegment: cut past the end", stub_->Resegment(ctx3.get(), r, &reply),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts"});
   }
   {
     v1::FindContentReply found;

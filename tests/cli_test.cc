@@ -417,6 +417,15 @@ TEST_F(CliTest, ServerRoundTrip) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(CheckHits(Json(r), "", 2, {}).size(), 2u);
 
+  // A clip under a second is bad input (exit 2) naming the minimum.
+  r = Run({"synth", "--out", tmp_ + "/short", "--count", "1", "--min-seconds", "0.5",
+           "--max-seconds", "0.5"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunClient({"query", "--file", tmp_ + "/short/walk/synth_walk_000.bvh"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("minimum query length of 1 s"), std::string::npos) << r.err;
+
   // Bad query usage: exit 2 naming the problem.
   r = RunClient({"query", "--motion", q, "--weights", "tail=2"});
   EXPECT_TRUE(r.code == 2 || r.code == 1) << r.code;
@@ -495,6 +504,29 @@ TEST_F(CliTest, ServerRoundTrip) {
   v = Json(r);
   EXPECT_EQ(Num(v, "ingested"), 1) << r.out;  // the deleted one
   EXPECT_EQ(Num(v, "skipped"), 9) << r.out;
+
+  // Re-segmenting every motion from its kept recording, then again: the
+  // second run finds nothing to do (so an interrupted run can be repeated).
+  r = RunClient({"resegment", "--all", "--segments", "none", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "resegmented"), 10) << r.out;  // every motion, the re-ingested one too
+  EXPECT_EQ(Num(v, "failed"), 0) << r.out;
+  r = RunClient({"resegment", "--all", "--segments", "none", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v = Json(r);
+  EXPECT_EQ(Num(v, "unchanged"), 10) << r.out;
+  EXPECT_EQ(Num(v, "resegmented"), 0) << r.out;
+  r = RunClient({"info", "--motion", q, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Str(Json(r), "segmentation"), "none") << r.out;
+  r = RunClient({"resegment", "--motion", q});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("resegmented " + q + ": ", 0), 0u) << r.out;
+  r = RunClient({"resegment", "--motion", "nobody"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("NOT_FOUND"), std::string::npos) << r.err;
+
   EXPECT_EQ(StopServer(), 0);
 }
 
@@ -521,7 +553,7 @@ TEST_F(CliTest, UnreachableServerIsRuntimeError) {
 TEST_F(CliTest, EveryCommandHasHelp) {
   for (const char* cmd : {"inspect", "fit", "convert", "synth", "ingest",
                           "query", "reconstruct", "list", "info", "delete",
-                          "stats"}) {
+                          "stats", "resegment"}) {
     RunResult r = Run({cmd, "--help"});
     EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
     EXPECT_EQ(r.out.rfind(std::string("usage: motiondb ") + cmd, 0), 0u)
@@ -560,6 +592,10 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"query", "--motion", "a", "--weights", "elbow=1"}, "elbow"},
       {{"delete"}, "--motion"},
       {{"query", "--motion"}, "--motion"},
+      {{"ingest", tmp_, "--segments", "grid"}, "--segments"},
+      {{"resegment"}, "--motion NAME or --all"},
+      {{"resegment", "--motion", "a", "--all"}, "exclusive"},
+      {{"resegment", "--all", "--segments", "1,x"}, "--segments"},
   };
   for (const Case& c : cases) {
     RunResult r = Run(c.args);
