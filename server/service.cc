@@ -30,6 +30,7 @@
 #include "core/fit.h"
 #include "core/motion_io.h"
 #include "server/convert.h"
+#include "server/fit_pool.h"
 
 namespace motiondb {
 
@@ -91,123 +92,7 @@ std::string FormatOrAuto(const std::string& format) {
   return format.empty() ? "auto" : format;
 }
 
-// Sets the calling thread's CPU priority. Unprivileged threads may lower
-// their own, so this normally succeeds; if not, it says so on stderr (once
-// per process) and the thread keeps the priority it has.
-void SetFitThreadPriority(FitPriority priority) {
-#ifdef __linux__
-  int error = 0;
-  if (priority == FitPriority::kIdle) {
-    sched_param param{};
-    param.sched_priority = 0;
-    error = pthread_setschedparam(pthread_self(), SCHED_IDLE, &param);
-  } else if (priority == FitPriority::kLow) {
-    // On Linux a thread id names just that thread, not the process.
-    const id_t tid = static_cast<id_t>(syscall(SYS_gettid));
-    if (setpriority(PRIO_PROCESS, tid, 19) != 0) error = errno;
-  }
-  if (error != 0) {
-    static std::once_flag logged;
-    std::call_once(logged, [&] {
-      std::fprintf(stderr,
-                   "motiondb-server: cannot lower the fit threads to priority "
-                   "'%s' (%s); fits run at normal priority\n",
-                   FitPriorityName(priority), std::strerror(error));
-    });
-  }
-#else
-  (void)priority;
-#endif
-}
-
 }  // namespace
-
-bool ParseFitPriority(const std::string& text, FitPriority* priority) {
-  for (FitPriority p : {FitPriority::kIdle, FitPriority::kLow, FitPriority::kNormal}) {
-    if (text == FitPriorityName(p)) {
-      *priority = p;
-      return true;
-    }
-  }
-  return false;
-}
-
-const char* FitPriorityName(FitPriority priority) {
-  switch (priority) {
-    case FitPriority::kIdle: return "idle";
-    case FitPriority::kLow: return "low";
-    case FitPriority::kNormal: return "normal";
-  }
-  return "normal";
-}
-
-// Dedicated threads that run ingest fits at a CPU priority of their own, so
-// queries on gRPC threads preempt a fit at once. The service takes a fit
-// permit before Run, so there are never more fits than threads.
-class MotionDbService::FitPool {
- public:
-  // Returns once every thread has set its priority.
-  FitPool(int threads, FitPriority priority) {
-    for (int i = 0; i < threads; ++i) {
-      threads_.emplace_back([this, priority] { Loop(priority); });
-    }
-    std::unique_lock<std::mutex> lock(mu_);
-    started_cv_.wait(lock, [&] { return started_ == static_cast<int>(threads_.size()); });
-  }
-  // Finishes the queued fits, then joins the threads.
-  ~FitPool() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      stopping_ = true;
-    }
-    work_cv_.notify_all();
-    for (std::thread& t : threads_) t.join();
-  }
-  FitPool(const FitPool&) = delete;
-  FitPool& operator=(const FitPool&) = delete;
-
-  // Runs `fit` on a pool thread and returns its Status once it is done (so
-  // `fit` may use the caller's locals); an exception it throws is rethrown.
-  Status Run(const std::function<Status()>& fit) {
-    std::packaged_task<Status()> task([&fit] { return fit(); });
-    std::future<Status> done = task.get_future();
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      queue_.push_back(std::move(task));
-    }
-    work_cv_.notify_one();
-    return done.get();
-  }
-
- private:
-  void Loop(FitPriority priority) {
-    SetFitThreadPriority(priority);
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      ++started_;
-    }
-    started_cv_.notify_all();
-    for (;;) {
-      std::packaged_task<Status()> task;
-      {
-        std::unique_lock<std::mutex> lock(mu_);
-        work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-        if (queue_.empty()) return;  // stopping, nothing left
-        task = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      task();
-    }
-  }
-
-  std::mutex mu_;
-  std::condition_variable work_cv_;
-  std::condition_variable started_cv_;
-  std::deque<std::packaged_task<Status()>> queue_;  // guarded by mu_
-  int started_ = 0;                                 // guarded by mu_
-  bool stopping_ = false;                           // guarded by mu_
-  std::vector<std::thread> threads_;
-};
 
 grpc::Status ToGrpcStatus(const Status& status) {
   using grpc::StatusCode;
@@ -253,9 +138,6 @@ class MotionDbService::StreamSlot {
   grpc::Status status_;
 };
 
-int DefaultFitWorkers() {
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1);
-}
 
 MotionDbService::MotionDbService(MotionStore* store, ServiceOptions options)
     : store_(store),

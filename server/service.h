@@ -17,24 +17,10 @@
 #include "core/status.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
+#include "server/fit_pool.h"
 #include "server/semaphore.h"
 
 namespace motiondb {
-
-// CPU priority of the threads that fit ingested motions (Linux only;
-// elsewhere they always run at normal priority).
-enum class FitPriority {
-  kIdle,    // SCHED_IDLE: runs only when no normal thread (a query) wants the CPU
-  kLow,     // nice 19
-  kNormal,  // the server's own priority
-};
-
-// "idle", "low" or "normal"; false for anything else.
-bool ParseFitPriority(const std::string& text, FitPriority* priority);
-const char* FitPriorityName(FitPriority priority);
-
-// ServiceOptions::fit_workers when it is <= 0: hardware threads - 1, >= 1.
-int DefaultFitWorkers();
 
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
@@ -116,7 +102,6 @@ class MotionDbService final
 
  private:
   class StreamSlot;
-  class FitPool;
 
   grpc::Status CheckAuth(grpc::ServerContextBase* ctx) const;
   grpc::Status IngestImpl(grpc::ServerContext* ctx,
