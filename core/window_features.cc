@@ -88,6 +88,44 @@ std::vector<int> QueryScales(double seconds) {
   return {below, below + 1};
 }
 
+namespace {
+
+// A part's amplitude coordinates (root-relative; the trunk's absolute),
+// each centred on its mean and 0 where missing; `finite` marks the samples.
+Eigen::MatrixXd CentredCoordinates(const Eigen::MatrixXd& x, const std::vector<int>& points,
+                                   const Eigen::MatrixXd* root, Eigen::MatrixXd* finite) {
+  Eigen::MatrixXd z(x.rows(), 3 * points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      z.col(3 * i + a) = x.col(3 * points[i] + a);
+      if (root != nullptr) z.col(3 * i + a) -= root->col(a);
+    }
+  *finite = z.array().isFinite().cast<double>().matrix();
+  for (int c = 0; c < z.cols(); ++c) {
+    const double n = finite->col(c).sum();
+    const auto ok = z.col(c).array().isFinite();
+    const double mean = n > 0 ? ok.select(z.col(c).array(), 0.0).sum() / n : 0.0;
+    z.col(c) = ok.select(z.col(c).array() - mean, 0.0).matrix();
+  }
+  return z;
+}
+
+}  // namespace
+
+void FeatureFrames::AddPart(int p, const Eigen::MatrixXd& x, const std::vector<int>& points,
+                            const Eigen::MatrixXd& root, const Eigen::VectorXd& t) {
+  // Centred, so the running sums stay well conditioned over long takes.
+  Eigen::MatrixXd finite;
+  coords_[p] = CentredCoordinates(x, points, p == kTrunk ? nullptr : &root, &finite);
+  const Eigen::MatrixXd& z = coords_[p];
+  Sums& s = amplitude_[p];
+  s.count = PrefixSums(finite);
+  s.value = PrefixSums(z);
+  s.square = PrefixSums(z.array().square().matrix());
+  s.timed = PrefixSums((z.array().colwise() * t.array()).matrix());
+  valid_[p] = PrefixSums(ValidFrames(x, points));
+}
+
 Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
   if (static_cast<int>(motion.point_parts.size()) != motion.points())
     return Status::InvalidArgument(motion.name + ": body-part map has " +
@@ -115,54 +153,11 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
   std::array<bool, kNumBodyParts> has{};
   for (int p = 0; p < kNumBodyParts; ++p) {
     if (members[p].empty()) continue;
-    // Amplitude coordinates, centred so the sums stay well conditioned.
-    Eigen::MatrixXd z(f.frames_, 3 * members[p].size());
-    for (size_t i = 0; i < members[p].size(); ++i)
-      for (int a = 0; a < 3; ++a) {
-        z.col(3 * i + a) = x.col(3 * members[p][i] + a);
-        if (p != kTrunk) z.col(3 * i + a) -= root.col(a);
-      }
-    Eigen::MatrixXd finite = z.array().isFinite().cast<double>().matrix();
-    for (int c = 0; c < z.cols(); ++c) {
-      const double n = finite.col(c).sum();
-      const double mean = n > 0 ? z.col(c).array().isFinite().select(z.col(c).array(), 0.0).sum() / n : 0;
-      z.col(c) = z.col(c).array().isFinite().select(z.col(c).array() - mean, 0.0).matrix();
-    }
-    Sums& s = f.amplitude_[p];
-    f.coords_[p] = z;
-    s.count = PrefixSums(finite);
-    s.value = PrefixSums(z);
-    s.square = PrefixSums(z.array().square().matrix());
-    s.timed = PrefixSums((z.array().colwise() * t.array()).matrix());
-    // Posture: centroid offsets from the root on frames with data.
+    f.AddPart(p, x, members[p], root, t);
     centroid[p] = PointsCentroid(x, members[p], &has[p]);
-    const Eigen::MatrixXd valid = ValidFrames(x, members[p]);
-    f.valid_[p] = PrefixSums(valid);
     f.offset_[p] = PrefixSums(centroid[p] - root);
   }
-  // Body axis: legs (the mean of the leg parts' centroids) to root, else
-  // root to head; columns x, y, z, length.
-  Eigen::MatrixXd axis;
-  int legs = 0;
-  Eigen::MatrixXd leg_sum = Eigen::MatrixXd::Zero(f.frames_, 3);
-  for (int p : {static_cast<int>(BodyPart::kLeftLeg), static_cast<int>(BodyPart::kRightLeg)})
-    if (has[p]) {
-      leg_sum += centroid[p];
-      ++legs;
-    }
-  const int head = static_cast<int>(BodyPart::kHead);
-  if (legs > 0) {
-    axis = root - leg_sum / legs;
-    f.axis_from_legs_ = true;
-  } else if (has[head]) {
-    axis = centroid[head] - root;
-    f.axis_from_head_ = true;
-  }
-  if (axis.rows() > 0) {
-    Eigen::MatrixXd with_length(f.frames_, 4);
-    with_length << axis, axis.rowwise().norm();
-    f.axis_ = PrefixSums(with_length);
-  }
+  f.SetBodyAxis(root, centroid, has);
   Eigen::MatrixXd outer(f.frames_, 9);
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) outer.col(3 * a + b) = root.col(a).cwiseProduct(root.col(b));
@@ -171,6 +166,32 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
   f.root_timed_ = PrefixSums(root.array().colwise() * t.array());
   *out = std::move(f);
   return Status::OK();
+}
+
+void FeatureFrames::SetBodyAxis(const Eigen::MatrixXd& root,
+                                const std::array<Eigen::MatrixXd, kNumBodyParts>& centroid,
+                                const std::array<bool, kNumBodyParts>& has) {
+  // Legs (the mean of the leg parts' centroids) to root, else root to head;
+  // columns x, y, z, length.
+  Eigen::MatrixXd axis;
+  int legs = 0;
+  Eigen::MatrixXd leg_sum = Eigen::MatrixXd::Zero(frames_, 3);
+  for (int p : {static_cast<int>(BodyPart::kLeftLeg), static_cast<int>(BodyPart::kRightLeg)}) {
+    if (!has[p]) continue;
+    leg_sum += centroid[p];
+    ++legs;
+  }
+  const int head = static_cast<int>(BodyPart::kHead);
+  if (legs > 0) {
+    axis = root - leg_sum / legs;
+  } else if (has[head]) {
+    axis = centroid[head] - root;
+  } else {
+    return;
+  }
+  Eigen::MatrixXd with_length(frames_, 4);
+  with_length << axis, axis.rowwise().norm();
+  axis_ = PrefixSums(with_length);
 }
 
 double FeatureFrames::Rhythm(int part, int a, int b) const {

@@ -67,6 +67,14 @@ class FeatureFrames {
     Eigen::MatrixXd count, value, square, timed;
   };
   double Rhythm(int part, int start, int end) const;
+  // Fills part `p`'s coordinates and sums from its `points` of `x`.
+  void AddPart(int p, const Eigen::MatrixXd& x, const std::vector<int>& points,
+               const Eigen::MatrixXd& root, const Eigen::VectorXd& t);
+  // Sums of the body axis from the root and the parts' centroids (`has`:
+  // the part has one); none when neither legs nor head exist.
+  void SetBodyAxis(const Eigen::MatrixXd& root,
+                   const std::array<Eigen::MatrixXd, kNumBodyParts>& centroid,
+                   const std::array<bool, kNumBodyParts>& has);
 
   int frames_ = 0;
   double fps_ = 0.0;
@@ -81,7 +89,6 @@ class FeatureFrames {
   // its length; the root and its products for the trunk's bob.
   std::array<Eigen::MatrixXd, kNumBodyParts> offset_, valid_;
   Eigen::MatrixXd axis_, root_, root_outer_, root_timed_;
-  bool axis_from_legs_ = false, axis_from_head_ = false;
 };
 
 // Rhythms above this are not looked for; spectra use about this many
