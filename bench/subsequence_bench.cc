@@ -207,6 +207,176 @@ Status ScaledIndexes(const std::string& db, double hours,
   return Status::OK();
 }
 
+// Held-out queries: every other clip of a label (shuffled), up to Q; a
+// label needs a clip left for the takes.
+void SplitQueries(const std::vector<LabelledClip>& clips, int per_label, Rng* rng,
+                  std::vector<const LabelledClip*>* pool,
+                  std::vector<const LabelledClip*>* queries) {
+  std::map<std::string, std::vector<const LabelledClip*>> by_label;
+  for (const LabelledClip& c : clips) by_label[c.label].push_back(&c);
+  for (auto& [label, list] : by_label) {
+    for (size_t i = list.size(); i > 1; --i)
+      std::swap(list[i - 1], list[rng->Below(static_cast<int>(i))]);
+    const int held = std::min<int>(per_label, static_cast<int>(list.size()) / 2);
+    for (int i = 0; i < static_cast<int>(list.size()); ++i)
+      (i < held ? queries : pool)->push_back(list[i]);
+  }
+}
+
+// The stored side: composite takes, ingested, with their DTW poses.
+struct Corpus {
+  std::unique_ptr<MotionStore> store;
+  std::vector<CompositeTake> takes;
+  std::vector<Eigen::MatrixXf> take_poses;
+  double stored_s = 0, ingest_cpu = 0;
+};
+
+Status BuildCorpus(const std::vector<const LabelledClip*>& pool, const std::string& db, int count,
+                   Rng* rng, Corpus* c) {
+  MOTIONDB_RETURN_IF_ERROR(MotionStore::Open(db, &c->store));
+  c->takes.resize(count);
+  for (int t = 0; t < count; ++t) {
+    CompositeTake& take = c->takes[t];
+    MOTIONDB_RETURN_IF_ERROR(BuildComposite(pool, 5, 2, 3, 0.5, rng, &take));
+    take.motion.name = "take_" + std::to_string(t);
+    IngestOptions io;
+    io.fit.auto_segments = io.fit.auto_size = true;
+    IngestResult r;
+    const double c0 = ThreadCpuSeconds();
+    MOTIONDB_RETURN_IF_ERROR(c->store->Ingest(take.motion, "", io, &r));
+    c->ingest_cpu += ThreadCpuSeconds() - c0;
+    c->stored_s += take.motion.duration_s();
+    c->take_poses.push_back(DtwPoses(take.motion));
+  }
+  return Status::OK();
+}
+
+struct Results {
+  std::map<std::string, Score> ours, dtw;  // by label; "" = overall
+  double feature_cpu = 0, scaled_cpu = 0;
+};
+
+// One query through the store, and the same search on the large indexes:
+// the lengths bracketing the clip's, as many hits as MotionStore first asks
+// each for.
+Status RunOurs(const Corpus& c, const LabelledClip& q, const Flags& flags,
+               const std::vector<std::unique_ptr<FeatureIndex>>& scaled, Results* res) {
+  QueryOptions options;
+  options.k = flags.k;
+  const double c0 = ThreadCpuSeconds();
+  std::vector<QueryHit> hits;
+  Status st = c.store->QueryByClip(q.motion, options, &hits);
+  const double cpu = ThreadCpuSeconds() - c0;
+  if (!st.ok()) return Status::Internal(q.motion.name + ": " + st.ToString());
+  const double f0 = ThreadCpuSeconds();
+  std::vector<float> features;
+  SegmentModel whole;
+  whole.end = q.motion.frames();
+  ComputeSegmentFeatures(q.motion, whole, &features);
+  res->feature_cpu += ThreadCpuSeconds() - f0;
+  const double s0 = ThreadCpuSeconds();
+  for (int scale : scaled.empty() ? std::vector<int>() : QueryScales(q.motion.duration_s())) {
+    SearchParams params;
+    params.k = 4 * flags.k;
+    std::vector<SegmentHit> found;
+    MOTIONDB_RETURN_IF_ERROR(scaled[scale]->Search(features, params, &found));
+  }
+  res->scaled_cpu += ThreadCpuSeconds() - s0;
+  std::vector<bool> right;
+  for (const QueryHit& h : hits)
+    right.push_back(Right(c.takes[std::atoi(h.motion.c_str() + 5)], q.label, h.start, h.end));
+  res->ours[""].Add(right, flags.k, cpu);
+  res->ours[q.label].Add(right, flags.k, cpu);
+  return Status::OK();
+}
+
+void RunDtw(const Corpus& c, const LabelledClip& q, int k, Results* res) {
+  const double d0 = ThreadCpuSeconds();
+  const Eigen::MatrixXf qp = DtwPoses(q.motion);
+  const int step = std::max(1, static_cast<int>(std::lround(q.motion.fps / 10.0)));
+  std::vector<Match> all;
+  for (size_t t = 0; t < c.takes.size(); ++t) {
+    std::vector<Match> m = SubsequenceDtw(qp, c.take_poses[t], static_cast<int>(t), step, k);
+    all.insert(all.end(), m.begin(), m.end());
+  }
+  std::sort(all.begin(), all.end(), [](const Match& a, const Match& b) { return a.cost < b.cost; });
+  const double cpu = ThreadCpuSeconds() - d0;
+  std::vector<bool> right;
+  for (int i = 0; i < k && i < static_cast<int>(all.size()); ++i)
+    right.push_back(Right(c.takes[all[i].take], q.label, all[i].start, all[i].end));
+  res->dtw[""].Add(right, k, cpu);
+  res->dtw[q.label].Add(right, k, cpu);
+}
+
+void PrintCosts(const Corpus& c, const Results& res, const Flags& flags,
+                const std::vector<std::unique_ptr<FeatureIndex>>& scaled) {
+  const Score& o = res.ours.at("");
+  const auto d_it = res.dtw.find("");
+  const double ours_ms = 1e3 * o.cpu_s / o.queries, feat_ms = 1e3 * res.feature_cpu / o.queries;
+  std::printf("\nquery cost (thread CPU): ours %.2f ms (clip features %.2f ms, search %.2f ms)",
+              ours_ms, feat_ms, ours_ms - feat_ms);
+  if (d_it == res.dtw.end()) {
+    std::printf("\n");
+    return;
+  }
+  const double dtw_ms = 1e3 * d_it->second.cpu_s / d_it->second.queries;
+  std::printf("; sDTW %.1f ms over %.0f s stored (%.4f ms per stored second): %.2fx ours\n",
+              dtw_ms, c.stored_s, dtw_ms / c.stored_s, dtw_ms / ours_ms);
+  if (scaled.empty()) return;
+  int64_t windows = 0;
+  for (const auto& index : scaled) windows += index->size();
+  const double search_ms = 1e3 * res.scaled_cpu / o.queries;
+  const double scaled_dtw_ms = dtw_ms / c.stored_s * flags.scale_hours * 3600;
+  std::printf("at %.0f h stored (%lld windows): ours %.2f ms (clip features %.2f ms, search "
+              "%.2f ms), sDTW %.0f ms (linear in the stored seconds): %.0fx ours\n",
+              flags.scale_hours, static_cast<long long>(windows), feat_ms + search_ms, feat_ms,
+              search_ms, scaled_dtw_ms, scaled_dtw_ms / (feat_ms + search_ms));
+}
+
+void PrintReport(const Corpus& c, const Results& res, const Flags& flags, size_t queries,
+                 const std::vector<std::unique_ptr<FeatureIndex>>& scaled) {
+  StoreStats stats;
+  c.store->Stats(&stats);
+  std::printf("%d composite takes (seed %llu): %.0f s of motion, %lld segments, %lld windows; "
+              "ingest %.1f s CPU (%.0fx real time); %zu held-out query clips, k = %d\n\n",
+              flags.takes, static_cast<unsigned long long>(flags.seed), c.stored_s,
+              static_cast<long long>(stats.indexed_segments),
+              static_cast<long long>(stats.indexed_windows), c.ingest_cpu,
+              c.stored_s / c.ingest_cpu, queries, flags.k);
+  std::printf("| label | queries | ours P@1 | P@%d | sDTW P@1 | P@%d |\n"
+              "|---|---:|---:|---:|---:|---:|\n", flags.k, flags.k);
+  for (const auto& [label, s] : res.ours) {
+    const auto d = res.dtw.find(label);
+    const bool has = d != res.dtw.end() && d->second.queries > 0;
+    std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f |\n",
+                label.empty() ? "**overall**" : label.c_str(), s.queries, s.p1 / s.queries,
+                s.pk / s.queries, has ? d->second.p1 / d->second.queries : 0.0,
+                has ? d->second.pk / d->second.queries : 0.0);
+  }
+  PrintCosts(c, res, flags, scaled);
+}
+
+Status RunBench(const Flags& flags, const std::string& db) {
+  const std::string dir = DataDir();
+  if (dir.empty()) return Status::NotFound("no shared data (set MOTIONDB_DATA)");
+  std::vector<LabelledClip> clips;
+  MOTIONDB_RETURN_IF_ERROR(LoadAmcClips(dir, &clips));
+  Rng rng(flags.seed);
+  std::vector<const LabelledClip*> pool, queries;
+  SplitQueries(clips, flags.queries_per_label, &rng, &pool, &queries);
+  Corpus corpus;
+  MOTIONDB_RETURN_IF_ERROR(BuildCorpus(pool, db, flags.takes, &rng, &corpus));
+  std::vector<std::unique_ptr<FeatureIndex>> scaled;
+  if (flags.scale_hours > 0) MOTIONDB_RETURN_IF_ERROR(ScaledIndexes(db, flags.scale_hours, &scaled));
+  Results res;
+  for (const LabelledClip* q : queries) {
+    MOTIONDB_RETURN_IF_ERROR(RunOurs(corpus, *q, flags, scaled, &res));
+    if (flags.dtw) RunDtw(corpus, *q, flags.k, &res);
+  }
+  PrintReport(corpus, res, flags, queries.size(), scaled);
+  return Status::OK();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -215,146 +385,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: see the header of bench/subsequence_bench.cc\n");
     return 2;
   }
-  const std::string dir = DataDir();
-  std::vector<LabelledClip> clips;
-  Status st = dir.empty() ? Status::NotFound("no shared data (set MOTIONDB_DATA)")
-                          : LoadAmcClips(dir, &clips);
-  if (!st.ok()) {
-    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
-    return 1;
-  }
-  // Held-out queries: every other clip of a label (shuffled), up to Q; a
-  // label needs a clip left for the takes.
-  Rng rng(flags.seed);
-  std::map<std::string, std::vector<const LabelledClip*>> by_label;
-  for (const LabelledClip& c : clips) by_label[c.label].push_back(&c);
-  std::vector<const LabelledClip*> pool, queries;
-  for (auto& [label, list] : by_label) {
-    for (size_t i = list.size(); i > 1; --i) std::swap(list[i - 1], list[rng.Below(static_cast<int>(i))]);
-    const int held = std::min<int>(flags.queries_per_label, static_cast<int>(list.size()) / 2);
-    for (int i = 0; i < static_cast<int>(list.size()); ++i)
-      (i < held ? queries : pool).push_back(list[i]);
-  }
   const std::string db = std::string("/tmp/subsequence_bench_") + std::to_string(getpid()) + ".db";
-  std::unique_ptr<MotionStore> store;
-  st = MotionStore::Open(db, &store);
-  std::vector<CompositeTake> takes(flags.takes);
-  std::vector<Eigen::MatrixXf> take_poses;
-  double stored_s = 0, ingest_cpu = 0;
-  for (int t = 0; t < flags.takes && st.ok(); ++t) {
-    st = BuildComposite(pool, 5, 2, 3, 0.5, &rng, &takes[t]);
-    if (!st.ok()) break;
-    takes[t].motion.name = "take_" + std::to_string(t);
-    IngestOptions io;
-    io.fit.auto_segments = io.fit.auto_size = true;
-    IngestResult r;
-    const double c0 = ThreadCpuSeconds();
-    st = store->Ingest(takes[t].motion, "", io, &r);
-    ingest_cpu += ThreadCpuSeconds() - c0;
-    stored_s += takes[t].motion.duration_s();
-    take_poses.push_back(DtwPoses(takes[t].motion));
-  }
-  if (!st.ok()) {
-    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
-    return 1;
-  }
-  std::vector<std::unique_ptr<FeatureIndex>> scaled;
-  if (flags.scale_hours > 0) st = ScaledIndexes(db, flags.scale_hours, &scaled);
-  if (!st.ok()) {
-    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
-    return 1;
-  }
-  std::map<std::string, Score> ours, dtw;  // by label; "" = overall
-  double feature_cpu = 0, scaled_cpu = 0;
-  QueryOptions options;
-  options.k = flags.k;
-  for (const LabelledClip* q : queries) {
-    const double c0 = ThreadCpuSeconds();
-    std::vector<QueryHit> hits;
-    st = store->QueryByClip(q->motion, options, &hits);
-    const double cpu = ThreadCpuSeconds() - c0;
-    if (!st.ok()) {
-      std::fprintf(stderr, "subsequence_bench: %s: %s\n", q->motion.name.c_str(),
-                   st.ToString().c_str());
-      return 1;
-    }
-    const double f0 = ThreadCpuSeconds();
-    std::vector<float> unused;
-    SegmentModel whole;
-    whole.end = q->motion.frames();
-    ComputeSegmentFeatures(q->motion, whole, &unused);
-    feature_cpu += ThreadCpuSeconds() - f0;
-    // The same search on the large indexes: the lengths bracketing the
-    // clip's, as many hits as MotionStore first asks each for.
-    const double s0 = ThreadCpuSeconds();
-    for (int scale : scaled.empty() ? std::vector<int>() : QueryScales(q->motion.duration_s())) {
-      SearchParams params;
-      params.k = 4 * flags.k;
-      std::vector<SegmentHit> found;
-      if (!scaled[scale]->Search(unused, params, &found).ok()) return 1;
-    }
-    scaled_cpu += ThreadCpuSeconds() - s0;
-    std::vector<bool> right;
-    for (const QueryHit& h : hits)
-      right.push_back(Right(takes[std::atoi(h.motion.c_str() + 5)], q->label, h.start, h.end));
-    ours[""].Add(right, flags.k, cpu);
-    ours[q->label].Add(right, flags.k, cpu);
-    if (!flags.dtw) continue;
-    const double d0 = ThreadCpuSeconds();
-    const Eigen::MatrixXf qp = DtwPoses(q->motion);
-    const int step = std::max(1, static_cast<int>(std::lround(q->motion.fps / 10.0)));
-    std::vector<Match> all;
-    for (int t = 0; t < flags.takes; ++t) {
-      std::vector<Match> m = SubsequenceDtw(qp, take_poses[t], t, step, flags.k);
-      all.insert(all.end(), m.begin(), m.end());
-    }
-    std::sort(all.begin(), all.end(), [](const Match& a, const Match& b) { return a.cost < b.cost; });
-    const double dcpu = ThreadCpuSeconds() - d0;
-    std::vector<bool> dright;
-    for (int i = 0; i < flags.k && i < static_cast<int>(all.size()); ++i)
-      dright.push_back(Right(takes[all[i].take], q->label, all[i].start, all[i].end));
-    dtw[""].Add(dright, flags.k, dcpu);
-    dtw[q->label].Add(dright, flags.k, dcpu);
-  }
-  StoreStats stats;
-  store->Stats(&stats);
-  std::printf("%d composite takes (seed %llu): %.0f s of motion, %lld segments, %lld windows; "
-              "ingest %.1f s CPU (%.0fx real time); %zu held-out query clips, k = %d\n\n",
-              flags.takes, static_cast<unsigned long long>(flags.seed), stored_s,
-              static_cast<long long>(stats.indexed_segments),
-              static_cast<long long>(stats.indexed_windows), ingest_cpu, stored_s / ingest_cpu,
-              queries.size(), flags.k);
-  std::printf("| label | queries | ours P@1 | P@%d | sDTW P@1 | P@%d |\n|---|---:|---:|---:|---:|---:|\n",
-              flags.k, flags.k);
-  for (const auto& [label, s] : ours) {
-    const Score& d = dtw[label];
-    std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f |\n", label.empty() ? "**overall**" : label.c_str(),
-                s.queries, s.p1 / s.queries, s.pk / s.queries,
-                d.queries ? d.p1 / d.queries : 0.0, d.queries ? d.pk / d.queries : 0.0);
-  }
-  const Score& o = ours[""];
-  const Score& d = dtw[""];
-  const double ours_ms = 1e3 * o.cpu_s / o.queries, feat_ms = 1e3 * feature_cpu / o.queries;
-  std::printf("\nquery cost (thread CPU): ours %.2f ms (clip features %.2f ms, search %.2f ms)",
-              ours_ms, feat_ms, ours_ms - feat_ms);
-  if (d.queries) {
-    const double dtw_ms = 1e3 * d.cpu_s / d.queries;
-    std::printf("; sDTW %.1f ms over %.0f s stored (%.4f ms per stored second): %.2fx ours\n",
-                dtw_ms, stored_s, dtw_ms / stored_s, dtw_ms / ours_ms);
-    if (!scaled.empty()) {
-      int64_t windows = 0;
-      for (const auto& index : scaled) windows += index->size();
-      const double search_ms = 1e3 * scaled_cpu / o.queries;
-      const double scaled_dtw_ms = dtw_ms / stored_s * flags.scale_hours * 3600;
-      std::printf("at %.0f h stored (%lld windows): ours %.2f ms (clip features %.2f ms, search "
-                  "%.2f ms), sDTW %.0f ms (linear in the stored seconds): %.0fx ours\n",
-                  flags.scale_hours, static_cast<long long>(windows), feat_ms + search_ms, feat_ms,
-                  search_ms, scaled_dtw_ms, scaled_dtw_ms / (feat_ms + search_ms));
-    }
-  } else {
-    std::printf("\n");
-  }
-  store.reset();
+  const Status st = RunBench(flags, db);
   for (const char* suffix : {"", "-wal", "-shm"}) std::remove((db + suffix).c_str());
+  if (!st.ok()) {
+    std::fprintf(stderr, "subsequence_bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
   return 0;
 }
