@@ -99,11 +99,15 @@ Status ComputePartRhythms(const Motion& motion, const SegmentModel& segment,
 Status ComputeSegmentFeatures(const Motion& motion,
                               const SegmentModel& segment,
                               std::vector<float>* features) {
-  Motion part;
-  MOTIONDB_RETURN_IF_ERROR(SliceMotion(motion, segment.start, segment.end, &part));
   FeatureFrames frames;
-  MOTIONDB_RETURN_IF_ERROR(FeatureFrames::Build(part, &frames));
-  WindowFeatures(frames, 0, part.frames(), features);
+  if (segment.start == 0 && segment.end == motion.frames()) {
+    MOTIONDB_RETURN_IF_ERROR(FeatureFrames::BuildWhole(motion, &frames));
+  } else {
+    Motion part;
+    MOTIONDB_RETURN_IF_ERROR(SliceMotion(motion, segment.start, segment.end, &part));
+    MOTIONDB_RETURN_IF_ERROR(FeatureFrames::BuildWhole(part, &frames));
+  }
+  WindowFeatures(frames, 0, frames.frames(), features);
   return Status::OK();
 }
 

@@ -142,17 +142,30 @@ std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
     y.row(r) *= 0.5 - 0.5 * std::cos(2 * M_PI * r / (rows - 1));
   const int count =
       std::min(4000, std::max(2, static_cast<int>((hi - lo) / df) + 1));
-  Eigen::MatrixXd cs(rows, count), sn(rows, count);
+  // The rows are evenly spaced (MakeTarget), so each frequency's phasor
+  // advances by one rotation per row: two trig calls per frequency, not
+  // two per sample (relative drift ~rows x 1e-16). Frequencies x rows, so
+  // a row's rotation runs over all frequencies at once.
+  const double dt = target.t(1) - target.t(0);
+  Eigen::ArrayXd w(count), c(count), s(count), step_c(count), step_s(count);
   for (int j = 0; j < count; ++j) {
-    const double w = 2 * M_PI * (lo + j * df);
-    for (int r = 0; r < rows; ++r) {
-      cs(r, j) = std::cos(w * target.t(r));
-      sn(r, j) = std::sin(w * target.t(r));
-    }
+    w(j) = 2 * M_PI * (lo + j * df);
+    step_c(j) = std::cos(w(j) * dt);
+    step_s(j) = std::sin(w(j) * dt);
+    c(j) = std::cos(w(j) * target.t(0));
+    s(j) = std::sin(w(j) * target.t(0));
   }
-  const Eigen::MatrixXd a = y.transpose() * cs, b = y.transpose() * sn;
-  const Eigen::VectorXd power =
-      (a.array().square() + b.array().square()).colwise().sum().transpose();
+  Eigen::MatrixXd cs(count, rows), sn(count, rows);
+  Eigen::ArrayXd next_c(count);
+  for (int r = 0; r < rows; ++r) {
+    cs.col(r) = c.matrix();
+    sn.col(r) = s.matrix();
+    next_c = c * step_c - s * step_s;
+    s = s * step_c + c * step_s;
+    c = next_c;
+  }
+  const Eigen::MatrixXd a = cs * y, b = sn * y;
+  const Eigen::VectorXd power = (a.array().square() + b.array().square()).rowwise().sum();
   std::vector<std::pair<double, double>> peaks;  // (power, hz)
   for (int j = 0; j < count; ++j) {
     const bool left = j == 0 || power(j) >= power(j - 1);

@@ -14,10 +14,31 @@ namespace {
 
 constexpr int kTrunk = static_cast<int>(BodyPart::kTrunk);
 
-// (frames + 1) x cols running sums of `x` (rows = frames) from row 0.
-Eigen::MatrixXd PrefixSums(const Eigen::MatrixXd& x) {
-  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(x.rows() + 1, x.cols());
-  for (int r = 0; r < x.rows(); ++r) s.row(r + 1) = s.row(r) + x.row(r);
+// (frames + 1) x cols running sums of `x` (rows = frames) from row 0; with
+// `whole`, only rows 0 and frames (2 x cols), added in the same order.
+// Four columns advance together in one vector: a column's running sum is a
+// chain of dependent additions, and four chains overlap.
+Eigen::MatrixXd PrefixSums(const Eigen::MatrixXd& x, bool whole) {
+  const int rows = static_cast<int>(x.rows()), cols = static_cast<int>(x.cols());
+  Eigen::MatrixXd s(whole ? 2 : rows + 1, cols);
+  s.row(0).setZero();
+  int c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    Eigen::Array4d sum = Eigen::Array4d::Zero();
+    for (int r = 0; r < rows; ++r) {
+      sum += Eigen::Array4d(x(r, c), x(r, c + 1), x(r, c + 2), x(r, c + 3));
+      if (!whole) s.block<1, 4>(r + 1, c) = sum.transpose().matrix();
+    }
+    if (whole) s.block<1, 4>(1, c) = sum.transpose().matrix();
+  }
+  for (; c < cols; ++c) {
+    double sum = 0.0;
+    for (int r = 0; r < rows; ++r) {
+      sum += x(r, c);
+      if (!whole) s(r + 1, c) = sum;
+    }
+    if (whole) s(1, c) = sum;
+  }
   return s;
 }
 
@@ -94,19 +115,28 @@ namespace {
 // each centred on its mean and 0 where missing; `finite` marks the samples.
 Eigen::MatrixXd CentredCoordinates(const Eigen::MatrixXd& x, const std::vector<int>& points,
                                    const Eigen::MatrixXd* root, Eigen::MatrixXd* finite) {
-  Eigen::MatrixXd z(x.rows(), 3 * points.size());
+  const int rows = static_cast<int>(x.rows());
+  Eigen::MatrixXd z(rows, 3 * points.size());
+  finite->resize(rows, z.cols());
   for (size_t i = 0; i < points.size(); ++i)
     for (int a = 0; a < 3; ++a) {
-      z.col(3 * i + a) = x.col(3 * points[i] + a);
-      if (root != nullptr) z.col(3 * i + a) -= root->col(a);
+      const int c = static_cast<int>(3 * i + a);
+      const double* in = x.col(3 * points[i] + a).data();
+      const double* base = root != nullptr ? root->col(a).data() : nullptr;
+      double* out = z.col(c).data();
+      double* ok = finite->col(c).data();
+      double sum = 0.0, n = 0.0;
+      for (int r = 0; r < rows; ++r) {
+        const double v = base != nullptr ? in[r] - base[r] : in[r];
+        const bool good = std::isfinite(v);
+        out[r] = good ? v : 0.0;
+        ok[r] = good ? 1.0 : 0.0;
+        sum += out[r];
+        n += ok[r];
+      }
+      const double mean = n > 0 ? sum / n : 0.0;
+      for (int r = 0; r < rows; ++r) out[r] = ok[r] > 0 ? out[r] - mean : 0.0;
     }
-  *finite = z.array().isFinite().cast<double>().matrix();
-  for (int c = 0; c < z.cols(); ++c) {
-    const double n = finite->col(c).sum();
-    const auto ok = z.col(c).array().isFinite();
-    const double mean = n > 0 ? ok.select(z.col(c).array(), 0.0).sum() / n : 0.0;
-    z.col(c) = ok.select(z.col(c).array() - mean, 0.0).matrix();
-  }
   return z;
 }
 
@@ -119,20 +149,63 @@ void FeatureFrames::AddPart(int p, const Eigen::MatrixXd& x, const std::vector<i
   coords_[p] = CentredCoordinates(x, points, p == kTrunk ? nullptr : &root, &finite);
   const Eigen::MatrixXd& z = coords_[p];
   Sums& s = amplitude_[p];
-  s.count = PrefixSums(finite);
-  s.value = PrefixSums(z);
-  s.square = PrefixSums(z.array().square().matrix());
-  s.timed = PrefixSums((z.array().colwise() * t.array()).matrix());
-  valid_[p] = PrefixSums(ValidFrames(x, points));
+  valid_[p] = RunningSums(ValidFrames(x, points));
+  if (whole_only_) {
+    WholeSums(z, finite, t, &s);
+    return;
+  }
+  s.count = RunningSums(finite);
+  s.value = RunningSums(z);
+  s.square = RunningSums(z.array().square().matrix());
+  s.timed = RunningSums((z.array().colwise() * t.array()).matrix());
+}
+
+// The totals PrefixSums(..., true) gives for each of the four sums, in one
+// pass and the same order of additions, without the squared and timed
+// copies of `z`.
+void FeatureFrames::WholeSums(const Eigen::MatrixXd& z, const Eigen::MatrixXd& finite,
+                              const Eigen::VectorXd& t, Sums* s) {
+  const int rows = static_cast<int>(z.rows()), cols = static_cast<int>(z.cols());
+  for (Eigen::MatrixXd* m : {&s->count, &s->value, &s->square, &s->timed}) {
+    m->resize(2, cols);
+    m->row(0).setZero();
+  }
+  for (int c = 0; c < cols; ++c) {
+    double count = 0.0, value = 0.0, square = 0.0, timed = 0.0;
+    for (int r = 0; r < rows; ++r) {
+      const double v = z(r, c);
+      count += finite(r, c);
+      value += v;
+      square += v * v;
+      timed += v * t(r);
+    }
+    s->count(1, c) = count;
+    s->value(1, c) = value;
+    s->square(1, c) = square;
+    s->timed(1, c) = timed;
+  }
+}
+
+Eigen::MatrixXd FeatureFrames::RunningSums(const Eigen::MatrixXd& x) const {
+  return PrefixSums(x, whole_only_);
 }
 
 Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
+  return Make(motion, false, out);
+}
+
+Status FeatureFrames::BuildWhole(const Motion& motion, FeatureFrames* out) {
+  return Make(motion, true, out);
+}
+
+Status FeatureFrames::Make(const Motion& motion, bool whole_only, FeatureFrames* out) {
   if (static_cast<int>(motion.point_parts.size()) != motion.points())
     return Status::InvalidArgument(motion.name + ": body-part map has " +
                                    std::to_string(motion.point_parts.size()) +
                                    " entries for " + std::to_string(motion.points()) +
                                    " points");
   FeatureFrames f;
+  f.whole_only_ = whole_only;
   const Eigen::MatrixXd& x = motion.positions;
   f.frames_ = motion.frames();
   f.fps_ = motion.fps;
@@ -155,15 +228,15 @@ Status FeatureFrames::Build(const Motion& motion, FeatureFrames* out) {
     if (members[p].empty()) continue;
     f.AddPart(p, x, members[p], root, t);
     centroid[p] = PointsCentroid(x, members[p], &has[p]);
-    f.offset_[p] = PrefixSums(centroid[p] - root);
+    f.offset_[p] = f.RunningSums(centroid[p] - root);
   }
   f.SetBodyAxis(root, centroid, has);
   Eigen::MatrixXd outer(f.frames_, 9);
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) outer.col(3 * a + b) = root.col(a).cwiseProduct(root.col(b));
-  f.root_ = PrefixSums(root);
-  f.root_outer_ = PrefixSums(outer);
-  f.root_timed_ = PrefixSums(root.array().colwise() * t.array());
+  f.root_ = f.RunningSums(root);
+  f.root_outer_ = f.RunningSums(outer);
+  f.root_timed_ = f.RunningSums(root.array().colwise() * t.array());
   *out = std::move(f);
   return Status::OK();
 }
@@ -191,14 +264,15 @@ void FeatureFrames::SetBodyAxis(const Eigen::MatrixXd& root,
   }
   Eigen::MatrixXd with_length(frames_, 4);
   with_length << axis, axis.rowwise().norm();
-  axis_ = PrefixSums(with_length);
+  axis_ = RunningSums(with_length);
 }
 
 double FeatureFrames::Rhythm(int part, int a, int b) const {
+  const int ra = Row(a), rb = Row(b);
   const Sums& s = amplitude_[part];
   std::vector<int> cols;
   for (int c = 0; c < s.count.cols(); ++c)
-    if (s.count(b, c) - s.count(a, c) == b - a) cols.push_back(c);
+    if (s.count(rb, c) - s.count(ra, c) == b - a) cols.push_back(c);
   Eigen::MatrixXd x(b - a, cols.size());
   for (size_t i = 0; i < cols.size(); ++i) x.col(i) = coords_[part].col(cols[i]).segment(a, b - a);
   const double duration = (b - a) / fps_;
@@ -207,12 +281,14 @@ double FeatureFrames::Rhythm(int part, int a, int b) const {
 
 FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
   Shape shape;
+  if (whole_only_ && (a != 0 || b != frames_)) return shape;  // not answerable
   const int n = b - a;
+  const int ra = Row(a), rb = Row(b);
   // The body's up axis and size over the window (core/descriptor.h).
   Eigen::Vector3d up(0, 1, 0);
   double size = 0.0;
   if (axis_.rows() > 0) {
-    const Eigen::RowVector4d s = axis_.row(b) - axis_.row(a);
+    const Eigen::RowVector4d s = axis_.row(rb) - axis_.row(ra);
     if (s.head<3>().norm() >= 1e-9) up = s.head<3>().transpose().normalized();
     size = s(3) / n;
   }
@@ -223,28 +299,28 @@ FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
     double squares = 0.0;
     int complete = 0;
     for (int c = 0; c < s.count.cols(); ++c) {
-      if (s.count(b, c) - s.count(a, c) < n) continue;
+      if (s.count(rb, c) - s.count(ra, c) < n) continue;
       ++complete;
-      squares += DetrendedSquares(s.value(b, c) - s.value(a, c), s.square(b, c) - s.square(a, c),
-                                  s.timed(b, c) - s.timed(a, c), a, b, time_origin_);
+      squares += DetrendedSquares(s.value(rb, c) - s.value(ra, c), s.square(rb, c) - s.square(ra, c),
+                                  s.timed(rb, c) - s.timed(ra, c), a, b, time_origin_);
     }
     if (complete == 0) continue;
     shape.present[p] = true;
     shape.amplitude_mm[p] = std::sqrt(squares / (static_cast<double>(n) * complete));
     shape.rhythm_hz[p] = Rhythm(p, a, b);
-    if (n < 2 || valid_[p](b, 0) - valid_[p](a, 0) <= 0) continue;
+    if (n < 2 || valid_[p](rb, 0) - valid_[p](ra, 0) <= 0) continue;
     if (p != kTrunk) {
-      const Eigen::Vector3d mean = (offset_[p].row(b) - offset_[p].row(a)).transpose() / n;
+      const Eigen::Vector3d mean = (offset_[p].row(rb) - offset_[p].row(ra)).transpose() / n;
       shape.posture[p] = mean.dot(up) * scale;
       continue;
     }
     // The trunk: RMS of the root's detrended height.
-    const Eigen::Vector3d sum = (root_.row(b) - root_.row(a)).transpose();
-    const Eigen::Vector3d timed = (root_timed_.row(b) - root_timed_.row(a)).transpose() -
+    const Eigen::Vector3d sum = (root_.row(rb) - root_.row(ra)).transpose();
+    const Eigen::Vector3d timed = (root_timed_.row(rb) - root_timed_.row(ra)).transpose() -
                                   (0.5 * (a + b - 1) - time_origin_) * sum;
     Eigen::Matrix3d m;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) m(i, j) = root_outer_(b, 3 * i + j) - root_outer_(a, 3 * i + j);
+      for (int j = 0; j < 3; ++j) m(i, j) = root_outer_(rb, 3 * i + j) - root_outer_(ra, 3 * i + j);
     const double var_t = n * (static_cast<double>(n) * n - 1) / 12.0;
     m -= sum * sum.transpose() / n + timed * timed.transpose() / var_t;
     shape.posture[p] = std::sqrt(std::max(0.0, up.dot(m * up)) / n) * scale;

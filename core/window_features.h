@@ -48,6 +48,10 @@ class FeatureFrames {
  public:
   // InvalidArgument when the body-part map does not match the points.
   static Status Build(const Motion& motion, FeatureFrames* out);
+  // The same for the whole motion only, WindowShape(0, frames()) (a query
+  // clip): the sums' totals instead of every frame's, added in Build's
+  // order.
+  static Status BuildWhole(const Motion& motion, FeatureFrames* out);
 
   int frames() const { return frames_; }
   struct Shape {
@@ -59,13 +63,21 @@ class FeatureFrames {
     // coordinates over [1 / duration, kMaxRhythmHz]); 0: none.
     std::array<double, kNumBodyParts> rhythm_hz{};
   };
-  // Frames [start, end), 0 <= start < end <= frames().
+  // Frames [start, end), 0 <= start < end <= frames(); after BuildWhole
+  // only [0, frames()) (any other window: nothing present).
   Shape WindowShape(int start, int end) const;
 
  private:
   struct Sums {  // prefix sums, frames + 1 rows
     Eigen::MatrixXd count, value, square, timed;
   };
+  static Status Make(const Motion& motion, bool whole_only, FeatureFrames* out);
+  static void WholeSums(const Eigen::MatrixXd& z, const Eigen::MatrixXd& finite,
+                        const Eigen::VectorXd& t, Sums* s);
+  // PrefixSums of `x`, or rows 0 and frames only when whole_only_.
+  Eigen::MatrixXd RunningSums(const Eigen::MatrixXd& x) const;
+  // Row of the sums at frame boundary `r` (0 or frames() when whole_only_).
+  int Row(int r) const { return whole_only_ ? (r == 0 ? 0 : 1) : r; }
   double Rhythm(int part, int start, int end) const;
   // Fills part `p`'s coordinates and sums from its `points` of `x`.
   void AddPart(int p, const Eigen::MatrixXd& x, const std::vector<int>& points,
@@ -77,6 +89,7 @@ class FeatureFrames {
                    const std::array<bool, kNumBodyParts>& has);
 
   int frames_ = 0;
+  bool whole_only_ = false;
   double fps_ = 0.0;
   double time_origin_ = 0.0;
   // Per part its amplitude coordinates, centred, 0 where missing.

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <algorithm>
-#include <cstring>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -63,6 +62,23 @@ TEST(WindowFeaturesTest, AWholeSegmentWindowIsItsSegmentFeatures) {
   WindowFeatures(frames, seg.start, seg.end, &window);
   ASSERT_EQ(window.size(), direct.size());
   for (size_t d = 0; d < window.size(); ++d) EXPECT_NEAR(window[d], direct[d], 1e-4) << d;
+}
+
+TEST(WindowFeaturesTest, WholeOnlyFramesGiveTheWholeWindow) {
+  Motion m = SynthMotion("jump", 5.0, 7, "jump");
+  m.positions.block<30, 3>(50, 12).setConstant(std::nan(""));  // a gap
+  FeatureFrames every, whole;
+  ASSERT_TRUE(FeatureFrames::Build(m, &every).ok());
+  ASSERT_TRUE(FeatureFrames::BuildWhole(m, &whole).ok());
+  std::vector<float> a, b;
+  WindowFeatures(every, 0, m.frames(), &a);
+  WindowFeatures(whole, 0, whole.frames(), &b);
+  ASSERT_EQ(a.size(), b.size());
+  // The same sums in the same order; only FMA contraction may differ.
+  for (size_t d = 0; d < a.size(); ++d) EXPECT_NEAR(a[d], b[d], 1e-5) << d;
+  // Only the whole window is answerable: any other is empty.
+  const FeatureFrames::Shape part = whole.WindowShape(10, m.frames());
+  for (int p = 0; p < kNumBodyParts; ++p) EXPECT_FALSE(part.present[p]);
 }
 
 TEST(WindowFeaturesTest, RhythmIsTheWindowsOwnPeriodicity) {
