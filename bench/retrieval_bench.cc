@@ -31,7 +31,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <random>
@@ -40,6 +39,7 @@
 #include <vector>
 
 #include "bench/bench_util.h"
+#include "bench/labelled_clips.h"
 #include "core/descriptor.h"
 #include "core/features.h"
 #include "core/fit.h"
@@ -54,32 +54,6 @@ namespace {
 
 using bench::DataDir;
 using bench::ThreadCpuSeconds;
-
-// One CSV record with RFC 4180 quotes (no embedded newlines in catalog.csv).
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        out.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        out.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  return out;
-}
 
 struct Item {
   std::string name;
@@ -281,38 +255,25 @@ int main(int argc, char** argv) {
                            "found (set MOTIONDB_DATA)\n");
       return 1;
     }
-    std::ifstream in(dir + "/catalog.csv");
-    if (!in) {
-      std::fprintf(stderr, "retrieval_bench: %s/catalog.csv not found (set MOTIONDB_DATA)\n",
-                   dir.c_str());
+    std::vector<bench::CatalogRow> rows;
+    Status st = bench::ReadCatalog(dir, &rows);
+    if (!st.ok()) {
+      std::fprintf(stderr, "retrieval_bench: %s\n", st.ToString().c_str());
       return 1;
     }
-    std::string line;
-    std::getline(in, line);
-    const std::vector<std::string> header = SplitCsv(line);
-    auto col = [&](const char* name) {
-      return static_cast<int>(std::find(header.begin(), header.end(), name) -
-                              header.begin());
-    };
-    const int c_path = col("path"), c_source = col("source"),
-              c_format = col("format"), c_cat = col("category");
-    while (std::getline(in, line)) {
-      const std::vector<std::string> f = SplitCsv(line);
-      if (static_cast<int>(f.size()) <= c_cat) continue;
-      const std::string& src = f[c_source];
-      const std::string& path = f[c_path];
-      const bool cmu_amc = src == "cmu_asfamc_terryum" && f[c_format] == "amc";
-      const bool cmu_bvh = src == "cmu_bvh_bvh11_131" && f[c_format] == "bvh" &&
-                           path.find("scaled_") == std::string::npos;
-      if (!(cmu_amc || cmu_bvh) || f[c_cat].empty()) continue;
+    for (const bench::CatalogRow& r : rows) {
+      const bool cmu_amc = r.source == "cmu_asfamc_terryum" && r.format == "amc";
+      const bool cmu_bvh = r.source == "cmu_bvh_bvh11_131" && r.format == "bvh" &&
+                           r.path.find("scaled_") == std::string::npos;
+      if (!(cmu_amc || cmu_bvh) || r.category.empty()) continue;
       Item it;
-      Status st = ReadMotionFile(dir + "/" + path, ReadOptions(), &it.motion);
+      st = ReadMotionFile(dir + "/" + r.path, ReadOptions(), &it.motion);
       if (!st.ok()) {
-        std::fprintf(stderr, "skip %s: %s\n", path.c_str(), st.ToString().c_str());
+        std::fprintf(stderr, "skip %s: %s\n", r.path.c_str(), st.ToString().c_str());
         continue;
       }
       it.name = it.motion.name;
-      it.label = f[c_cat];
+      it.label = r.category;
       items.push_back(std::move(it));
     }
   }

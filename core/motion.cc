@@ -1,6 +1,7 @@
 #include "core/motion.h"
 
 #include <cctype>
+#include <cmath>
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -391,6 +392,15 @@ void AssignBodyParts(Motion* motion) {
   for (size_t i = 0; i < motion->point_names.size(); ++i) {
     motion->point_parts[i] = GuessBodyPart(motion->point_names[i]);
   }
+}
+
+Status CheckFinitePositions(const Motion& motion) {
+  for (int r = 0; r < motion.positions.rows(); ++r)
+    for (int c = 0; c < motion.positions.cols(); ++c)
+      if (std::isinf(motion.positions(r, c)))
+        return Status::InvalidArgument(motion.name + ": frame " + std::to_string(r) + ", point '" +
+                                       motion.point_names[c / 3] + "' has an infinite coordinate");
+  return Status::OK();
 }
 
 }  // namespace motiondb

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "core/status.h"
+
 namespace motiondb {
 
 // The six body parts used for per-part features and query weights.
@@ -55,6 +57,10 @@ struct Motion {
 
 // Fills motion->point_parts from GuessBodyPart for every point.
 void AssignBodyParts(Motion* motion);
+
+// InvalidArgument naming the frame and point of the first infinite
+// coordinate (no reader produces one); NaN, a missing sample, is fine.
+Status CheckFinitePositions(const Motion& motion);
 
 }  // namespace motiondb
 

@@ -50,17 +50,6 @@ MotionSummary Summarize(const StoredMotion& m) {
   return s;
 }
 
-// Rejects values no reader should produce; NaN (missing) is allowed.
-Status CheckPositions(const Motion& motion) {
-  for (int r = 0; r < motion.positions.rows(); ++r)
-    for (int c = 0; c < motion.positions.cols(); ++c)
-      if (std::isinf(motion.positions(r, c)))
-        return Status::InvalidArgument(
-            motion.name + ": frame " + std::to_string(r) + ", point '" +
-            motion.point_names[c / 3] + "' has an infinite coordinate");
-  return Status::OK();
-}
-
 MotionIndexEntry EntryFor(const StoredMotion& m) {
   MotionIndexEntry e;
   e.id = m.id;
@@ -197,7 +186,7 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
                            const IngestOptions& options, IngestResult* result) {
   if (motion.name.empty())
     return Status::InvalidArgument("motion name is empty");
-  MOTIONDB_RETURN_IF_ERROR(CheckPositions(motion));
+  MOTIONDB_RETURN_IF_ERROR(CheckFinitePositions(motion));
   *result = IngestResult();
   // A re-upload of stored content is a skip, reported as the stored motion.
   auto report_skip = [&](const std::string& stored_name) -> Status {

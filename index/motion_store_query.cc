@@ -185,11 +185,7 @@ Status MotionStore::QueryByFeatures(const std::vector<float>& features,
 
 Status MotionStore::QueryByClip(const Motion& clip, const QueryOptions& options,
                                 std::vector<QueryHit>* hits) {
-  for (int r = 0; r < clip.positions.rows(); ++r)
-    for (int c = 0; c < clip.positions.cols(); ++c)
-      if (std::isinf(clip.positions(r, c)))
-        return Status::InvalidArgument(clip.name + ": frame " + std::to_string(r) + ", point '" +
-                                       clip.point_names[c / 3] + "' has an infinite coordinate");
+  MOTIONDB_RETURN_IF_ERROR(CheckFinitePositions(clip));
   if (!(clip.fps > 0)) return Status::InvalidArgument(clip.name + ": fps must be positive");
   MOTIONDB_RETURN_IF_ERROR(
       CheckDuration(clip.duration_s(), clip.frames(), clip.fps, "clip '" + clip.name + "'"));
