@@ -3,7 +3,9 @@
 # temporary SQLite file and a free local port, generates a synthetic corpus
 # (generated motions, not recordings), ingests it labelled per style, lists
 # it, runs a similarity query with and without per-body-part weights,
-# reconstructs one motion to CSV, prints stats and stops the server.
+# reconstructs one motion to CSV, ingests three real long takes when the
+# shared data is there (their segments, and the moments a clip file
+# matches in them), prints stats and stops the server.
 # Exits non-zero on any failure; the server is always stopped.
 # MOTIONDB_DEMO_KEEP=1 keeps the temporary directory.
 set -euo pipefail
@@ -86,6 +88,20 @@ mdb reconstruct --motion "$QUERY" --out "$TMP/$QUERY.csv"
 echo "first lines (truncated to 120 columns):"
 head -n 3 "$TMP/$QUERY.csv" | cut -c1-120
 echo "$(($(wc -l <"$TMP/$QUERY.csv") - 1)) frames in $TMP/$QUERY.csv"
+
+# Long takes (real recordings, when the shared data is beside the clone):
+# each is cut where the motion changes, and a query clip finds moments.
+LONG=${MOTIONDB_DATA:-$ROOT/../shared/data}/numediart_mocaprecovery
+if [[ -f "$LONG/85_12.c3d" && -f "$LONG/85_02.c3d" ]]; then
+  step "ingest long takes from $LONG (segments found by content)"
+  mdb ingest "$LONG/HDM_bd_05-01_01_120.c3d" "$LONG/85_12.c3d" "$LONG/135_02.c3d"
+  step "info: the segments of 85_12 (37 s of breakdance)"
+  mdb info --motion 85_12
+  step "query: moments like 85_02.c3d (a 6.8 s clip of the same dancer, not stored)"
+  mdb query --file "$LONG/85_02.c3d" -k 3
+else
+  step "long takes: skipped ($LONG not found; set MOTIONDB_DATA)"
+fi
 
 step "stats"
 mdb stats
