@@ -63,17 +63,52 @@ function(motiondb_sources out dir)
   set(${out} ${all} PARENT_SCOPE)
 endfunction()
 
-# --- core: formats and math, no network ------------------------------------
-motiondb_sources(CORE_SRCS core)
-add_library(motiondb_core STATIC ${CORE_SRCS})
-target_include_directories(motiondb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(motiondb_core PUBLIC Eigen3::Eigen Threads::Threads)
-target_compile_options(motiondb_core PRIVATE ${MOTIONDB_WARNINGS})
+# --- core: formats and math, no network -----------------------------------
+# base: Motion, Status, body frame, slicing. io: readers and writers.
+# model: the network fit and segmentation. features: retrieval features.
+# synth: the synthetic BVH generator. Each library links only what it may use;
+# cmake/check_layers.cmake also fails the build on an include that goes up.
+function(motiondb_core_library name dir)
+  motiondb_sources(srcs core/${dir})
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARGN})
+  target_compile_options(${name} PRIVATE ${MOTIONDB_WARNINGS})
+endfunction()
+motiondb_core_library(motiondb_base base Eigen3::Eigen Threads::Threads)
+motiondb_core_library(motiondb_io io motiondb_base)
+motiondb_core_library(motiondb_model model motiondb_base)
+motiondb_core_library(motiondb_features features motiondb_model motiondb_base)
+motiondb_core_library(motiondb_synth synth motiondb_base)
+add_library(motiondb_core INTERFACE)
+target_link_libraries(motiondb_core INTERFACE motiondb_io motiondb_model
+  motiondb_features motiondb_synth)
+
+# Include-direction check over every layer's sources, rerun when one changes.
+file(GLOB_RECURSE MOTIONDB_LAYERED_SRCS CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/core/*.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/index/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/index/*.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/server/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/server/*.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/*.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.h)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/layers.ok
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          -DSTAMP=${CMAKE_CURRENT_BINARY_DIR}/layers.ok
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_layers.cmake
+  DEPENDS ${MOTIONDB_LAYERED_SRCS} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking that no include goes up a layer")
+add_custom_target(motiondb_layers ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/layers.ok)
+foreach(lib motiondb_base motiondb_io motiondb_model motiondb_features motiondb_synth)
+  add_dependencies(${lib} motiondb_layers)
+endforeach()
 
 # --- index: SQLite catalog + FLANN k-NN ------------------------------------
 motiondb_sources(INDEX_SRCS index)
 add_library(motiondb_index STATIC ${INDEX_SRCS} ${CMAKE_CURRENT_SOURCE_DIR}/index/catalog.h)
-target_link_libraries(motiondb_index PUBLIC motiondb_core SQLite::SQLite3 flann::flann_cpp
+target_link_libraries(motiondb_index PUBLIC motiondb_io motiondb_model
+  motiondb_features SQLite::SQLite3 flann::flann_cpp
   PRIVATE PkgConfig::LZ4)
 target_compile_options(motiondb_index PRIVATE ${MOTIONDB_WARNINGS})
 
@@ -111,7 +146,8 @@ endif()
 # --- clients: the motiondb CLI ---------------------------------------------
 motiondb_sources(CLI_SRCS clients/cli)
 add_library(motiondb_cli STATIC ${CLI_SRCS} ${PROTO_OUT}/motiondb.pb.h)
-target_link_libraries(motiondb_cli PUBLIC motiondb_core motiondb_proto gRPC::grpc++)
+target_link_libraries(motiondb_cli PUBLIC motiondb_io motiondb_model motiondb_features
+  motiondb_synth motiondb_proto gRPC::grpc++)
 target_compile_options(motiondb_cli PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/motiondb_main.cc)
   add_executable(motiondb clients/cli/motiondb_main.cc)
@@ -147,7 +183,8 @@ if(MOTIONDB_BUILD_TESTS)
     file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cc)
     if(srcs)
       add_executable(${name} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_util.cc)
-      target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+      # test_util.cc reads files (io) and makes synthetic ones (synth).
+      target_link_libraries(${name} PRIVATE ${ARGN} motiondb_core GTest::gtest GTest::gtest_main)
       target_compile_options(${name} PRIVATE ${MOTIONDB_WARNINGS})
       target_compile_definitions(${name} PRIVATE
         MOTIONDB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -156,7 +193,9 @@ if(MOTIONDB_BUILD_TESTS)
         PROPERTIES ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR}")
     endif()
   endfunction()
-  motiondb_test_binary(core_tests core motiondb_core)
+  foreach(dir base io model features synth)
+    motiondb_test_binary(core_${dir}_tests core/${dir} motiondb_core)
+  endforeach()
   motiondb_test_binary(index_tests index motiondb_index)
   motiondb_test_binary(server_tests server motiondb_service)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
@@ -179,7 +218,7 @@ if(MOTIONDB_BUILD_BENCH)
   foreach(src ${BENCH_SRCS})
     get_filename_component(bname ${src} NAME_WE)
     add_executable(${bname} ${src})
-    target_link_libraries(${bname} PRIVATE motiondb_index)
+    target_link_libraries(${bname} PRIVATE motiondb_index motiondb_core)
     target_compile_options(${bname} PRIVATE ${MOTIONDB_WARNINGS})
   endforeach()
   # The load run is a gRPC client of the real server binary.

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/model_selection.h"
-#include "core/motion_io.h"
+#include "core/model/model_selection.h"
+#include "core/io/motion_io.h"
 
 using namespace motiondb;
 

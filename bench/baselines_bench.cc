@@ -16,8 +16,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "core/fit.h"
-#include "core/motion_io.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
 
 using namespace motiondb;
 

@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/bvh_reader.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
+#include "core/io/bvh_reader.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 
 namespace {
 

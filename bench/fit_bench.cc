@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
 
 using namespace motiondb;
 

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/features.h"
+#include "core/features/features.h"
 #include "index/catalog.h"
 #include "index/feature_index.h"
 

@@ -12,10 +12,10 @@
 #include <utility>
 #include <vector>
 
-#include "core/motion.h"
-#include "core/motion_edit.h"
-#include "core/motion_io.h"
-#include "core/status.h"
+#include "core/base/motion.h"
+#include "core/base/motion_edit.h"
+#include "core/io/motion_io.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 namespace bench {

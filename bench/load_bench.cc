@@ -1,5 +1,5 @@
 // Load run against the real motiondb-server over loopback gRPC: concurrent
-// ingest streams (synthetic BVH from core/synth.h, uploaded as file bytes,
+// ingest streams (synthetic BVH from core/synth/synth.h, uploaded as file bytes,
 // one after another for the whole run) plus query clients (a random stored
 // motion's random segment, random body-part weights, k = 10), for a fixed
 // time. Prints query QPS and latency percentiles, ingest throughput, every
@@ -67,10 +67,10 @@
 #include <absl/synchronization/mutex.h>
 #include <grpcpp/grpcpp.h>
 
-#include "core/features.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
-#include "core/synth.h"
+#include "core/features/features.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
+#include "core/synth/synth.h"
 #include "index/catalog.h"
 #include "motiondb.grpc.pb.h"
 

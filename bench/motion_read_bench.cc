@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "bench/bench_util.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 
 namespace {
 

@@ -12,7 +12,7 @@
 //
 // Labelled set: $MOTIONDB_DATA/catalog.csv rows of the CMU ASF/AMC clips and
 // the CMU 131 BVH clips (the scaled_ copies are the same takes and are left
-// out), labelled by `category`, plus a synthetic corpus (core/synth.h, 8
+// out), labelled by `category`, plus a synthetic corpus (core/synth/synth.h, 8
 // styles, labels synthetic-<style>). Labels with one member are distractors
 // (ranked against, never queried).
 //
@@ -40,11 +40,11 @@
 
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
-#include "core/descriptor.h"
-#include "core/features.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
-#include "core/synth.h"
+#include "core/features/descriptor.h"
+#include "core/features/features.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
+#include "core/synth/synth.h"
 #include "index/feature_index.h"
 #include "index/motion_store.h"
 

@@ -18,8 +18,8 @@
 
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
-#include "core/change_points.h"
-#include "core/fit.h"
+#include "core/model/change_points.h"
+#include "core/model/fit.h"
 
 using namespace motiondb;
 using namespace motiondb::bench;

@@ -34,8 +34,8 @@
 
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
-#include "core/body_frame.h"
-#include "core/features.h"
+#include "core/base/body_frame.h"
+#include "core/features/features.h"
 #include "index/catalog.h"
 #include "index/feature_index.h"
 #include "index/motion_store.h"

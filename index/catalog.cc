@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/features.h"
+#include "core/features/features.h"
 #include "index/blob_codec.h"
 #include "index/catalog_rows.h"
 #include "index/catalog_schema.h"

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "core/fit.h"
-#include "core/status.h"
-#include "core/window_features.h"
+#include "core/model/fit.h"
+#include "core/base/status.h"
+#include "core/features/window_features.h"
 
 struct sqlite3;
 
@@ -42,7 +42,7 @@ struct StoredMotion {
   std::vector<std::vector<float>> segment_features;
   bool segment_features_current = true;
   // The whole motion's vector and, per window scale, its windows' vectors
-  // concatenated (core/window_features.h). GetMotion fills whole_features
+  // concatenated (core/features/window_features.h). GetMotion fills whole_features
   // only; ForEachMotionIndex gives the windows.
   std::vector<float> whole_features;
   std::array<std::vector<float>, kWindowScales> window_features;

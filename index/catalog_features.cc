@@ -6,8 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/features.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/features/window_features.h"
 #include "index/blob_codec.h"
 #include "index/catalog.h"
 #include "index/catalog_rows.h"

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "core/features.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/features/window_features.h"
 #include "index/blob_codec.h"
 
 namespace motiondb {

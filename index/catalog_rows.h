@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "core/status.h"
+#include "core/base/status.h"
 #include "index/catalog.h"
 #include "index/sqlite_util.h"
 

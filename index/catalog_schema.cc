@@ -60,7 +60,7 @@ Status MigrateToV1(sqlite3* db) {
   return Exec(db, kSchemaV1, "creating schema version 1");
 }
 
-// Version 2: segments joined by a cross-fade (core/fit.h). A segment's
+// Version 2: segments joined by a cross-fade (core/model/fit.h). A segment's
 // network has its own time origin (NULL in version-1 rows: its start), and
 // a motion records the blend half-width (0: no blending, as in version 1).
 Status MigrateToV2(sqlite3* db) {
@@ -72,7 +72,7 @@ Status MigrateToV2(sqlite3* db) {
 }
 
 // Version 3: the feature layout a segment's features were computed with
-// (kFeaturesVersion of core/features.h); version-2 rows hold layout 1.
+// (kFeaturesVersion of core/features/features.h); version-2 rows hold layout 1.
 // MotionStore::Open recomputes stale features from the stored networks.
 Status MigrateToV3(sqlite3* db) {
   return Exec(db,
@@ -84,7 +84,7 @@ Status MigrateToV3(sqlite3* db) {
 // Version 4: sub-sequence retrieval and re-segmenting. A motion keeps its
 // recording (NULL when stored before: only its network is left), how it
 // was segmented ('' before), the whole motion's features and, per window
-// scale, its windows' features (core/window_features.h); features_version
+// scale, its windows' features (core/features/window_features.h); features_version
 // 0 marks motions whose features MotionStore::Open must compute.
 Status MigrateToV4(sqlite3* db) {
   return Exec(db,

@@ -17,7 +17,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/features.h"
+#include "core/features/features.h"
 #include "index/catalog_test_util.h"
 #include "tests/test_util.h"
 

@@ -15,8 +15,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/features.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/features/window_features.h"
 #include "index/catalog.h"
 
 namespace motiondb {

@@ -24,11 +24,11 @@
 
 #include <gtest/gtest.h>
 
-#include "core/features.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
-#include "core/synth.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
+#include "core/synth/synth.h"
+#include "core/features/window_features.h"
 #include "index/motion_store.h"
 #include "tests/test_util.h"
 

@@ -10,8 +10,8 @@
 #include <limits>
 #include <vector>
 
-#include "core/features.h"
-#include "core/status.h"
+#include "core/features/features.h"
+#include "core/base/status.h"
 #include "index/feature_index.h"
 
 namespace motiondb {

@@ -10,9 +10,9 @@
 #include <memory>
 #include <vector>
 
-#include "core/features.h"
-#include "core/motion.h"
-#include "core/status.h"
+#include "core/features/features.h"
+#include "core/base/motion.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 

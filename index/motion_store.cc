@@ -6,8 +6,8 @@
 #include <functional>
 #include <utility>
 
-#include "core/features.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/features/window_features.h"
 
 namespace motiondb {
 

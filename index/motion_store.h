@@ -17,17 +17,17 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/fit.h"
-#include "core/motion.h"
-#include "core/status.h"
-#include "core/window_features.h"
+#include "core/model/fit.h"
+#include "core/base/motion.h"
+#include "core/base/status.h"
+#include "core/features/window_features.h"
 #include "index/catalog.h"
 #include "index/feature_index.h"
 
 namespace motiondb {
 
 // Queries shorter than this (clips, stored segments or motions) are
-// refused: the shortest windows are 1 s (core/window_features.h).
+// refused: the shortest windows are 1 s (core/features/window_features.h).
 constexpr double kMinQuerySeconds = 1.0;
 
 struct IngestOptions {
@@ -92,8 +92,8 @@ struct ResegmentResult {
 class MotionStore {
  public:
   // Opens the catalog at `db_path` and rebuilds the index from it. Motions
-  // whose features are of an older layout (core/features.h,
-  // core/window_features.h) first get them recomputed from the kept
+  // whose features are of an older layout (core/features/features.h,
+  // core/features/window_features.h) first get them recomputed from the kept
   // recording, else from the stored networks, and written back.
   static Status Open(const std::string& db_path,
                      std::unique_ptr<MotionStore>* out);

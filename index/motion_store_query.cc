@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/features.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/features/window_features.h"
 #include "index/motion_store.h"
 
 namespace motiondb {

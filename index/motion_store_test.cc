@@ -15,9 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/features.h"
-#include "core/motion_edit.h"
-#include "core/window_features.h"
+#include "core/features/features.h"
+#include "core/base/motion_edit.h"
+#include "core/features/window_features.h"
 #include "tests/test_util.h"
 
 namespace motiondb {

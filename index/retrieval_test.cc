@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "core/motion_io.h"
-#include "core/synth.h"
+#include "core/io/motion_io.h"
+#include "core/synth/synth.h"
 #include "index/catalog_test_util.h"
 #include "index/motion_store.h"
 #include "tests/test_util.h"

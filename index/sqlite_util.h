@@ -11,7 +11,7 @@
 #include <limits>
 #include <string>
 
-#include "core/status.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Builds and runs the libFuzzer targets of the motion readers (clang only;
 # not part of the CMake build):
-#   core/bvh_reader_fuzz.cc  core/asf_amc_fuzz.cc
-#   core/c3d_reader_fuzz.cc  core/trc_reader_fuzz.cc (TRC and CSV/TSV)
-#   core/body_part_map_fuzz.cc (body-part map files)
+#   core/io/bvh_reader_fuzz.cc  core/io/asf_amc_fuzz.cc
+#   core/io/c3d_reader_fuzz.cc  core/io/trc_reader_fuzz.cc (TRC and CSV/TSV)
+#   core/io/body_part_map_fuzz.cc (body-part map files)
 #
 #   scripts/fuzz.sh [TARGET...]          build, seed, run each for
 #                                        $FUZZ_SECONDS (default 300) s
@@ -11,7 +11,7 @@
 #   FUZZ_SECONDS=60 scripts/fuzz.sh c3d_reader_fuzz
 #
 # Each target is compiled with -fsanitize=fuzzer,address,undefined (UB
-# aborts) together with core/*.cc minus tests, fuzzers and mains; objects
+# aborts) together with core/base and core/io sources minus tests, fuzzers and mains; objects
 # are cached in $FUZZ_DIR (default build-fuzz/). Seed corpora come from the
 # shared data ($MOTIONDB_DATA, else ../shared/data), cut to small sizes so
 # mutations stay fast; findings land in $FUZZ_DIR/artifacts/TARGET/. Runs
@@ -48,7 +48,7 @@ done
 
 mkdir -p "$FUZZ_DIR/obj"
 objs=()
-for src in core/*.cc; do
+for src in core/base/*.cc core/io/*.cc; do
   case "$src" in *_test.cc|*_fuzz.cc|*_main.cc) continue ;; esac
   obj="$FUZZ_DIR/obj/$(basename "${src%.cc}").o"
   if [ ! -f "$obj" ] || [ "$src" -nt "$obj" ] ||
@@ -60,10 +60,10 @@ for src in core/*.cc; do
 done
 for t in "${ALL_TARGETS[@]}"; do
   bin="$FUZZ_DIR/$t"
-  if [ ! -f "$bin" ] || [ "core/$t.cc" -nt "$bin" ] ||
+  if [ ! -f "$bin" ] || [ "core/io/$t.cc" -nt "$bin" ] ||
      [ -n "$(find "$FUZZ_DIR/obj" -name '*.o' -newer "$bin" -print -quit)" ]; then
     echo "fuzz.sh: linking $bin"
-    "$CXX" "${FLAGS[@]}" -fsanitize=fuzzer "core/$t.cc" "${objs[@]}" -o "$bin"
+    "$CXX" "${FLAGS[@]}" -fsanitize=fuzzer "core/io/$t.cc" "${objs[@]}" -o "$bin"
   fi
 done
 [ "$build_only" -eq 1 ] && exit 0

@@ -6,8 +6,8 @@
 #include <set>
 #include <sstream>
 
-#include "core/features.h"
-#include "core/motion_io.h"
+#include "core/features/features.h"
+#include "core/io/motion_io.h"
 
 namespace motiondb {
 

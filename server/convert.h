@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "core/fit.h"
-#include "core/motion.h"
-#include "core/status.h"
+#include "core/model/fit.h"
+#include "core/base/motion.h"
+#include "core/base/status.h"
 #include "index/catalog.h"
 #include "index/motion_store.h"
 #include "motiondb.pb.h"

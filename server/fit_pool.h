@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/status.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 

@@ -25,7 +25,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/security/server_credentials.h>
 
-#include "core/motion_io.h"
+#include "core/io/motion_io.h"
 #include "index/motion_store.h"
 #include "server/service.h"
 

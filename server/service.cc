@@ -14,10 +14,10 @@
 #include <utility>
 #include <vector>
 
-#include "core/body_part_map.h"
-#include "core/features.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
+#include "core/io/body_part_map.h"
+#include "core/features/features.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
 #include "server/convert.h"
 #include "server/fit_pool.h"
 

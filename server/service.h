@@ -13,8 +13,8 @@
 
 #include <grpcpp/grpcpp.h>
 
-#include "core/motion.h"
-#include "core/status.h"
+#include "core/base/motion.h"
+#include "core/base/status.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
 #include "server/fit_pool.h"

@@ -26,10 +26,10 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
-#include "core/features.h"
-#include "core/fit.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
+#include "core/features/features.h"
+#include "core/model/fit.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
 #include "tests/test_util.h"

@@ -13,9 +13,9 @@
 #include <gtest/gtest.h>
 
 #include "bench/labelled_clips.h"
-#include "core/fit.h"
-#include "core/motion_edit.h"
-#include "core/motion_io.h"
+#include "core/model/fit.h"
+#include "core/base/motion_edit.h"
+#include "core/io/motion_io.h"
 #include "index/motion_store.h"
 #include "tests/test_util.h"
 

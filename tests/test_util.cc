@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/motion_io.h"
-#include "core/synth.h"
+#include "core/io/motion_io.h"
+#include "core/synth/synth.h"
 
 namespace motiondb {
 namespace testing_util {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "core/motion.h"
+#include "core/base/motion.h"
 
 namespace motiondb {
 namespace testing_util {
@@ -36,7 +36,7 @@ std::string MakeTempDir(const std::string& prefix);
 std::string DataPath(const std::string& relative);
 // Directory holding built binaries (motiondb, motiondb-server).
 std::string BinaryDir();
-// A synthetic BVH clip of `style` (core/synth.h) at the style's middle
+// A synthetic BVH clip of `style` (core/synth/synth.h) at the style's middle
 // tempo and nominal stride, 60 fps, parsed as `name`.bvh; a failure is a
 // test failure (EXPECT).
 Motion SynthMotion(const std::string& style, double seconds, uint64_t seed,

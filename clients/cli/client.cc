@@ -5,8 +5,8 @@
 #include <iostream>
 
 #include "clients/cli/command_util.h"
-#include "core/fit.h"
-#include "core/motion_io.h"
+#include "core/model/fit.h"
+#include "core/io/motion_io.h"
 
 namespace motiondb {
 namespace cli {

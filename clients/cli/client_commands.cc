@@ -24,10 +24,10 @@
 #include "clients/cli/flags.h"
 #include "clients/cli/json.h"
 #include "clients/cli/position_output.h"
-#include "core/body_part_map.h"
-#include "core/fit.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
+#include "core/io/body_part_map.h"
+#include "core/model/fit.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 #include "motiondb.grpc.pb.h"
 
 namespace motiondb {
@@ -352,7 +352,7 @@ int RunIngest(const Args& args) {
                  "input format (default: from the file extension)");
   flags.AddValue("--body-parts", "MAP",
                  "body-part map file sent with every upload (lines "
-                 "'left_arm: LELB LWR*'; see core/body_part_map.h)");
+                 "'left_arm: LELB LWR*'; see core/io/body_part_map.h)");
   flags.AddValue("--asf", "FILE",
                  "skeleton of every .amc (default: the subject's .asf beside "
                  "it)");

@@ -41,7 +41,7 @@ void AddReadFlags(FlagParser* flags) {
                   "override the frame rate the file states (AMC default 120)");
   flags->AddValue("--body-parts", "MAP",
                   "body-part map file overriding the built-in guess "
-                  "(lines 'left_arm: LELB LWR*'; see core/body_part_map.h)");
+                  "(lines 'left_arm: LELB LWR*'; see core/io/body_part_map.h)");
 }
 
 bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,

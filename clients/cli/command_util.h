@@ -5,9 +5,9 @@
 #include <string>
 
 #include "clients/cli/flags.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
-#include "core/status.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 namespace cli {

@@ -11,10 +11,10 @@
 #include "clients/cli/flags.h"
 #include "clients/cli/json.h"
 #include "clients/cli/position_output.h"
-#include "core/fit.h"
-#include "core/model_selection.h"
-#include "core/motion.h"
-#include "core/motion_io.h"
+#include "core/model/fit.h"
+#include "core/model/model_selection.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 
 namespace motiondb {
 namespace cli {
@@ -254,7 +254,7 @@ int RunFit(const Args& args) {
   if (!st.ok()) return ReportStatus("fit", st);
   // --segments auto: cut where the content changes, split segments the
   // network misses; without --oscillators/--satellites each segment's size
-  // is the AICc choice (core/segmentation.h, core/model_selection.h).
+  // is the AICc choice (core/model/segmentation.h, core/model/model_selection.h).
   if (auto_segments) {
     options.auto_segments = true;
     options.auto_size = !flags.Has("--oscillators") && !flags.Has("--satellites");

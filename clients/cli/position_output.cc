@@ -3,7 +3,7 @@
 #include <cctype>
 #include <filesystem>
 
-#include "core/motion_io.h"
+#include "core/io/motion_io.h"
 
 namespace motiondb {
 namespace cli {

@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "core/status.h"
+#include "core/base/status.h"
 
 namespace motiondb {
 namespace cli {

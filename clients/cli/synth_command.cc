@@ -1,4 +1,4 @@
-// synth: writes the synthetic demo corpus (core/synth.h) to a directory.
+// synth: writes the synthetic demo corpus (core/synth/synth.h) to a directory.
 #include <climits>
 #include <cstdio>
 #include <iostream>
@@ -9,7 +9,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/flags.h"
 #include "clients/cli/json.h"
-#include "core/synth.h"
+#include "core/synth/synth.h"
 
 namespace motiondb {
 namespace cli {

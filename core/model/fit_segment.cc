@@ -1,0 +1,180 @@
+#include "core/model/fit_segment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/model/basis.h"
+#include "core/model/frequency_search.h"
+#include "core/model/least_squares.h"
+
+namespace motiondb {
+
+AbsoluteErrors ComputeAbsoluteErrors(const Eigen::MatrixXd& x,
+                                     const Eigen::MatrixXd& fit) {
+  AbsoluteErrors e;
+  const int points = static_cast<int>(x.cols() / 3);
+  for (int r = 0; r < x.rows(); ++r) {
+    for (int k = 0; k < points; ++k) {
+      double d2 = 0.0;
+      bool valid = true;
+      for (int a = 0; a < 3; ++a) {
+        const double v = x(r, 3 * k + a);
+        if (std::isnan(v)) {
+          valid = false;
+          continue;
+        }
+        const double d = v - fit(r, 3 * k + a);
+        d2 += d * d;
+        e.sq_sum += d * d;
+        ++e.coord_count;
+      }
+      if (valid) {
+        e.dist_sum += std::sqrt(d2);
+        ++e.point_count;
+      }
+    }
+  }
+  if (e.coord_count > 0) e.rmse_mm = std::sqrt(e.sq_sum / e.coord_count);
+  if (e.point_count > 0) e.mpjpe_mm = e.dist_sum / e.point_count;
+  return e;
+}
+
+Eigen::VectorXd FrameTimes(int rows, int offset, double fps) {
+  Eigen::VectorXd t(rows);
+  for (int i = 0; i < rows; ++i) t(i) = static_cast<double>(i + offset) / fps;
+  return t;
+}
+
+Status SearchColumns(const Motion& motion, const std::vector<std::string>& names,
+                     std::vector<int>* cols) {
+  cols->clear();
+  if (names.empty()) {
+    for (int c = 0; c < 3 * motion.points(); ++c) cols->push_back(c);
+    return Status::OK();
+  }
+  for (const std::string& n : names) {
+    auto it = std::find(motion.point_names.begin(), motion.point_names.end(), n);
+    if (it == motion.point_names.end()) {
+      return Status::InvalidArgument("--frequency-markers: '" + n +
+                                     "' is not a joint/marker of " + motion.name);
+    }
+    const int k = static_cast<int>(it - motion.point_names.begin());
+    for (int a = 0; a < 3; ++a) cols->push_back(3 * k + a);
+  }
+  return Status::OK();
+}
+
+Status SearchSegmentFrequencies(const Motion& motion, const FitOptions& options,
+                                const SegmentRange& range,
+                                std::vector<double>* frequencies_hz,
+                                const std::vector<double>& known) {
+  const int frames = range.fit_end - range.fit_start;
+  std::vector<int> cols;
+  MOTIONDB_RETURN_IF_ERROR(SearchColumns(motion, options.frequency_markers, &cols));
+  Eigen::MatrixXd xs(frames, cols.size());
+  for (size_t i = 0; i < cols.size(); ++i)
+    xs.col(i) = motion.positions.col(cols[i]).segment(range.fit_start, frames);
+  return SearchFrequencies(xs, motion.fps, options, frequencies_hz, nullptr, known);
+}
+
+WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
+                            const std::vector<double>& freqs, const SegmentRange& range) {
+  // Fit on every q-th frame, test on the frames halfway between (complete
+  // coordinates only; one Gram matrix per sharpness serves every ridge).
+  const int frames = range.fit_end - range.fit_start;
+  const SearchPlan search = PlanSearch(options, frames, motion.fps);
+  WeightPlan plan;
+  plan.spec = search.spec;
+  plan.sharpness_index = static_cast<int>(SharpnessCandidates(search.spec).size() / 2);
+  const Eigen::MatrixXd x = motion.positions.middleRows(range.fit_start, frames);
+  const std::vector<int> cols_ok = CompleteColumnIndices(x);
+  const int q = std::max(2, search.stride);
+  std::vector<int> train, test;
+  for (int r = 0; r < frames; ++r) {
+    if (r % q == 0) train.push_back(r);
+    if (r % q == q / 2) test.push_back(r);
+  }
+  if (cols_ok.empty() || static_cast<int>(train.size()) <= 8) return plan;
+  auto gather = [&](const std::vector<int>& rows, Eigen::MatrixXd* xs, Eigen::VectorXd* ts) {
+    xs->resize(rows.size(), cols_ok.size());
+    ts->resize(rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+      for (size_t c = 0; c < cols_ok.size(); ++c) (*xs)(i, c) = x(rows[i], cols_ok[c]);
+      (*ts)(i) = static_cast<double>(rows[i]) / motion.fps;
+    }
+  };
+  Eigen::MatrixXd x_train, x_test;
+  Eigen::VectorXd t_train, t_test;
+  gather(train, &x_train, &t_train);
+  gather(test, &x_test, &t_test);
+  double best_err = std::numeric_limits<double>::infinity();
+  const std::vector<double> sharpness = SharpnessCandidates(search.spec);
+  for (size_t si = 0; si < sharpness.size(); ++si) {
+    BasisSpec s = search.spec;
+    s.sharpness = sharpness[si];
+    Eigen::MatrixXd phi_train, phi_test;
+    EvaluateBasis(s, freqs, t_train, &phi_train);
+    EvaluateBasis(s, freqs, t_test, &phi_test);
+    const Eigen::MatrixXd g = Gram(phi_train);
+    const Eigen::MatrixXd b = phi_train.transpose() * x_train;
+    for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
+      const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
+      const double err = (x_test - phi_test * w).squaredNorm();
+      if (err < best_err) {
+        best_err = err;
+        plan.spec.sharpness = sharpness[si];
+        plan.sharpness_index = static_cast<int>(si);
+        plan.lambda = lambda;
+      }
+    }
+  }
+  return plan;
+}
+
+WeightPlan SameWeightPlanFor(const FitOptions& options, const WeightPlan& plan,
+                             int frames, double fps) {
+  WeightPlan out;
+  out.spec = PlanSearch(options, frames, fps).spec;
+  const std::vector<double> sharpness = SharpnessCandidates(out.spec);
+  out.sharpness_index = std::clamp(plan.sharpness_index, 0,
+                                   static_cast<int>(sharpness.size()) - 1);
+  out.spec.sharpness = sharpness[out.sharpness_index];
+  out.lambda = plan.lambda;
+  return out;
+}
+
+Status FitSegmentWeights(const Motion& motion, const std::vector<double>& freqs,
+                         const WeightPlan& plan, const SegmentRange& range,
+                         SegmentModel* seg) {
+  const int frames = range.fit_end - range.fit_start;
+  Eigen::MatrixXd phi;
+  EvaluateBasis(plan.spec, freqs, FrameTimes(frames, 0, motion.fps), &phi);
+  seg->start = range.start;
+  seg->end = range.end;
+  seg->origin = range.fit_start;
+  seg->frequencies_hz = freqs;
+  seg->basis = plan.spec;
+  seg->weights = SolveWeights(phi, motion.positions.middleRows(range.fit_start, frames),
+                              plan.lambda);
+  Eigen::MatrixXd fit;
+  MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, motion.fps, &fit));
+  const Eigen::MatrixXd own = motion.positions.middleRows(range.start, range.end - range.start);
+  seg->relative_error = RelativeError(own, fit);
+  const AbsoluteErrors e = ComputeAbsoluteErrors(own, fit);
+  seg->rmse_mm = e.rmse_mm;
+  seg->mpjpe_mm = e.mpjpe_mm;
+  return Status::OK();
+}
+
+Status FitSegment(const Motion& motion, const FitOptions& options,
+                  const SegmentRange& range, SegmentModel* segment) {
+  std::vector<double> freqs;
+  MOTIONDB_RETURN_IF_ERROR(SearchSegmentFrequencies(motion, options, range, &freqs));
+  const WeightPlan plan = ChooseWeightPlan(motion, options, freqs, range);
+  return FitSegmentWeights(motion, freqs, plan, range, segment);
+}
+
+}  // namespace motiondb
