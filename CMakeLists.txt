@@ -52,6 +52,9 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+find_package(CLI11 2.1 REQUIRED CONFIG)
+find_package(OpenSSL REQUIRED)
 
 # Warnings are errors on our own code only (not on generated protobuf code).
 set(MOTIONDB_WARNINGS -Wall -Wextra -Werror)

@@ -9,7 +9,8 @@ PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libflann-dev liblz4-dev libeigen3-dev libsqlite3-dev
   libgtest-dev libbenchmark-dev
-  python3-grpcio python3-protobuf python3-numpy python3-matplotlib
+  nlohmann-json3-dev libcli11-dev libssl-dev
+  python3-grpcio python3-protobuf python3-numpy python3-matplotlib python3-venv
 )
 
 missing=()

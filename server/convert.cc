@@ -378,9 +378,4 @@ std::string UploadContentHash(const std::string& bytes, const std::string& asf) 
   return asf.empty() ? ContentHash(bytes) : ContentHash(asf + bytes);
 }
 
-std::string BaseName(const std::string& file_name) {
-  const size_t slash = file_name.find_last_of("/\\");
-  return slash == std::string::npos ? file_name : file_name.substr(slash + 1);
-}
-
 }  // namespace motiondb

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/base/text.h"
 #include "core/model/fit.h"
 #include "core/base/motion.h"
 #include "core/base/status.h"
@@ -70,10 +71,6 @@ class FramesUpload {
 // The content hash of a file upload: ContentHash(bytes), or of asf + bytes
 // when an ASF skeleton came with it.
 std::string UploadContentHash(const std::string& bytes, const std::string& asf);
-
-// The last path component of `file_name` ("a/b/c.bvh" -> "c.bvh"); request
-// names are labels, never paths to open.
-std::string BaseName(const std::string& file_name);
 
 }  // namespace motiondb
 

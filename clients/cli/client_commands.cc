@@ -24,6 +24,7 @@
 #include "clients/cli/flags.h"
 #include "clients/cli/json.h"
 #include "clients/cli/position_output.h"
+#include "core/base/text.h"
 #include "core/io/body_part_map.h"
 #include "core/model/fit.h"
 #include "core/base/motion.h"
@@ -54,7 +55,7 @@ std::string Fixed(double v, int digits) {
 
 
 bool IsMotionExtension(const std::string& path) {
-  const std::string ext = ExtensionOf(path);
+  const std::string ext = LowerExtension(path);
   for (const char* known : kMotionExtensions) {
     if (ext == known) return true;
   }
@@ -213,7 +214,7 @@ void IngestOne(const Client& client, IngestPlan* plan, IngestItem* item) {
   header.set_total_bytes(static_cast<int64_t>(bytes.size()));
   const std::string format =
       header.format().empty() || header.format() == "auto"
-          ? ExtensionOf(item->path)
+          ? LowerExtension(item->path)
           : header.format();
   if (format == "amc") {
     std::string asf_path = plan->asf_override;
@@ -682,7 +683,7 @@ int RunQuery(const Args& args) {
     if (!st.ok()) return UsageError("query", "--file: " + st.message());
     clip->set_file_name(fs::path(path).filename().string());
     clip->set_format(flags.Get("--format", "auto"));
-    const std::string format = clip->format() == "auto" ? ExtensionOf(path)
+    const std::string format = clip->format() == "auto" ? LowerExtension(path)
                                                         : clip->format();
     if (format == "amc") {
       std::string asf_path = flags.Get("--asf");

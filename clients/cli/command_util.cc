@@ -79,14 +79,5 @@ bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
   return true;
 }
 
-std::string ExtensionOf(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
-  for (char& c : ext) {
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  }
-  return ext;
-}
-
 }  // namespace cli
 }  // namespace motiondb

@@ -27,8 +27,6 @@ bool ReadOptionsFromFlags(const FlagParser& flags, ReadOptions* options,
 // Adds the --format, --asf and --fps flags of commands that read files.
 void AddReadFlags(FlagParser* flags);
 
-// Lower-case file extension without the dot ("bvh"), "" if none.
-std::string ExtensionOf(const std::string& path);
 
 }  // namespace cli
 }  // namespace motiondb

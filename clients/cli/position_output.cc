@@ -1,26 +1,15 @@
 #include "clients/cli/position_output.h"
 
-#include <cctype>
-#include <filesystem>
 
+#include "core/base/text.h"
 #include "core/io/motion_io.h"
 
 namespace motiondb {
 namespace cli {
 
-namespace {
-
-std::string LowerExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
-}  // namespace
-
 Status CheckPositionsPath(const std::string& flag, const std::string& path) {
   const std::string ext = LowerExtension(path);
-  if (ext == ".csv" || ext == ".trc" || ext == ".c3d") return Status::OK();
+  if (ext == "csv" || ext == "trc" || ext == "c3d") return Status::OK();
   return Status::InvalidArgument(flag + ": '" + path +
                                  "' must end in .csv, .trc or .c3d");
 }
@@ -29,10 +18,10 @@ Status WritePositionsFile(const std::string& path,
                           const std::vector<std::string>& point_names,
                           double fps, const Eigen::MatrixXd& positions) {
   MOTIONDB_RETURN_IF_ERROR(CheckPositionsPath("--out", path));
-  if (LowerExtension(path) == ".trc") {
+  if (LowerExtension(path) == "trc") {
     return ::motiondb::WritePositionsTrc(path, point_names, fps, positions);
   }
-  if (LowerExtension(path) == ".c3d") {
+  if (LowerExtension(path) == "c3d") {
     return ::motiondb::WritePositionsC3d(path, point_names, fps, positions);
   }
   return WritePositionsCsv(path, point_names, fps, positions);

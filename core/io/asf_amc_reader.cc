@@ -18,12 +18,10 @@ namespace asf {
 
 namespace {
 
-using reader_util::EqualsIgnoreCase;
 using reader_util::ParseFiniteDouble;
 using reader_util::ParseInt64;
 using reader_util::Quote;
 using reader_util::SplitWhitespace;
-using reader_util::Trim;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
@@ -562,7 +560,7 @@ Status ParseAsf(std::string_view text, std::string_view source_name,
       if (!in_units) continue;
       for (size_t i = 0; i + 1 < tok.size(); i += 2) {
         if (EqualsIgnoreCase(tok[i], "angle")) {
-          degrees = !reader_util::StartsWithIgnoreCase(tok[i + 1], "rad");
+          degrees = !StartsWithIgnoreCase(tok[i + 1], "rad");
         }
       }
     }
@@ -582,11 +580,11 @@ bool LooksLikeAsf(std::string_view text) {
     const std::string_view t = Trim(raw);
     if (t.empty() || t[0] == '#') continue;
     if (t[0] != ':') return false;  // AMC frame number or bone line
-    if (reader_util::StartsWithIgnoreCase(t, ":bonedata") ||
-        reader_util::StartsWithIgnoreCase(t, ":root") ||
-        reader_util::StartsWithIgnoreCase(t, ":hierarchy") ||
-        reader_util::StartsWithIgnoreCase(t, ":version") ||
-        reader_util::StartsWithIgnoreCase(t, ":units")) {
+    if (StartsWithIgnoreCase(t, ":bonedata") ||
+        StartsWithIgnoreCase(t, ":root") ||
+        StartsWithIgnoreCase(t, ":hierarchy") ||
+        StartsWithIgnoreCase(t, ":version") ||
+        StartsWithIgnoreCase(t, ":units")) {
       return true;
     }
   }

@@ -18,9 +18,7 @@ namespace csv {
 
 namespace {
 
-using reader_util::EqualsIgnoreCase;
 using reader_util::Quote;
-using reader_util::Trim;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -58,7 +56,7 @@ bool SplitCoordinate(std::string_view c, std::string* name, int* axis) {
     }
   }
   if (c.size() >= 3) {
-    const char a = reader_util::AsciiLower(c.back());
+    const char a = AsciiLower(c.back());
     const char sep = c[c.size() - 2];
     if ((a == 'x' || a == 'y' || a == 'z') &&
         (sep == '_' || sep == ' ' || sep == '.' || sep == '-' || sep == ':')) {

@@ -22,37 +22,11 @@
 #include "core/io/c3d_reader.h"
 #include "core/io/csv_reader.h"
 #include "core/io/trc_reader.h"
+#include "core/base/text.h"
 
 namespace motiondb {
 
 namespace {
-
-std::string ToLower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) {
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  }
-  return out;
-}
-
-// "dir/131_01.bvh" -> "131_01.bvh". Uploads may carry Windows paths.
-std::string BaseName(const std::string& path) {
-  const size_t slash = path.find_last_of("/\\");
-  return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
-// "131_01.bvh" -> "131_01"; a leading dot is not an extension.
-std::string Stem(const std::string& base) {
-  const size_t dot = base.rfind('.');
-  return dot == std::string::npos || dot == 0 ? base : base.substr(0, dot);
-}
-
-// Lower-case extension without the dot, or "" when there is none.
-std::string Extension(const std::string& base) {
-  const size_t dot = base.rfind('.');
-  return dot == std::string::npos || dot == 0 ? std::string()
-                                              : ToLower(base.substr(dot + 1));
-}
 
 // Every format name the contract knows.
 bool IsKnownFormat(const std::string& format) {
@@ -66,7 +40,7 @@ Status ResolveFormat(const std::string& source_name, const std::string& option,
                      std::string* format) {
   std::string f = ToLower(option);
   if (f.empty() || f == "auto") {
-    const std::string ext = Extension(BaseName(source_name));
+    const std::string ext = LowerExtension(source_name);
     f = ext == "asf" ? "amc" : ext == "tsv" ? "csv" : ext;
     if (!IsKnownFormat(f)) {
       return Status::InvalidArgument(
@@ -197,7 +171,7 @@ Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
   if (d == nullptr) return ErrnoError(dir, "cannot list", errno);
   while (const dirent* e = readdir(d)) {
     const std::string name = e->d_name;
-    if (Extension(name) == "asf") asfs.push_back(name);
+    if (LowerExtension(name) == "asf") asfs.push_back(name);
   }
   closedir(d);
   std::sort(asfs.begin(), asfs.end());

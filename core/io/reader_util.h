@@ -11,19 +11,12 @@
 #include <Eigen/Core>
 
 #include "core/base/motion.h"
+#include "core/base/text.h"
 #include "core/base/status.h"
 
 namespace motiondb {
 namespace reader_util {
 
-bool IsSpace(char c);
-char AsciiLower(char c);
-std::string ToLower(std::string_view s);
-bool EqualsIgnoreCase(std::string_view a, std::string_view b);
-bool StartsWithIgnoreCase(std::string_view s, std::string_view prefix);
-
-// `s` without leading/trailing whitespace (space, tab, CR, LF, FF, VT).
-std::string_view Trim(std::string_view s);
 
 // Parses a whole token as a finite double ("+1", ".5", "1e3", "-0").
 // Returns false on anything else, including "nan", "inf" and "".

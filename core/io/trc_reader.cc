@@ -19,9 +19,7 @@ namespace trc {
 
 namespace {
 
-using reader_util::EqualsIgnoreCase;
 using reader_util::Quote;
-using reader_util::Trim;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Markers beyond this are surely not a TRC (protects memory on junk).
@@ -61,7 +59,7 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
                        std::to_string(i) + ")");
     }
   }
-  if (!reader_util::StartsWithIgnoreCase(Trim(header[0]), "PathFileType")) {
+  if (!StartsWithIgnoreCase(Trim(header[0]), "PathFileType")) {
     const std::vector<std::string_view> first =
         reader_util::SplitWhitespace(header[0]);
     return error(1, "not a TRC file: expected 'PathFileType', got " +
@@ -98,7 +96,7 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   const std::vector<std::string> name_cells =
       reader_util::SplitDelimited(header[3], delim, false);
   if (name_cells.empty() ||
-      !reader_util::StartsWithIgnoreCase(Trim(name_cells[0]), "Frame")) {
+      !StartsWithIgnoreCase(Trim(name_cells[0]), "Frame")) {
     return error(4, "expected 'Frame#' to start the marker-name line, got " +
                         Quote(name_cells.empty() ? std::string_view()
                                                  : Trim(name_cells[0])));
