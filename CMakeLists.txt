@@ -158,24 +158,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/motiondb_main.cc)
   target_compile_options(motiondb PRIVATE ${MOTIONDB_WARNINGS})
 endif()
 
-# --- clients: Python gRPC stubs, generated into the build dir ----------------
-# (clients/python imports motiondb_pb2 / motiondb_pb2_grpc from here.)
-find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin)
-set(PY_STUB_OUT ${CMAKE_CURRENT_BINARY_DIR}/python)
-if(GRPC_PYTHON_PLUGIN)
-  file(MAKE_DIRECTORY ${PY_STUB_OUT})
-  add_custom_command(
-    OUTPUT ${PY_STUB_OUT}/motiondb_pb2.py ${PY_STUB_OUT}/motiondb_pb2_grpc.py
-    COMMAND protobuf::protoc
-    ARGS --proto_path=${CMAKE_CURRENT_SOURCE_DIR}/proto
-         --python_out=${PY_STUB_OUT} --grpc_out=${PY_STUB_OUT}
-         --plugin=protoc-gen-grpc=${GRPC_PYTHON_PLUGIN}
-         ${PROTO_SRC}
-    DEPENDS ${PROTO_SRC})
-  add_custom_target(motiondb_python_stubs ALL DEPENDS
-    ${PY_STUB_OUT}/motiondb_pb2.py ${PY_STUB_OUT}/motiondb_pb2_grpc.py)
-endif()
-
 # --- tests -----------------------------------------------------------------
 if(MOTIONDB_BUILD_TESTS)
   enable_testing()
@@ -202,16 +184,22 @@ if(MOTIONDB_BUILD_TESTS)
   motiondb_test_binary(index_tests index motiondb_index)
   motiondb_test_binary(server_tests server motiondb_service)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
-  # The Python client against the real server (tests/python_client_test.py;
-  # exit 77 = skipped: no data outside CI).
+  # The Python client package, pip-installed into a venv the way clients/README
+  # says (offline: Debian's grpcio/protobuf/numpy/setuptools), then tested
+  # against the real server (tests/python_client_test.py; exit 77 = skipped:
+  # no data outside CI).
   set(MOTIONDB_PYTHON3 /usr/bin/python3 CACHE FILEPATH "python3 with grpcio and numpy")
-  if(TARGET motiondb_python_stubs AND EXISTS ${MOTIONDB_PYTHON3} AND
-     EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/python_client_test.py)
+  set(PY_VENV ${CMAKE_CURRENT_BINARY_DIR}/python-venv)
+  if(EXISTS ${MOTIONDB_PYTHON3})
+    add_test(NAME python_client_install
+      COMMAND sh -c "rm -rf '${PY_VENV}' && '${MOTIONDB_PYTHON3}' -m venv --system-site-packages '${PY_VENV}' && '${PY_VENV}/bin/pip' install --quiet --no-build-isolation '${CMAKE_CURRENT_SOURCE_DIR}/clients/python'")
+    set_tests_properties(python_client_install PROPERTIES
+      FIXTURES_SETUP python_client TIMEOUT 300)
     add_test(NAME python_client_test
-      COMMAND ${MOTIONDB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tests/python_client_test.py)
+      COMMAND ${PY_VENV}/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/tests/python_client_test.py)
     set_tests_properties(python_client_test PROPERTIES
-      SKIP_RETURN_CODE 77 TIMEOUT 300
-      ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};PYTHONPATH=${PY_STUB_OUT}:${CMAKE_CURRENT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
+      FIXTURES_REQUIRED python_client SKIP_RETURN_CODE 77 TIMEOUT 300
+      ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()
 

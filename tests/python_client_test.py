@@ -22,8 +22,11 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(HERE)
-sys.path.insert(0, os.path.join(SOURCE, "clients", "python"))
-import motiondb  # noqa: E402
+import motiondb  # noqa: E402  (the package pip installed; see CMakeLists.txt)
+
+if os.path.realpath(motiondb.__file__).startswith(os.path.realpath(SOURCE) + os.sep):
+    sys.exit("python_client_test: motiondb came from the source tree, not the "
+             "installed package: %s" % motiondb.__file__)
 
 BIN = os.environ.get("MOTIONDB_BINARY_DIR", os.path.join(SOURCE, "build"))
 DATA = os.environ.get("MOTIONDB_DATA") or os.path.join(SOURCE, "..", "shared", "data")
