@@ -184,11 +184,14 @@ if(MOTIONDB_BUILD_TESTS)
   motiondb_test_binary(index_tests index motiondb_index)
   motiondb_test_binary(server_tests server motiondb_service)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
+  set(MOTIONDB_PYTHON3 /usr/bin/python3 CACHE FILEPATH "python3 with grpcio and numpy")
+  # Size limits of non-test sources: files <= 600 lines, functions <= 80.
+  add_test(NAME code_size COMMAND ${MOTIONDB_PYTHON3}
+    ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_size.py ${CMAKE_CURRENT_SOURCE_DIR})
   # The Python client package, pip-installed into a venv the way clients/README
   # says (offline: Debian's grpcio/protobuf/numpy/setuptools), then tested
   # against the real server (tests/python_client_test.py; exit 77 = skipped:
   # no data outside CI).
-  set(MOTIONDB_PYTHON3 /usr/bin/python3 CACHE FILEPATH "python3 with grpcio and numpy")
   set(PY_VENV ${CMAKE_CURRENT_BINARY_DIR}/python-venv)
   if(EXISTS ${MOTIONDB_PYTHON3})
     add_test(NAME python_client_install
