@@ -221,7 +221,7 @@ if(MOTIONDB_BUILD_BENCH)
   foreach(src ${BENCH_SRCS})
     get_filename_component(bname ${src} NAME_WE)
     add_executable(${bname} ${src})
-    target_link_libraries(${bname} PRIVATE motiondb_index motiondb_core)
+    target_link_libraries(${bname} PRIVATE motiondb_index motiondb_core CLI11::CLI11)
     target_compile_options(${bname} PRIVATE ${MOTIONDB_WARNINGS})
   endforeach()
   # The load run is a gRPC client of the real server binary.

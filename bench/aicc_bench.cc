@@ -6,16 +6,19 @@
 #include <string>
 #include <vector>
 
-#include "core/model/model_selection.h"
+#include "bench/bench_flags.h"
 #include "core/io/motion_io.h"
+#include "core/model/model_selection.h"
 
 using namespace motiondb;
 
 int main(int argc, char** argv) {
   std::string file;
-  if (argc > 1) {
-    file = argv[1];
-  } else {
+  CLI::App app("AICc over oscillators x satellites for one clip", "aicc_bench");
+  app.add_option("file", file, "motion file (default: CMU 131_01 from $MOTIONDB_DATA)");
+  const int parsed = bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
+  if (file.empty()) {
     const char* env = std::getenv("MOTIONDB_DATA");
     file = std::string(env ? env : "../shared/data") + "/cmu_bvh_bvh11_131/131_01.bvh";
   }

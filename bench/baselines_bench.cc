@@ -16,8 +16,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "core/model/fit.h"
+#include "bench/bench_flags.h"
 #include "core/io/motion_io.h"
+#include "core/model/fit.h"
 
 using namespace motiondb;
 
@@ -119,11 +120,13 @@ Eigen::MatrixXd TruncatedDct(const Eigen::MatrixXd& x, int k) {
 int main(int argc, char** argv) {
   int n_bfs = 100;
   std::vector<std::string> files;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--basis-functions" && i + 1 < argc) n_bfs = std::atoi(argv[++i]);
-    else files.push_back(a);
-  }
+  CLI::App app("Network fit against DMP and DCT baselines, whole clips", "baselines_bench");
+  bench::ShowDefaults(&app);
+  app.add_option("--basis-functions", n_bfs, "basis functions (satellites) per coordinate")
+      ->check(bench::Above(0));
+  app.add_option("files", files, "motion files (default: CMU 131_01 and 131_03)");
+  const int parsed = bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
   if (files.empty()) {
     const char* env = std::getenv("MOTIONDB_DATA");
     std::string data = env ? env : "../shared/data";

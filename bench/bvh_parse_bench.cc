@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "core/io/bvh_reader.h"
 #include "core/base/motion.h"
@@ -83,32 +84,9 @@ double Ms(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double, std::milli>(d).count();
 }
 
-int Usage() {
-  std::fprintf(stderr, "usage: bvh_parse_bench [--runs N] [FILE.bvh ...]\n");
-  return 2;
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  int runs = 20;
-  std::vector<std::string> paths;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--runs" && i + 1 < argc) {
-      runs = std::atoi(argv[++i]);
-      if (runs <= 0) return Usage();
-    } else if (arg == "--help" || arg == "-h") {
-      Usage();
-      return 0;
-    } else if (!arg.empty() && arg[0] == '-') {
-      return Usage();
-    } else {
-      paths.push_back(arg);
-    }
-  }
-
-  std::vector<Input> inputs;
+// Reads `paths` (default: the CMU BVH files of the data folder). Returns
+// 0 when *inputs is filled, else the exit status.
+int LoadInputs(std::vector<std::string> paths, std::vector<Input>* inputs) {
   if (paths.empty()) {
     const std::string data = DataDir();
     if (data.empty()) {
@@ -130,66 +108,93 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bvh_parse_bench: %s\n", s.ToString().c_str());
       return 1;
     }
-    inputs.push_back(std::move(in));
+    inputs->push_back(std::move(in));
   }
-  // The 3.5 MB input: from 131_02.bvh when given/found, else the biggest.
-  const Input* seed = &inputs[0];
-  for (const Input& in : inputs) {
+  return 0;
+}
+
+// Appends the 3.5 MB input: from 131_02.bvh when given/found, else the
+// biggest.
+void AddSyntheticInput(std::vector<Input>* inputs) {
+  const Input* seed = &(*inputs)[0];
+  for (const Input& in : *inputs) {
     if (in.label == "131_02.bvh") {
       seed = &in;
       break;
     }
     if (in.bytes.size() > seed->bytes.size()) seed = &in;
   }
-  if (seed->bytes.size() < kSyntheticBytes) {
-    Input big;
-    if (Replicate(seed->bytes, kSyntheticBytes, &big.bytes)) {
-      char times[32];
-      std::snprintf(times, sizeof(times), " x%.1f",
-                    static_cast<double>(big.bytes.size()) /
-                        static_cast<double>(seed->bytes.size()));
-      big.label = seed->label + times;
-      big.source_name = "synthetic.bvh";
-      inputs.push_back(std::move(big));
+  if (seed->bytes.size() >= kSyntheticBytes) return;
+  Input big;
+  if (!Replicate(seed->bytes, kSyntheticBytes, &big.bytes)) return;
+  char times[32];
+  std::snprintf(times, sizeof(times), " x%.1f",
+                static_cast<double>(big.bytes.size()) /
+                    static_cast<double>(seed->bytes.size()));
+  big.label = seed->label + times;
+  big.source_name = "synthetic.bvh";
+  inputs->push_back(std::move(big));
+}
+
+// Times one input `runs` times and prints its row; false on a parse error.
+bool TimeInput(const Input& in, int runs) {
+  std::vector<double> total, cpu, parse, fk;
+  Motion motion;
+  for (int r = 0; r < runs; ++r) {
+    const double c0 = ThreadCpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    const Status s = motiondb::ParseMotion(in.bytes, in.source_name,
+                                           ReadOptions(), &motion);
+    const auto t1 = std::chrono::steady_clock::now();
+    cpu.push_back(ThreadCpuMs() - c0);
+    if (!s.ok()) {
+      std::fprintf(stderr, "bvh_parse_bench: %s\n", s.ToString().c_str());
+      return false;
     }
+    total.push_back(Ms(t1 - t0));
+
+    motiondb::bvh::BvhData bvh;
+    const auto t2 = std::chrono::steady_clock::now();
+    (void)motiondb::bvh::ParseBvh(in.bytes, in.source_name, &bvh);
+    const auto t3 = std::chrono::steady_clock::now();
+    Eigen::MatrixXd positions;
+    motiondb::bvh::ComputePositions(bvh, 1.0, &positions);
+    const auto t4 = std::chrono::steady_clock::now();
+    parse.push_back(Ms(t3 - t2));
+    fk.push_back(Ms(t4 - t3));
   }
+  const double median = Median(total);
+  std::printf(
+      "%-24s %9zu %7d %6d %9.2f %8.2f %8.2f %9.2f %7.2f %7.1f\n",
+      in.label.c_str(), in.bytes.size(), motion.frames(), motion.points(),
+      median, *std::min_element(total.begin(), total.end()), Median(cpu),
+      Median(parse), Median(fk), in.bytes.size() / 1e6 / (median / 1e3));
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 20;
+  std::vector<std::string> paths;
+  CLI::App app("BVH parse + forward kinematics speed", "bvh_parse_bench");
+  motiondb::bench::ShowDefaults(&app);
+  app.add_option("--runs", runs, "timed runs per input")->check(motiondb::bench::Above(0));
+  app.add_option("files", paths, "BVH files (default: the CMU BVH files of the data folder)");
+  const int parsed = motiondb::bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
+
+  std::vector<Input> inputs;
+  const int loaded = LoadInputs(paths, &inputs);
+  if (loaded != 0) return loaded;
+  AddSyntheticInput(&inputs);
 
   std::printf("BVH parse + FK, %d runs each (file reading excluded)\n", runs);
   std::printf("%-24s %9s %7s %6s %9s %8s %8s %9s %7s %7s\n", "input", "bytes",
               "frames", "joints", "median_ms", "min_ms", "cpu_ms", "parse_ms",
               "fk_ms", "MB/s");
   for (const Input& in : inputs) {
-    std::vector<double> total, cpu, parse, fk;
-    Motion motion;
-    for (int r = 0; r < runs; ++r) {
-      const double c0 = ThreadCpuMs();
-      const auto t0 = std::chrono::steady_clock::now();
-      const Status s = motiondb::ParseMotion(in.bytes, in.source_name,
-                                             ReadOptions(), &motion);
-      const auto t1 = std::chrono::steady_clock::now();
-      cpu.push_back(ThreadCpuMs() - c0);
-      if (!s.ok()) {
-        std::fprintf(stderr, "bvh_parse_bench: %s\n", s.ToString().c_str());
-        return 1;
-      }
-      total.push_back(Ms(t1 - t0));
-
-      motiondb::bvh::BvhData bvh;
-      const auto t2 = std::chrono::steady_clock::now();
-      (void)motiondb::bvh::ParseBvh(in.bytes, in.source_name, &bvh);
-      const auto t3 = std::chrono::steady_clock::now();
-      Eigen::MatrixXd positions;
-      motiondb::bvh::ComputePositions(bvh, 1.0, &positions);
-      const auto t4 = std::chrono::steady_clock::now();
-      parse.push_back(Ms(t3 - t2));
-      fk.push_back(Ms(t4 - t3));
-    }
-    const double median = Median(total);
-    std::printf(
-        "%-24s %9zu %7d %6d %9.2f %8.2f %8.2f %9.2f %7.2f %7.1f\n",
-        in.label.c_str(), in.bytes.size(), motion.frames(), motion.points(),
-        median, *std::min_element(total.begin(), total.end()), Median(cpu),
-        Median(parse), Median(fk), in.bytes.size() / 1e6 / (median / 1e3));
+    if (!TimeInput(in, runs)) return 1;
   }
   return 0;
 }

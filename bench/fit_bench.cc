@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "core/model/fit.h"
 #include "core/io/motion_io.h"
@@ -22,42 +23,70 @@ using namespace motiondb;
 
 using motiondb::bench::ThreadCpuSeconds;
 
+namespace {
+
+// Appends `path`, or for a directory its .bvh/.amc files in name order.
+void AddInput(const std::string& path, std::vector<std::string>* files) {
+  if (!std::filesystem::is_directory(path)) {
+    files->push_back(path);
+    return;
+  }
+  std::vector<std::string> found;
+  for (const auto& e : std::filesystem::directory_iterator(path)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".bvh" || ext == ".amc") found.push_back(e.path().string());
+  }
+  std::sort(found.begin(), found.end());
+  files->insert(files->end(), found.begin(), found.end());
+}
+
+// Non-empty names of a comma-separated list.
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> names;
+  size_t pos = 0;
+  while (pos <= list.size()) {
+    size_t comma = list.find(',', pos);
+    if (comma == std::string::npos) comma = list.size();
+    if (comma > pos) names.push_back(list.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  return names;
+}
+
+// Fills *options and *files from argv; -1 to go on, else the exit status.
+int ParseFitFlags(int argc, char** argv, FitOptions* options, std::vector<std::string>* files) {
+  std::string search = "spectral", basis = BasisKindName(options->basis), markers;
+  std::vector<std::string> inputs;
+  CLI::App app("Fit accuracy and speed on real clips", "fit_bench");
+  bench::ShowDefaults(&app);
+  app.add_option("--satellites", options->satellites, "satellites per oscillator");
+  app.add_option("--oscillators", options->oscillators, "oscillators");
+  app.add_option("--search", search, "frequency search")
+      ->check(CLI::IsMember({"spectral", "grid"}));
+  app.add_option("--grid-points", options->grid_points, "points of the uniform grid");
+  app.add_option("--basis", basis, "satellite basis")->check([](const std::string& b) {
+    BasisKind kind;
+    return ParseBasisKind(b, &kind) ? std::string() : "unknown basis " + b;
+  });
+  app.add_option("--frequency-markers", markers,
+                 "comma-separated markers to search the frequencies on");
+  app.add_option("inputs", inputs, "files or directories (default: CMU 131_01 and 131_03)");
+  const int parsed = bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
+  if (search == "grid") options->search = FrequencySearchKind::kUniformGrid;
+  ParseBasisKind(basis, &options->basis);
+  options->frequency_markers = SplitList(markers);
+  for (const std::string& in : inputs) AddInput(in, files);
+  return -1;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   FitOptions options;
   std::vector<std::string> files;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--satellites") options.satellites = std::atoi(next().c_str());
-    else if (a == "--oscillators") options.oscillators = std::atoi(next().c_str());
-    else if (a == "--search") {
-      const std::string kind = next();
-      if (kind == "grid") options.search = FrequencySearchKind::kUniformGrid;
-      else if (kind != "spectral") { std::fprintf(stderr, "bad --search\n"); return 2; }
-    } else if (a == "--grid-points") options.grid_points = std::atoi(next().c_str());
-    else if (a == "--basis") {
-      if (!ParseBasisKind(next(), &options.basis)) { std::fprintf(stderr, "bad --basis\n"); return 2; }
-    } else if (a == "--frequency-markers") {
-      std::string list = next();
-      size_t pos = 0;
-      while (pos <= list.size()) {
-        size_t comma = list.find(',', pos);
-        if (comma == std::string::npos) comma = list.size();
-        if (comma > pos) options.frequency_markers.push_back(list.substr(pos, comma - pos));
-        pos = comma + 1;
-      }
-    } else if (std::filesystem::is_directory(a)) {
-      std::vector<std::string> found;
-      for (const auto& e : std::filesystem::directory_iterator(a)) {
-        const std::string ext = e.path().extension().string();
-        if (ext == ".bvh" || ext == ".amc") found.push_back(e.path().string());
-      }
-      std::sort(found.begin(), found.end());
-      files.insert(files.end(), found.begin(), found.end());
-    } else {
-      files.push_back(a);
-    }
-  }
+  const int parsed = ParseFitFlags(argc, argv, &options, &files);
+  if (parsed >= 0) return parsed;
   FitOptions own = options;
   own.frequency_markers.clear();
   const bool transfer = !options.frequency_markers.empty();

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "core/base/motion.h"
 #include "core/io/motion_io.h"
@@ -38,16 +39,12 @@ struct Input {
 
 int main(int argc, char** argv) {
   int runs = 10;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--runs" && i + 1 < argc) {
-      runs = std::atoi(argv[++i]);
-      if (runs <= 0) runs = 1;
-    } else {
-      std::fprintf(stderr, "usage: motion_read_bench [--runs N]\n");
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    }
-  }
+  CLI::App app("Parse speed of the non-BVH readers", "motion_read_bench");
+  motiondb::bench::ShowDefaults(&app);
+  app.add_option("--runs", runs, "runs per file (at least 1)");
+  const int parsed = motiondb::bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
+  runs = std::max(runs, 1);
   const std::string data = DataDir();
   if (data.empty()) {
     std::fprintf(

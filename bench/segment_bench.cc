@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
 #include "core/model/change_points.h"
@@ -38,34 +39,39 @@ struct Flags {
   int repeats = 3;
 };
 
-bool ParseFlags(int argc, char** argv, Flags* f) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> double { return i + 1 < argc ? std::atof(argv[++i]) : 0.0; };
-    if (a == "--takes") f->takes = static_cast<int>(value());
-    else if (a == "--seed") f->seed = static_cast<uint64_t>(value());
-    else if (a == "--spans") f->spans = static_cast<int>(value());
-    else if (a == "--reps" && i + 1 < argc) {
-      const std::string r = argv[++i];
-      const size_t dash = r.find('-');
-      f->min_reps = std::atoi(r.c_str());
-      f->max_reps = dash == std::string::npos ? f->min_reps : std::atoi(r.c_str() + dash + 1);
-    } else if (a == "--single") f->min_reps = f->max_reps = 1;
-    else if (a == "--blend") f->blend_s = value();
-    else if (a == "--tolerance") f->tolerance_s = value();
-    else if (a == "--threshold") f->change.threshold = value();
-    else if (a == "--window") f->change.window_s = value();
-    else if (a == "--context") f->change.min_context_s = value();
-    else if (a == "--gap") f->change.min_gap_s = value();
-    else if (a == "--refine") f->change.refine_s = value();
-    else if (a == "--no-long-takes") f->long_takes = false;
-    else if (a == "--repeats") f->repeats = static_cast<int>(value());
-    else return false;
-  }
-  return f->takes > 0 && f->spans > 1 && f->min_reps >= 1 && f->max_reps >= f->min_reps;
+// Fills *f from argv; -1 to go on, else the exit status.
+int ParseFlags(int argc, char** argv, Flags* f) {
+  CLI::App app("Segmentation of long takes: boundary F1 on composite takes", "segment_bench");
+  ShowDefaults(&app);
+  std::string reps = std::to_string(f->min_reps) + "-" + std::to_string(f->max_reps);
+  bool single = false, no_long_takes = false;
+  app.add_option("--takes", f->takes, "composite takes")->check(Above(0));
+  app.add_option("--seed", f->seed, "random seed");
+  app.add_option("--spans", f->spans, "action spans per take")->check(AtLeast(2));
+  app.add_option("--reps", reps, "clips per span, A-B (or A)");
+  app.add_flag("--single", single, "every span one clip (--reps 1-1)");
+  app.add_option("--blend", f->blend_s, "seconds each join is blended over");
+  app.add_option("--tolerance", f->tolerance_s, "seconds a cut may be off and still hit");
+  app.add_option("--threshold", f->change.threshold, "change points: novelty threshold");
+  app.add_option("--window", f->change.window_s, "change points: window seconds");
+  app.add_option("--context", f->change.min_context_s, "change points: context seconds");
+  app.add_option("--gap", f->change.min_gap_s, "change points: minimum gap seconds");
+  app.add_option("--refine", f->change.refine_s, "change points: refine seconds");
+  app.add_flag("--no-long-takes", no_long_takes, "skip the long takes of the shared data");
+  app.add_option("--repeats", f->repeats, "repeats of the long-take timing");
+  app.callback([&] {
+    const size_t dash = reps.find('-');
+    f->min_reps = std::atoi(reps.c_str());
+    f->max_reps = dash == std::string::npos ? f->min_reps : std::atoi(reps.c_str() + dash + 1);
+    if (single) f->min_reps = f->max_reps = 1;
+    if (f->min_reps < 1 || f->max_reps < f->min_reps)
+      throw CLI::ValidationError("--reps", "needs A-B with 1 <= A <= B, got " + reps);
+    f->long_takes = !no_long_takes;
+  });
+  return ParseBenchFlags(&app, argc, argv);
 }
 
-// Cuts every `seconds` (a fixed grid, as `fit --segments auto` used to).
+// Cuts every `seconds`: the fixed-grid baseline.
 std::vector<int> GridCuts(int frames, double fps, double seconds) {
   std::vector<int> cuts;
   const int step = std::max(1, static_cast<int>(seconds * fps + 0.5));
@@ -152,10 +158,8 @@ int LongTakes(const std::string& dir, int repeats) {
 
 int main(int argc, char** argv) {
   Flags flags;
-  if (!ParseFlags(argc, argv, &flags)) {
-    std::fprintf(stderr, "usage: see the header of bench/segment_bench.cc\n");
-    return 2;
-  }
+  const int parsed = ParseFlags(argc, argv, &flags);
+  if (parsed >= 0) return parsed;
   const std::string dir = DataDir();
   std::vector<LabelledClip> clips;
   Status st = dir.empty() ? Status::NotFound("no shared data (set MOTIONDB_DATA)")

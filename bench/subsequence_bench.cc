@@ -32,6 +32,7 @@
 
 #include <Eigen/Geometry>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
 #include "core/base/body_frame.h"
@@ -54,19 +55,22 @@ struct Flags {
   double scale_hours = 100;
 };
 
-bool ParseFlags(int argc, char** argv, Flags* f) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> long long { return i + 1 < argc ? std::atoll(argv[++i]) : 0; };
-    if (a == "--takes") f->takes = static_cast<int>(value());
-    else if (a == "--seed") f->seed = static_cast<uint64_t>(value());
-    else if (a == "--queries-per-label") f->queries_per_label = static_cast<int>(value());
-    else if (a == "--k") f->k = static_cast<int>(value());
-    else if (a == "--no-dtw") f->dtw = false;
-    else if (a == "--scale-hours" && i + 1 < argc) f->scale_hours = std::atof(argv[++i]);
-    else return false;
-  }
-  return f->takes > 0 && f->queries_per_label > 0 && f->k > 0;
+// Fills *f from argv; -1 to go on, else the exit status.
+int ParseFlags(int argc, char** argv, Flags* f) {
+  CLI::App app("Sub-sequence retrieval: moments of long takes that look like a clip",
+               "subsequence_bench");
+  ShowDefaults(&app);
+  bool no_dtw = false;
+  app.add_option("--takes", f->takes, "composite takes stored")->check(Above(0));
+  app.add_option("--seed", f->seed, "random seed");
+  app.add_option("--queries-per-label", f->queries_per_label, "held-out query clips per label")
+      ->check(Above(0));
+  app.add_option("--k", f->k, "hits per query")->check(Above(0));
+  app.add_flag("--no-dtw", no_dtw, "skip the subsequence DTW baseline");
+  app.add_option("--scale-hours", f->scale_hours, "hours of stored motion for the scaled search");
+  const int parsed = ParseBenchFlags(&app, argc, argv);
+  f->dtw = !no_dtw;
+  return parsed;
 }
 
 // samples x 15 poses at 10 Hz: the non-trunk parts' centroids relative to
@@ -381,10 +385,8 @@ Status RunBench(const Flags& flags, const std::string& db) {
 
 int main(int argc, char** argv) {
   Flags flags;
-  if (!ParseFlags(argc, argv, &flags)) {
-    std::fprintf(stderr, "usage: see the header of bench/subsequence_bench.cc\n");
-    return 2;
-  }
+  const int parsed = ParseFlags(argc, argv, &flags);
+  if (parsed >= 0) return parsed;
   const std::string db = std::string("/tmp/subsequence_bench_") + std::to_string(getpid()) + ".db";
   const Status st = RunBench(flags, db);
   for (const char* suffix : {"", "-wal", "-shm"}) std::remove((db + suffix).c_str());
