@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "core/features/features.h"
 #include "index/catalog.h"
@@ -170,194 +171,216 @@ bool Fail(const motiondb::Status& st, const char* what) {
   return true;
 }
 
-bool RunOne(int64_t n, Row* row) {
-  row->n = n;
-  malloc_trim(0);
-  const int64_t rss0 = RssBytes();
-  FeatureGen gen(static_cast<uint32_t>(n));
-  std::unique_ptr<FeatureIndex> kd =
-      g_flann ? motiondb::NewFlannIndex() : motiondb::NewKdTreeIndex();
-  std::unique_ptr<FeatureIndex> brute = motiondb::NewBruteForceIndex();
+// One size's run, phase by phase in this order (they share the generator's
+// random stream): build, single adds, removals, queries, exactness check.
+class SizeRun {
+ public:
+  SizeRun(int64_t n, Row* row)
+      : n_(n),
+        row_(row),
+        rss0_(TrimmedRssBytes()),
+        gen_(static_cast<uint32_t>(n)),
+        kd_(g_flann ? motiondb::NewFlannIndex() : motiondb::NewKdTreeIndex()),
+        brute_(motiondb::NewBruteForceIndex()) {
+    row_->n = n;
+    // As MotionStore runs it: deferred maintenance, trees built by the
+    // writer outside the index lock (plan) and swapped in under it
+    // (commit). An add's or remove's latency is what the exclusive lock is
+    // held for: the op plus any commit it triggered; plans are timed apart.
+    kd_->SetDeferredMaintenance(true);
+    plans_ = &row_->build_plans;
+  }
 
-  // As MotionStore runs it: deferred maintenance, trees built by the writer
-  // outside the index lock (plan) and swapped in under it (commit). An
-  // add's or remove's latency is what the exclusive lock is held for: the
-  // op plus any commit it triggered; plans are timed apart.
-  kd->SetDeferredMaintenance(true);
-  std::vector<double>* plans = &row->build_plans;
-  auto maintain = [&](double* locked_s) {
+  bool Run() { return Build() && AddsAndRemoves() && Queries() && CheckExact(); }
+
+ private:
+  static constexpr int kOps = 2000;
+  static constexpr int kQueries = 2000;
+
+  static int64_t TrimmedRssBytes() {
+    malloc_trim(0);
+    return RssBytes();
+  }
+
+  std::vector<float> StoredOrNext(FeatureGen* gen, int64_t i) {
+    return g_stored.empty() ? gen->Next() : g_stored[i].second;
+  }
+
+  void Maintain(double* locked_s) {
     while (true) {
       const auto p0 = Clock::now();
-      std::unique_ptr<FeatureIndex::Maintenance> plan = kd->PlanMaintenance();
+      std::unique_ptr<FeatureIndex::Maintenance> plan = kd_->PlanMaintenance();
       if (plan == nullptr) break;
       const auto p1 = Clock::now();
-      plans->push_back(Seconds(p0, p1));
-      kd->CommitMaintenance(plan.get());
+      plans_->push_back(Seconds(p0, p1));
+      kd_->CommitMaintenance(plan.get());
       *locked_s += Seconds(p1, Clock::now());
       plan.reset();  // frees the replaced trees, after the lock
     }
-  };
+  }
 
   // Build: n single adds, grouped into motions as in a store; the longest
   // lock hold (a swap into the largest level) is recorded. The brute-force
   // copy is built afterwards so RSS counts the kd-tree only.
-  int64_t next_id = 1;
-  const auto t0 = Clock::now();
-  const double c0 = ThreadCpuSeconds();
-  for (int64_t i = 0; i < n; ++i) {
-    const int64_t id = next_id + i / kSegmentsPerMotion;
-    const int seg = static_cast<int>(i % kSegmentsPerMotion);
-    const std::vector<float> v = g_stored.empty() ? gen.Next() : g_stored[i].second;
-    const auto a = Clock::now();
-    if (Fail(kd->Add(SegmentKey{id, seg}, v), "add")) return false;
-    double locked = Seconds(a, Clock::now());
-    maintain(&locked);
-    row->build_max_lock_s = std::max(row->build_max_lock_s, locked);
+  bool Build() {
+    const auto t0 = Clock::now();
+    const double c0 = ThreadCpuSeconds();
+    for (int64_t i = 0; i < n_; ++i) {
+      const int64_t id = next_id_ + i / kSegmentsPerMotion;
+      const int seg = static_cast<int>(i % kSegmentsPerMotion);
+      const std::vector<float> v = StoredOrNext(&gen_, i);
+      const auto a = Clock::now();
+      if (Fail(kd_->Add(SegmentKey{id, seg}, v), "add")) return false;
+      double locked = Seconds(a, Clock::now());
+      Maintain(&locked);
+      row_->build_max_lock_s = std::max(row_->build_max_lock_s, locked);
+    }
+    plans_ = &row_->plans;
+    row_->build_s = Seconds(t0, Clock::now());
+    row_->build_cpu_s = ThreadCpuSeconds() - c0;
+    next_id_ += (n_ + kSegmentsPerMotion - 1) / kSegmentsPerMotion;
+    malloc_trim(0);
+    row_->rss_delta = RssBytes() - rss0_;
+    return true;
   }
-  plans = &row->plans;
-  row->build_s = Seconds(t0, Clock::now());
-  row->build_cpu_s = ThreadCpuSeconds() - c0;
-  next_id += (n + kSegmentsPerMotion - 1) / kSegmentsPerMotion;
-  malloc_trim(0);
-  row->rss_delta = RssBytes() - rss0;
 
-  // Single adds (one new motion, one segment each).
-  const int kOps = 2000;
-  std::vector<int64_t> added;
-  std::vector<double> t;
-  for (int i = 0; i < kOps; ++i) {
-    const std::vector<float> v = gen.Next();
-    const int64_t id = next_id++;
-    const auto a = Clock::now();
-    if (Fail(kd->Add(SegmentKey{id, 0}, v), "add")) return false;
-    double locked = Seconds(a, Clock::now());
-    maintain(&locked);
-    t.push_back(locked);
-    added.push_back(id);
+  // Single adds (one new motion, one segment each), then removals of random
+  // motions (4 segments each, mostly deep in the trees).
+  bool AddsAndRemoves() {
+    std::vector<double> t;
+    for (int i = 0; i < kOps; ++i) {
+      const std::vector<float> v = gen_.Next();
+      const int64_t id = next_id_++;
+      const auto a = Clock::now();
+      if (Fail(kd_->Add(SegmentKey{id, 0}, v), "add")) return false;
+      double locked = Seconds(a, Clock::now());
+      Maintain(&locked);
+      t.push_back(locked);
+      added_.push_back(id);
+    }
+    row_->add = Summarise(t);
+    pick_ = std::uniform_int_distribution<int64_t>(1, next_id_ - 1 - kOps);
+    t.clear();
+    for (int i = 0; i < kOps; ++i) {
+      const int64_t id = pick_(gen_.rng());
+      const auto a = Clock::now();
+      if (Fail(kd_->RemoveMotion(id), "remove")) return false;
+      double locked = Seconds(a, Clock::now());
+      Maintain(&locked);
+      t.push_back(locked);
+      removed_.push_back(id);
+    }
+    row_->remove = Summarise(t);
+    return true;
   }
-  row->add = Summarise(t);
-
-  // Removals of random motions (4 segments each, mostly deep in the trees).
-  std::uniform_int_distribution<int64_t> pick(1, next_id - 1 - kOps);
-  std::vector<int64_t> removed;
-  t.clear();
-  for (int i = 0; i < kOps; ++i) {
-    const int64_t id = pick(gen.rng());
-    const auto a = Clock::now();
-    if (Fail(kd->RemoveMotion(id), "remove")) return false;
-    double locked = Seconds(a, Clock::now());
-    maintain(&locked);
-    t.push_back(locked);
-    removed.push_back(id);
-  }
-  row->remove = Summarise(t);
 
   // Queries: k = 10, random weights, the query's "own" motion excluded.
-  const int kQueries = 2000;
-  std::vector<std::vector<float>> queries;
-  std::vector<SearchParams> params;
-  std::uniform_int_distribution<size_t> pick_stored(0, g_stored.empty() ? 0 : g_stored.size() - 1);
-  for (int i = 0; i < kQueries; ++i) {
-    queries.push_back(g_stored.empty() ? gen.Next() : g_stored[pick_stored(gen.rng())].second);
-    SearchParams p;
-    p.k = 10;
-    p.part_weights = gen.Weights();
-    p.exclude_motion_id = pick(gen.rng());
-    params.push_back(p);
-  }
-  std::vector<std::vector<SegmentHit>> kd_hits(kQueries);
-  t.clear();
-  std::vector<double> cpu;
-  for (int i = 0; i < kQueries * g_query_rounds; ++i) {
-    const int q = i % kQueries;
-    const auto a = Clock::now();
-    const double ca = ThreadCpuSeconds();
-    if (Fail(kd->Search(queries[q], params[q], &kd_hits[q]), "search")) return false;
-    cpu.push_back(ThreadCpuSeconds() - ca);
-    t.push_back(Seconds(a, Clock::now()));
-  }
-  row->query = Summarise(t);
-  row->query_cpu = Summarise(cpu);
-  for (int i = 0; i < kQueries * g_query_rounds; ++i) {
-    const auto& w = params[i % kQueries].part_weights;
-    int active = 0;
-    double wmax = 0, wmin = 1e300;
-    for (double x : w) {
-      if (x > 0) { ++active; wmax = std::max(wmax, x); wmin = std::min(wmin, x); }
+  bool Queries() {
+    std::uniform_int_distribution<size_t> pick_stored(0, g_stored.empty() ? 0 : g_stored.size() - 1);
+    for (int i = 0; i < kQueries; ++i) {
+      queries_.push_back(g_stored.empty() ? gen_.Next() : g_stored[pick_stored(gen_.rng())].second);
+      SearchParams p;
+      p.k = 10;
+      p.part_weights = gen_.Weights();
+      p.exclude_motion_id = pick_(gen_.rng());
+      params_.push_back(p);
     }
-    row->by_active[active].push_back(cpu[i]);
-    row->by_ratio[wmax / wmin < 10 ? 0 : wmax / wmin < 100 ? 1 : 2].push_back(cpu[i]);
+    kd_hits_.resize(kQueries);
+    std::vector<double> t, cpu;
+    for (int i = 0; i < kQueries * g_query_rounds; ++i) {
+      const int q = i % kQueries;
+      const auto a = Clock::now();
+      const double ca = ThreadCpuSeconds();
+      if (Fail(kd_->Search(queries_[q], params_[q], &kd_hits_[q]), "search")) return false;
+      cpu.push_back(ThreadCpuSeconds() - ca);
+      t.push_back(Seconds(a, Clock::now()));
+    }
+    row_->query = Summarise(t);
+    row_->query_cpu = Summarise(cpu);
+    for (int i = 0; i < kQueries * g_query_rounds; ++i) {
+      const auto& w = params_[i % kQueries].part_weights;
+      int active = 0;
+      double wmax = 0, wmin = 1e300;
+      for (double x : w) {
+        if (x > 0) { ++active; wmax = std::max(wmax, x); wmin = std::min(wmin, x); }
+      }
+      row_->by_active[active].push_back(cpu[i]);
+      row_->by_ratio[wmax / wmin < 10 ? 0 : wmax / wmin < 100 ? 1 : 2].push_back(cpu[i]);
+    }
+    row_->rss_total = RssBytes();
+    return true;
   }
-  row->rss_total = RssBytes();
 
   // Brute-force reference over the same live rows (regenerated).
-  FeatureGen regen(static_cast<uint32_t>(n));
-  std::vector<char> gone(next_id + 1, 0);
-  for (int64_t id : removed) gone[id] = 1;
-  for (int64_t i = 0; i < n; ++i) {
-    const int64_t id = 1 + i / kSegmentsPerMotion;
-    const std::vector<float> v = g_stored.empty() ? regen.Next() : g_stored[i].second;
-    if (!gone[id]) brute->Add(SegmentKey{id, static_cast<int>(i % kSegmentsPerMotion)}, v);
-  }
-  for (int i = 0; i < kOps; ++i) {
-    const std::vector<float> v = regen.Next();
-    if (!gone[added[i]]) brute->Add(SegmentKey{added[i], 0}, v);
-  }
-  if (brute->size() != kd->size()) {
-    std::fprintf(stderr, "size mismatch: brute %lld kd %lld\n",
-                 static_cast<long long>(brute->size()),
-                 static_cast<long long>(kd->size()));
-    return false;
-  }
-  const int kChecks = n >= 1000000 ? 100 : 300;
-  t.clear();
-  for (int i = 0; i < kChecks; ++i) {
-    std::vector<SegmentHit> hits;
-    const auto a = Clock::now();
-    if (Fail(brute->Search(queries[i], params[i], &hits), "brute search")) return false;
-    t.push_back(Seconds(a, Clock::now()));
-    bool same = hits.size() == kd_hits[i].size();
-    for (size_t h = 0; same && h < hits.size(); ++h) {
-      same = hits[h].key == kd_hits[i][h].key &&
-             hits[h].distance == kd_hits[i][h].distance;
+  bool CheckExact() {
+    FeatureGen regen(static_cast<uint32_t>(n_));
+    std::vector<char> gone(next_id_ + 1, 0);
+    for (int64_t id : removed_) gone[id] = 1;
+    for (int64_t i = 0; i < n_; ++i) {
+      const int64_t id = 1 + i / kSegmentsPerMotion;
+      const std::vector<float> v = StoredOrNext(&regen, i);
+      if (!gone[id]) brute_->Add(SegmentKey{id, static_cast<int>(i % kSegmentsPerMotion)}, v);
     }
-    ++row->exact_checked;
-    row->exact_ok += same ? 1 : 0;
+    for (int i = 0; i < kOps; ++i) {
+      const std::vector<float> v = regen.Next();
+      if (!gone[added_[i]]) brute_->Add(SegmentKey{added_[i], 0}, v);
+    }
+    if (brute_->size() != kd_->size()) {
+      std::fprintf(stderr, "size mismatch: brute %lld kd %lld\n",
+                   static_cast<long long>(brute_->size()),
+                   static_cast<long long>(kd_->size()));
+      return false;
+    }
+    const int kChecks = n_ >= 1000000 ? 100 : 300;
+    std::vector<double> t;
+    for (int i = 0; i < kChecks; ++i) {
+      std::vector<SegmentHit> hits;
+      const auto a = Clock::now();
+      if (Fail(brute_->Search(queries_[i], params_[i], &hits), "brute search")) return false;
+      t.push_back(Seconds(a, Clock::now()));
+      bool same = hits.size() == kd_hits_[i].size();
+      for (size_t h = 0; same && h < hits.size(); ++h) {
+        same = hits[h].key == kd_hits_[i][h].key &&
+               hits[h].distance == kd_hits_[i][h].distance;
+      }
+      ++row_->exact_checked;
+      row_->exact_ok += same ? 1 : 0;
+    }
+    row_->brute_query = Summarise(t);
+    return true;
   }
-  row->brute_query = Summarise(t);
-  return true;
+
+  const int64_t n_;
+  Row* const row_;
+  const int64_t rss0_;  // before the index exists
+  FeatureGen gen_;
+  std::unique_ptr<FeatureIndex> kd_;
+  std::unique_ptr<FeatureIndex> brute_;
+  std::vector<double>* plans_;  // where Maintain records plan times
+  int64_t next_id_ = 1;
+  std::vector<int64_t> added_, removed_;
+  std::uniform_int_distribution<int64_t> pick_;  // motions present before the adds
+  std::vector<std::vector<float>> queries_;
+  std::vector<SearchParams> params_;
+  std::vector<std::vector<SegmentHit>> kd_hits_;
+};
+
+bool RunOne(int64_t n, Row* row) { return SizeRun(n, row).Run(); }
+
+// Loads the stored segment features of the catalog at `path` into g_stored.
+bool LoadStoredFeatures(const std::string& path) {
+  std::unique_ptr<motiondb::Catalog> catalog;
+  motiondb::Status st = motiondb::Catalog::Open(path, &catalog);
+  if (st.ok()) {
+    st = catalog->ForEachMotionIndex([](const motiondb::MotionIndexEntry& e) {
+      for (size_t seg = 0; seg < e.segment_features.size(); ++seg)
+        g_stored.emplace_back(SegmentKey{e.id, static_cast<int>(seg)}, e.segment_features[seg]);
+    });
+  }
+  return !Fail(st, path.c_str());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  int64_t max_n = 1000000, only_n = 0;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--max") == 0 && i + 1 < argc) {
-      max_n = std::atoll(argv[++i]);
-    } else if (std::strcmp(argv[i], "--query-rounds") == 0 && i + 1 < argc) {
-      g_query_rounds = std::max(1, std::atoi(argv[++i]));
-    } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
-      only_n = std::atoll(argv[++i]);
-    } else if (std::strcmp(argv[i], "--features-from") == 0 && i + 1 < argc) {
-      std::unique_ptr<motiondb::Catalog> catalog;
-      motiondb::Status st = motiondb::Catalog::Open(argv[++i], &catalog);
-      if (st.ok()) {
-        st = catalog->ForEachMotionIndex([](const motiondb::MotionIndexEntry& e) {
-          for (size_t seg = 0; seg < e.segment_features.size(); ++seg)
-            g_stored.emplace_back(SegmentKey{e.id, static_cast<int>(seg)}, e.segment_features[seg]);
-        });
-      }
-      if (Fail(st, argv[i])) return 1;
-      only_n = static_cast<int64_t>(g_stored.size());
-    } else if (std::strcmp(argv[i], "--index") == 0 && i + 1 < argc) {
-      g_flann = std::strcmp(argv[++i], "flann") == 0;
-    } else {
-      std::fprintf(stderr, "usage: %s [--max N | --only N] [--query-rounds R] [--index flann|kdtree]\n"
-                   "       [--features-from CATALOG.sqlite]\n", argv[0]);
-      return 2;
-    }
-  }
+void PrintHeader() {
   std::printf("FeatureIndex (%s, exact) on synthetic %d-dim segment features\n",
               g_flann ? "FLANN kd-trees" : "own kd-tree", kFeatureDims);
   std::printf("(%d parts x %d, 40 activity clusters, 3%% absent parts, %d segments/motion).\n",
@@ -367,17 +390,9 @@ int main(int argc, char** argv) {
   std::printf("query: 2000 searches, k=10, random part weights (20%% zero), one motion\n");
   std::printf("excluded; wall and thread-CPU time (CPU ignores other load on the host).\n");
   std::printf("brute: linear-scan reference, wall p50. exact: kd-tree hits == brute force.\n\n");
-  std::vector<Row> rows;
-  std::vector<int64_t> sizes = {10000, 100000, 1000000};
-  if (!g_stored.empty()) sizes = {only_n};
-  for (int64_t n : sizes) {
-    if (n > max_n) break;
-    if (only_n > 0 && n != only_n) continue;
-    std::fprintf(stderr, "running N = %lld ...\n", static_cast<long long>(n));
-    Row r;
-    if (!RunOne(n, &r)) return 1;
-    rows.push_back(r);
-  }
+}
+
+void PrintBuildTables(const std::vector<Row>& rows) {
   std::printf("%9s | %8s %8s | %8s %8s %9s | %8s %8s %9s | %8s %9s\n", "N",
               "build s", "cpu s", "add us", "p99", "max", "rm us", "p99", "max",
               "RSS+ MB", "B/segment");
@@ -397,6 +412,10 @@ int main(int argc, char** argv) {
                 static_cast<long long>(r.n), r.plans.size(), l.p50_us, l.max_us,
                 r.build_plans.size(), b.max_us / 1000, r.build_max_lock_s * 1000);
   }
+}
+
+// Returns whether every checked query was exact.
+bool PrintQueryTables(const std::vector<Row>& rows) {
   std::printf("\n%9s | %9s %9s | %9s %9s %9s | %9s | %s\n", "N", "q p50 us",
               "p99", "cpu p50", "cpu p99", "cpu mean", "brute p50", "exact");
   bool all_exact = true;
@@ -427,5 +446,42 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  return all_exact ? 0 : 1;
+  return all_exact;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int64_t max_n = 1000000, only_n = 0;
+  std::string features_from, index = "kdtree";
+  CLI::App app("FeatureIndex build, add, remove and k=10 query latency", "index_bench");
+  motiondb::bench::ShowDefaults(&app);
+  app.add_option("--max", max_n, "stop after this size");
+  app.add_option("--only", only_n, "run this size only");
+  app.add_option("--query-rounds", g_query_rounds, "times the 2000 timed queries run");
+  app.add_option("--index", index, "index kind")->check(CLI::IsMember({"kdtree", "flann"}));
+  app.add_option("--features-from", features_from,
+                 "a catalog whose stored segment features replace the synthetic ones");
+  const int parsed = motiondb::bench::ParseBenchFlags(&app, argc, argv);
+  if (parsed >= 0) return parsed;
+  g_query_rounds = std::max(1, g_query_rounds);
+  g_flann = index == "flann";
+  if (!features_from.empty()) {
+    if (!LoadStoredFeatures(features_from)) return 1;
+    only_n = static_cast<int64_t>(g_stored.size());
+  }
+  PrintHeader();
+  std::vector<Row> rows;
+  std::vector<int64_t> sizes = {10000, 100000, 1000000};
+  if (!g_stored.empty()) sizes = {only_n};
+  for (int64_t n : sizes) {
+    if (n > max_n) break;
+    if (only_n > 0 && n != only_n) continue;
+    std::fprintf(stderr, "running N = %lld ...\n", static_cast<long long>(n));
+    Row r;
+    if (!RunOne(n, &r)) return 1;
+    rows.push_back(r);
+  }
+  PrintBuildTables(rows);
+  return PrintQueryTables(rows) ? 0 : 1;
 }
