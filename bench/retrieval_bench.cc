@@ -19,17 +19,13 @@
 // Reproduce:  cmake --build build --target retrieval_bench
 //             build/retrieval_bench [--synth-per-style N] [--no-synth]
 //                                   [--no-real] [--dump FILE]
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -38,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_flags.h"
 #include "bench/bench_util.h"
 #include "bench/labelled_clips.h"
 #include "core/features/descriptor.h"
@@ -209,8 +206,8 @@ void PrintTable(const char* title, const std::vector<Item>& items,
     }
     std::printf("\n");
   }
-  // Macro average over labels (each label counts once).
-  std::printf("| macro (labels equal) | %zu |", labels.size() - 1);
+  // Macro average over the queried labels (each counts once).
+  std::printf("| macro (labels equal) | %zu |", scores[0].size() - 1);
   for (const auto& s : scores) {
     double p1 = 0, p5 = 0, ap = 0;
     int n = 0;
@@ -223,337 +220,377 @@ void PrintTable(const char* title, const std::vector<Item>& items,
   std::printf("\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct RetrievalFlags {
   int synth_per_style = 5;
   bool real = true;
   std::string dump_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--synth-per-style" && i + 1 < argc) {
-      synth_per_style = std::atoi(argv[++i]);
-    } else if (a == "--no-synth") {
-      synth_per_style = 0;
-    } else if (a == "--no-real") {
-      real = false;
-    } else if (a == "--dump" && i + 1 < argc) {
-      dump_path = argv[++i];
-    } else {
-      std::fprintf(stderr,
-                   "usage: retrieval_bench [--synth-per-style N] [--no-synth] "
-                   "[--no-real] [--dump FILE]\n");
-      return 2;
-    }
-  }
+};
 
-  std::vector<Item> items;
-  if (real) {
-    const std::string dir = DataDir();
-    if (dir.empty()) {
-      std::fprintf(stderr, "retrieval_bench: no shared data folder with catalog.csv "
-                           "found (set MOTIONDB_DATA)\n");
-      return 1;
-    }
-    std::vector<bench::CatalogRow> rows;
-    Status st = bench::ReadCatalog(dir, &rows);
-    if (!st.ok()) {
-      std::fprintf(stderr, "retrieval_bench: %s\n", st.ToString().c_str());
-      return 1;
-    }
-    for (const bench::CatalogRow& r : rows) {
-      const bool cmu_amc = r.source == "cmu_asfamc_terryum" && r.format == "amc";
-      const bool cmu_bvh = r.source == "cmu_bvh_bvh11_131" && r.format == "bvh" &&
-                           r.path.find("scaled_") == std::string::npos;
-      if (!(cmu_amc || cmu_bvh) || r.category.empty()) continue;
-      Item it;
-      st = ReadMotionFile(dir + "/" + r.path, ReadOptions(), &it.motion);
-      if (!st.ok()) {
-        std::fprintf(stderr, "skip %s: %s\n", r.path.c_str(), st.ToString().c_str());
-        continue;
-      }
-      it.name = it.motion.name;
-      it.label = r.category;
-      items.push_back(std::move(it));
-    }
-  }
-  std::string synth_dir;
-  if (synth_per_style > 0) {
-    synth_dir = (std::filesystem::temp_directory_path() /
-                 ("retrieval_bench_" + std::to_string(getpid())))
-                    .string();
-    SynthOptions so;
-    so.out_dir = synth_dir;
-    so.count = synth_per_style * static_cast<int>(SynthStyles().size());
-    so.seed = 7;
-    std::vector<SynthFile> files;
-    Status st = WriteSynthCorpus(so, &files);
-    if (!st.ok()) {
-      std::fprintf(stderr, "synth: %s\n", st.ToString().c_str());
-      return 1;
-    }
-    for (const SynthFile& sf : files) {
-      Item it;
-      st = ReadMotionFile(sf.path, ReadOptions(), &it.motion);
-      if (!st.ok()) {
-        std::fprintf(stderr, "synth %s: %s\n", sf.path.c_str(), st.ToString().c_str());
-        return 1;
-      }
-      it.name = it.motion.name;
-      it.label = "synthetic-" + sf.style;
-      items.push_back(std::move(it));
-    }
-  }
-  const int n = static_cast<int>(items.size());
-  std::printf("labelled motions: %d\n", n);
+// Fills *f from argv; -1 to go on, else the exit status.
+int ParseRetrievalFlags(int argc, char** argv, RetrievalFlags* f) {
+  CLI::App app("Retrieval quality on labelled motions, beside baselines", "retrieval_bench");
+  bench::ShowDefaults(&app);
+  bool no_synth = false, no_real = false;
+  app.add_option("--synth-per-style", f->synth_per_style, "synthetic files per style");
+  app.add_flag("--no-synth", no_synth, "no synthetic files (--synth-per-style 0)");
+  app.add_flag("--no-real", no_real, "no clips of the shared data");
+  app.add_option("--dump", f->dump_path, "write per-motion descriptors to this CSV file");
+  const int parsed = bench::ParseBenchFlags(&app, argc, argv);
+  if (no_synth) f->synth_per_style = 0;
+  f->real = !no_real;
+  return parsed;
+}
 
-  // Ingest: fit + features for every motion.
-  std::unique_ptr<MotionStore> store;
-  Status st = MotionStore::Open(":memory:", &store);
-  if (!st.ok()) {
-    std::fprintf(stderr, "open: %s\n", st.ToString().c_str());
-    return 1;
+// The labelled CMU clips of the shared data's catalog.csv.
+Status LoadRealItems(std::vector<Item>* items) {
+  const std::string dir = DataDir();
+  if (dir.empty()) {
+    return Status::NotFound("no shared data folder with catalog.csv found (set MOTIONDB_DATA)");
   }
-  double ingest_s = 0;
-  for (Item& it : items) {
+  std::vector<bench::CatalogRow> rows;
+  MOTIONDB_RETURN_IF_ERROR(bench::ReadCatalog(dir, &rows));
+  for (const bench::CatalogRow& r : rows) {
+    const bool cmu_amc = r.source == "cmu_asfamc_terryum" && r.format == "amc";
+    const bool cmu_bvh = r.source == "cmu_bvh_bvh11_131" && r.format == "bvh" &&
+                         r.path.find("scaled_") == std::string::npos;
+    if (!(cmu_amc || cmu_bvh) || r.category.empty()) continue;
+    Item it;
+    const Status st = ReadMotionFile(dir + "/" + r.path, ReadOptions(), &it.motion);
+    if (!st.ok()) {
+      std::fprintf(stderr, "skip %s: %s\n", r.path.c_str(), st.ToString().c_str());
+      continue;
+    }
+    it.name = it.motion.name;
+    it.label = r.category;
+    items->push_back(std::move(it));
+  }
+  return Status::OK();
+}
+
+// Writes and reads per_style synthetic files of each style into synth_dir.
+Status LoadSynthItems(int per_style, const std::string& synth_dir, std::vector<Item>* items) {
+  SynthOptions so;
+  so.out_dir = synth_dir;
+  so.count = per_style * static_cast<int>(SynthStyles().size());
+  so.seed = 7;
+  std::vector<SynthFile> files;
+  Status st = WriteSynthCorpus(so, &files);
+  if (!st.ok()) return Status::IOError("synth: " + st.ToString());
+  for (const SynthFile& sf : files) {
+    Item it;
+    st = ReadMotionFile(sf.path, ReadOptions(), &it.motion);
+    if (!st.ok()) return Status::IOError("synth " + sf.path + ": " + st.ToString());
+    it.name = it.motion.name;
+    it.label = "synthetic-" + sf.style;
+    items->push_back(std::move(it));
+  }
+  return Status::OK();
+}
+
+// Ingests (fits) every item into *store; thread CPU seconds in *seconds.
+Status IngestAll(const std::vector<Item>& items, MotionStore* store, double* seconds) {
+  *seconds = 0;
+  for (const Item& it : items) {
     IngestOptions io;
     io.label = it.label;
     IngestResult res;
     const double t0 = ThreadCpuSeconds();
-    st = store->Ingest(it.motion, "", io, &res);
-    ingest_s += ThreadCpuSeconds() - t0;
+    const Status st = store->Ingest(it.motion, "", io, &res);
+    *seconds += ThreadCpuSeconds() - t0;
+    if (!st.ok()) return Status::IOError("ingest " + it.name + ": " + st.ToString());
+  }
+  return Status::OK();
+}
+
+// Per motion: label, stored features, FFT features, and the mean and
+// standard deviation of each normalised part trajectory (30 Hz).
+Status DumpDescriptors(const std::string& path, const std::vector<Item>& items,
+                       const std::vector<StoredMotion>& stored) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return Status::IOError("cannot write " + path);
+  TrajectoryOptions to;
+  to.rate_hz = 30;
+  to.max_samples = 1 << 20;
+  for (size_t i = 0; i < items.size(); ++i) {
+    std::fprintf(f, "%s,%s", items[i].name.c_str(), items[i].label.c_str());
+    for (float v : stored[i].segment_features[0]) std::fprintf(f, ",%g", v);
+    for (double v : FftFeatures(items[i].motion)) std::fprintf(f, ",%g", v);
+    PartTrajectories tr;
+    const Status st = ComputePartTrajectories(items[i].motion.positions,
+                                              items[i].motion.point_parts,
+                                              items[i].motion.fps, to, &tr);
     if (!st.ok()) {
-      std::fprintf(stderr, "ingest %s: %s\n", it.name.c_str(), st.ToString().c_str());
-      return 1;
+      std::fclose(f);
+      return st;
     }
-  }
-  std::printf("ingest (fit + features): %.2f s CPU total, %.3f s per motion\n",
-              ingest_s, ingest_s / n);
-
-  std::map<std::string, int> index_of;
-  for (int i = 0; i < n; ++i) index_of[items[i].name] = i;
-  std::vector<StoredMotion> stored(n);
-  for (int i = 0; i < n; ++i) {
-    st = store->GetMotion(items[i].name, &stored[i]);
-    if (!st.ok()) return 1;
-  }
-
-  if (!dump_path.empty()) {
-    // Per motion: label, stored features, FFT features, and the mean and
-    // standard deviation of each normalised part trajectory (30 Hz).
-    FILE* f = std::fopen(dump_path.c_str(), "w");
-    TrajectoryOptions to;
-    to.rate_hz = 30;
-    to.max_samples = 1 << 20;
-    for (int i = 0; i < n; ++i) {
-      std::fprintf(f, "%s,%s", items[i].name.c_str(), items[i].label.c_str());
-      for (float v : stored[i].segment_features[0]) std::fprintf(f, ",%g", v);
-      for (double v : FftFeatures(items[i].motion)) std::fprintf(f, ",%g", v);
-      PartTrajectories tr;
-      if (!ComputePartTrajectories(items[i].motion.positions,
-                                   items[i].motion.point_parts,
-                                   items[i].motion.fps, to, &tr).ok())
-        return 1;
-      for (int p = 0; p < kNumBodyParts; ++p) {
-        double mean[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
-        const int m = tr.parts[p].empty() ? 0 : tr.samples;
-        for (int r = 0; r < m; ++r)
-          for (int c = 0; c < 3; ++c) {
-            mean[c] += tr.parts[p][3 * r + c];
-            sq[c] += double(tr.parts[p][3 * r + c]) * tr.parts[p][3 * r + c];
-          }
+    for (int p = 0; p < kNumBodyParts; ++p) {
+      double mean[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+      const int m = tr.parts[p].empty() ? 0 : tr.samples;
+      for (int r = 0; r < m; ++r)
         for (int c = 0; c < 3; ++c) {
-          const double mu = m ? mean[c] / m : 0;
-          const double sd = m ? std::sqrt(std::max(0.0, sq[c] / m - mu * mu)) : 0;
-          std::fprintf(f, ",%g,%g", mu, sd);
+          mean[c] += tr.parts[p][3 * r + c];
+          sq[c] += double(tr.parts[p][3 * r + c]) * tr.parts[p][3 * r + c];
         }
+      for (int c = 0; c < 3; ++c) {
+        const double mu = m ? mean[c] / m : 0;
+        const double sd = m ? std::sqrt(std::max(0.0, sq[c] / m - mu * mu)) : 0;
+        std::fprintf(f, ",%g,%g", mu, sd);
       }
-      std::fprintf(f, "\n");
     }
-    std::fclose(f);
+    std::fprintf(f, "\n");
   }
+  std::fclose(f);
+  return Status::OK();
+}
+
+constexpr double kFar = 1e300;  // distance of a motion a ranking did not return
+
+// The labelled motions, ingested, and every ranking method's scores.
+struct Run {
+  std::vector<Item> items;
+  std::unique_ptr<MotionStore> store;
+  std::vector<StoredMotion> stored;
+  std::map<std::string, int> index_of;
   std::vector<std::string> methods;
   std::vector<std::map<std::string, Scores>> scores;
-  const double big = 1e300;
 
-  // Ours: the store's own query path.
-  auto run_store = [&](const std::string& title, const QueryOptions& qo,
-                       double* per_query_s) {
-    Matrix d(n, std::vector<double>(n, big));
-    double t = 0;
-    for (int q = 0; q < n; ++q) {
-      std::vector<QueryHit> hits;
-      const double t0 = ThreadCpuSeconds();
-      Status s = store->QueryByMotion(items[q].name, -1, qo, &hits);
-      t += ThreadCpuSeconds() - t0;
-      if (!s.ok()) {
-        std::fprintf(stderr, "query: %s\n", s.ToString().c_str());
-        std::exit(1);
-      }
-      for (const QueryHit& h : hits) {
-        const int j = index_of[h.motion];
-        d[q][j] = std::min(d[q][j], h.distance);
-      }
-    }
-    *per_query_s = t / n;
-    methods.push_back(title);
+  int n() const { return static_cast<int>(items.size()); }
+  void Add(const std::string& method, const Matrix& d) {
+    methods.push_back(method);
     scores.push_back(Evaluate(items, d));
-  };
+  }
+};
+
+// The store's own query path: every motion against all, k = n.
+Matrix StoreDistances(Run* run, double* per_query_s) {
+  const int n = run->n();
   QueryOptions all;
   all.k = n;
-  double ours_index_s = 0;
-  run_store("ours", all, &ours_index_s);
-
-  // (a) FFT dominant frequency per part.
-  {
-    std::vector<std::vector<double>> f(n);
-    for (int i = 0; i < n; ++i) f[i] = FftFeatures(items[i].motion);
-    Matrix d(n, std::vector<double>(n, 0));
-    for (int q = 0; q < n; ++q)
-      for (int j = 0; j < n; ++j) d[q][j] = L2(f[q], f[j]);
-    methods.push_back("(a)fft");
-    scores.push_back(Evaluate(items, d));
-  }
-  // (b) DTW on root-relative part trajectories at 30 Hz: in the
-  // recording's axes and millimetres, and heading/size normalised.
-  auto dtw_matrix = [&](bool normalise, bool from_model, double rate,
-                        int max_samples, double* pair_s) {
-    TrajectoryOptions to;
-    to.rate_hz = rate;
-    to.max_samples = max_samples;
-    to.heading_normalise = normalise;
-    to.scale_normalise = normalise;
-    std::vector<PartTrajectories> tr(n);
-    for (int i = 0; i < n; ++i) {
-      Eigen::MatrixXd x;
-      if (from_model) {
-        if (!ReconstructMotion(stored[i].model, &x).ok()) std::exit(1);
-      } else {
-        x = items[i].motion.positions;
-      }
-      if (!ComputePartTrajectories(x, items[i].motion.point_parts,
-                                   items[i].motion.fps, to, &tr[i]).ok())
-        std::exit(1);
-    }
-    Matrix d(n, std::vector<double>(n, 0));
+  Matrix d(n, std::vector<double>(n, kFar));
+  double t = 0;
+  for (int q = 0; q < n; ++q) {
+    std::vector<QueryHit> hits;
     const double t0 = ThreadCpuSeconds();
-    int pairs = 0;
-    for (int q = 0; q < n; ++q)
-      for (int j = q + 1; j < n; ++j) {
-        const auto pd = PartDtwDistances(tr[q], tr[j]);
-        double s = 0;
-        for (double x : pd) s += x;
-        d[q][j] = d[j][q] = s;
-        ++pairs;
-      }
-    *pair_s = (ThreadCpuSeconds() - t0) / pairs;
-    return d;
-  };
-  double dtw_pair_s = 0, dtwn_pair_s = 0, small_pair_s = 0;
-  {
-    Matrix d = dtw_matrix(false, false, 30, 1 << 20, &dtw_pair_s);
-    methods.push_back("(b)dtw");
-    scores.push_back(Evaluate(items, d));
-    d = dtw_matrix(true, false, 30, 1 << 20, &dtwn_pair_s);
-    methods.push_back("(b')dtw-norm");
-    scores.push_back(Evaluate(items, d));
+    Status s = run->store->QueryByMotion(run->items[q].name, -1, all, &hits);
+    t += ThreadCpuSeconds() - t0;
+    if (!s.ok()) {
+      std::fprintf(stderr, "query: %s\n", s.ToString().c_str());
+      std::exit(1);
+    }
+    for (const QueryHit& h : hits) {
+      const int j = run->index_of[h.motion];
+      d[q][j] = std::min(d[q][j], h.distance);
+    }
   }
-  // Experiment: re-rank the index's top C by DTW on trajectories
-  // reconstructed from the stored networks.
-  Matrix small = dtw_matrix(true, true, 10, 64, &small_pair_s);
-  {
-    Matrix idx(n, std::vector<double>(n, big));
+  *per_query_s = t / n;
+  return d;
+}
+
+Matrix L2Distances(const std::vector<std::vector<double>>& f) {
+  const size_t n = f.size();
+  Matrix d(n, std::vector<double>(n, 0));
+  for (size_t q = 0; q < n; ++q)
+    for (size_t j = 0; j < n; ++j) d[q][j] = L2(f[q], f[j]);
+  return d;
+}
+
+// (b) DTW on root-relative part trajectories, in the recording's axes and
+// millimetres or heading/size normalised, from the motion or from its
+// stored network; per-pair CPU seconds in *pair_s.
+Matrix DtwDistances(const Run& run, bool normalise, bool from_model, double rate,
+                    int max_samples, double* pair_s) {
+  const int n = run.n();
+  TrajectoryOptions to;
+  to.rate_hz = rate;
+  to.max_samples = max_samples;
+  to.heading_normalise = normalise;
+  to.scale_normalise = normalise;
+  std::vector<PartTrajectories> tr(n);
+  for (int i = 0; i < n; ++i) {
+    Eigen::MatrixXd x;
+    if (from_model) {
+      if (!ReconstructMotion(run.stored[i].model, &x).ok()) std::exit(1);
+    } else {
+      x = run.items[i].motion.positions;
+    }
+    if (!ComputePartTrajectories(x, run.items[i].motion.point_parts,
+                                 run.items[i].motion.fps, to, &tr[i]).ok())
+      std::exit(1);
+  }
+  Matrix d(n, std::vector<double>(n, 0));
+  const double t0 = ThreadCpuSeconds();
+  int pairs = 0;
+  for (int q = 0; q < n; ++q)
+    for (int j = q + 1; j < n; ++j) {
+      const auto pd = PartDtwDistances(tr[q], tr[j]);
+      double s = 0;
+      for (double x : pd) s += x;
+      d[q][j] = d[j][q] = s;
+      ++pairs;
+    }
+  *pair_s = (ThreadCpuSeconds() - t0) / pairs;
+  return d;
+}
+
+// Experiment: the index's top C re-ranked by `small` (DTW on trajectories
+// reconstructed from the stored networks), the rest in index order.
+void AddReRanked(const Matrix& small, Run* run) {
+  const int n = run->n();
+  QueryOptions all;
+  all.k = n;
+  Matrix idx(n, std::vector<double>(n, kFar));
+  for (int q = 0; q < n; ++q) {
+    std::vector<QueryHit> hits;
+    if (!run->store->QueryByMotion(run->items[q].name, -1, all, &hits).ok()) std::exit(1);
+    for (const QueryHit& h : hits) idx[q][run->index_of[h.motion]] = h.distance;
+  }
+  for (int c : {8, 16, 32, 64, n}) {
+    Matrix d(n, std::vector<double>(n, kFar));
     for (int q = 0; q < n; ++q) {
-      std::vector<QueryHit> hits;
-      if (!store->QueryByMotion(items[q].name, -1, all, &hits).ok()) return 1;
-      for (const QueryHit& h : hits) idx[q][index_of[h.motion]] = h.distance;
+      std::vector<int> order;
+      for (int j = 0; j < n; ++j)
+        if (j != q) order.push_back(j);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return idx[q][a] < idx[q][b]; });
+      for (size_t r = 0; r < order.size(); ++r)
+        d[q][order[r]] = static_cast<int>(r) < c ? small[q][order[r]] : 1e6 + r;
     }
-    for (int c : {8, 16, 32, 64, n}) {
-      Matrix d(n, std::vector<double>(n, big));
-      for (int q = 0; q < n; ++q) {
-        std::vector<int> order;
-        for (int j = 0; j < n; ++j)
-          if (j != q) order.push_back(j);
-        std::stable_sort(order.begin(), order.end(),
-                         [&](int a, int b) { return idx[q][a] < idx[q][b]; });
-        for (size_t r = 0; r < order.size(); ++r)
-          d[q][order[r]] = static_cast<int>(r) < c ? small[q][order[r]] : 1e6 + r;
-      }
-      methods.push_back(c == n ? std::string("rr-all") : "rr" + std::to_string(c));
-      scores.push_back(Evaluate(items, d));
-    }
+    run->Add(c == n ? std::string("rr-all") : "rr" + std::to_string(c), d);
   }
-  // (c) our frequencies alone (log2 of the two per-part oscillators),
-  // uniform weights.
-  {
-    std::vector<std::vector<double>> f(n);
-    for (int i = 0; i < n; ++i) {
-      PartRhythms r;
-      if (!ComputePartRhythms(items[i].motion, stored[i].model.segments[0], &r).ok())
-        return 1;
-      for (int p = 0; p < kNumBodyParts; ++p)
-        for (int c = 0; c < 2; ++c)
-          f[i].push_back(r.present[p] ? std::log2(r.frequencies_hz[p][c]) : 0.0);
-    }
-    Matrix d(n, std::vector<double>(n, 0));
-    for (int q = 0; q < n; ++q)
-      for (int j = 0; j < n; ++j) d[q][j] = L2(f[q], f[j]);
-    methods.push_back("(c)freq");
-    scores.push_back(Evaluate(items, d));
+}
+
+// (c) our frequencies alone (log2 of the two per-part oscillators).
+bool FrequencyFeatures(const Run& run, std::vector<std::vector<double>>* f) {
+  f->assign(run.n(), {});
+  for (int i = 0; i < run.n(); ++i) {
+    PartRhythms r;
+    if (!ComputePartRhythms(run.items[i].motion, run.stored[i].model.segments[0], &r).ok())
+      return false;
+    for (int p = 0; p < kNumBodyParts; ++p)
+      for (int c = 0; c < 2; ++c)
+        (*f)[i].push_back(r.present[p] ? std::log2(r.frequencies_hz[p][c]) : 0.0);
   }
-  PrintTable("Retrieval (each motion queried against all others)", items, methods,
-             scores, {"ours", "(a)fft", "(b)dtw", "(b')dtw-norm", "(c)freq"});
+  return true;
+}
+
+struct Costs {
+  double ours_query_s = 0, dtw_pair_s = 0, dtwn_pair_s = 0, small_pair_s = 0;
+};
+
+// Every method's distances, scored; false on a failed query.
+bool RankAll(Run* run, Costs* costs) {
+  run->Add("ours", StoreDistances(run, &costs->ours_query_s));
+  std::vector<std::vector<double>> f(run->n());
+  for (int i = 0; i < run->n(); ++i) f[i] = FftFeatures(run->items[i].motion);
+  run->Add("(a)fft", L2Distances(f));
+  run->Add("(b)dtw", DtwDistances(*run, false, false, 30, 1 << 20, &costs->dtw_pair_s));
+  run->Add("(b')dtw-norm", DtwDistances(*run, true, false, 30, 1 << 20, &costs->dtwn_pair_s));
+  AddReRanked(DtwDistances(*run, true, true, 10, 64, &costs->small_pair_s), run);
+  if (!FrequencyFeatures(*run, &f)) return false;
+  run->Add("(c)freq", L2Distances(f));
+  return true;
+}
+
+// The index at 100k segments: the stored vectors plus jittered copies
+// (each dimension + N(0, 0.25^2)), queried with the stored vectors, k=10.
+bool PrintScaledIndexCost(const Run& run, const Costs& costs) {
+  const int n = run.n();
+  std::unique_ptr<FeatureIndex> big_index = NewKdTreeIndex();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.25f);
+  const int target = 100000;
+  for (int i = 0; i < target; ++i) {
+    std::vector<float> v = run.stored[i % n].segment_features[0];
+    if (i >= n)
+      for (float& x : v) x += noise(rng);
+    if (!big_index->Add(SegmentKey{i, 0}, v).ok()) return false;
+  }
+  SearchParams sp;
+  sp.k = 10;
+  std::vector<double> times;
+  for (int rep = 0; rep < 5; ++rep)
+    for (int q = 0; q < n; ++q) {
+      std::vector<SegmentHit> hits;
+      const double t0 = ThreadCpuSeconds();
+      if (!big_index->Search(run.stored[q].segment_features[0], sp, &hits).ok()) return false;
+      times.push_back(ThreadCpuSeconds() - t0);
+    }
+  std::sort(times.begin(), times.end());
+  double mean = 0;
+  for (double t : times) mean += t;
+  mean /= times.size();
+  const double p99 = times[static_cast<size_t>(0.99 * (times.size() - 1))];
+  std::printf("| ours: kd-tree search, 100k segments (k=10) | | mean %.3f ms, p99 %.3f ms |\n",
+              mean * 1e3, p99 * 1e3);
+  std::printf("| ratio (b')dtw-norm / ours at 100k | | %.0fx (mean) |\n",
+              costs.dtwn_pair_s * 1e5 / mean);
+  return true;
+}
+
+bool PrintReport(const Run& run, const Costs& costs) {
+  const int n = run.n();
+  PrintTable("Retrieval (each motion queried against all others)", run.items, run.methods,
+             run.scores, {"ours", "(a)fft", "(b)dtw", "(b')dtw-norm", "(c)freq"});
   PrintTable(
       "Experiment: the index's top C re-ranked by DTW on trajectories "
       "reconstructed from the stored networks (10 Hz, <= 64 samples), the rest "
       "in index order",
-      items, methods, scores, {"ours", "rr8", "rr16", "rr32", "rr64", "rr-all"});
-
-  // Cost.
+      run.items, run.methods, run.scores, {"ours", "rr8", "rr16", "rr32", "rr64", "rr-all"});
   std::printf("\nQuery cost (thread CPU time)\n");
   std::printf("| method | per query, %d stored | per query, 100k stored (extrapolated) |\n", n);
   std::printf("|---|---:|---:|\n");
   std::printf("| ours (MotionStore::QueryByMotion: catalog read + index) | %.3f ms | see kd-tree row |\n",
-              ours_index_s * 1e3);
-  std::printf("| (b)dtw | %.3f ms (%.1f us/pair) | %.1f s |\n", dtw_pair_s * n * 1e3,
-              dtw_pair_s * 1e6, dtw_pair_s * 1e5);
-  std::printf("| (b')dtw-norm | %.3f ms (%.1f us/pair) | %.1f s |\n", dtwn_pair_s * n * 1e3,
-              dtwn_pair_s * 1e6, dtwn_pair_s * 1e5);
-  std::printf("| re-rank pair (10 Hz, <=64) | %.1f us/pair |  |\n", small_pair_s * 1e6);
+              costs.ours_query_s * 1e3);
+  std::printf("| (b)dtw | %.3f ms (%.1f us/pair) | %.1f s |\n", costs.dtw_pair_s * n * 1e3,
+              costs.dtw_pair_s * 1e6, costs.dtw_pair_s * 1e5);
+  std::printf("| (b')dtw-norm | %.3f ms (%.1f us/pair) | %.1f s |\n",
+              costs.dtwn_pair_s * n * 1e3, costs.dtwn_pair_s * 1e6, costs.dtwn_pair_s * 1e5);
+  std::printf("| re-rank pair (10 Hz, <=64) | %.1f us/pair |  |\n", costs.small_pair_s * 1e6);
+  return PrintScaledIndexCost(run, costs);
+}
 
-  // The index at 100k segments: the stored vectors plus jittered copies
-  // (each dimension + N(0, 0.25^2)), queried with the stored vectors, k=10.
-  {
-    std::unique_ptr<FeatureIndex> big_index = NewKdTreeIndex();
-    std::mt19937_64 rng(3);
-    std::normal_distribution<float> noise(0.0f, 0.25f);
-    const int target = 100000;
-    for (int i = 0; i < target; ++i) {
-      std::vector<float> v = stored[i % n].segment_features[0];
-      if (i >= n)
-        for (float& x : v) x += noise(rng);
-      if (!big_index->Add(SegmentKey{i, 0}, v).ok()) return 1;
-    }
-    SearchParams sp;
-    sp.k = 10;
-    std::vector<double> times;
-    for (int rep = 0; rep < 5; ++rep)
-      for (int q = 0; q < n; ++q) {
-        std::vector<SegmentHit> hits;
-        const double t0 = ThreadCpuSeconds();
-        if (!big_index->Search(stored[q].segment_features[0], sp, &hits).ok()) return 1;
-        times.push_back(ThreadCpuSeconds() - t0);
-      }
-    std::sort(times.begin(), times.end());
-    double mean = 0;
-    for (double t : times) mean += t;
-    mean /= times.size();
-    const double p99 = times[static_cast<size_t>(0.99 * (times.size() - 1))];
-    std::printf("| ours: kd-tree search, 100k segments (k=10) | | mean %.3f ms, p99 %.3f ms |\n",
-                mean * 1e3, p99 * 1e3);
-    std::printf("| ratio (b')dtw-norm / ours at 100k | | %.0fx (mean) |\n",
-                dtwn_pair_s * 1e5 / mean);
+// Loads, ingests and ranks; the exit status.
+int RunBench(const RetrievalFlags& flags, const std::string& synth_dir) {
+  Run run;
+  Status st;
+  if (flags.real) st = LoadRealItems(&run.items);
+  if (st.ok() && flags.synth_per_style > 0)
+    st = LoadSynthItems(flags.synth_per_style, synth_dir, &run.items);
+  if (st.ok()) {
+    std::printf("labelled motions: %d\n", run.n());
+    st = MotionStore::Open(":memory:", &run.store);
   }
-  if (!synth_dir.empty()) std::filesystem::remove_all(synth_dir);
-  return 0;
+  double ingest_s = 0;
+  if (st.ok()) st = IngestAll(run.items, run.store.get(), &ingest_s);
+  if (!st.ok()) {
+    std::fprintf(stderr, "retrieval_bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  const int n = run.n();
+  std::printf("ingest (fit + features): %.2f s CPU total, %.3f s per motion\n",
+              ingest_s, ingest_s / n);
+  run.stored.resize(n);
+  for (int i = 0; i < n; ++i) {
+    run.index_of[run.items[i].name] = i;
+    if (!run.store->GetMotion(run.items[i].name, &run.stored[i]).ok()) return 1;
+  }
+  if (!flags.dump_path.empty() && !DumpDescriptors(flags.dump_path, run.items, run.stored).ok())
+    return 1;
+  Costs costs;
+  if (!RankAll(&run, &costs)) return 1;
+  return PrintReport(run, costs) ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  RetrievalFlags flags;
+  const int parsed = ParseRetrievalFlags(argc, argv, &flags);
+  if (parsed >= 0) return parsed;
+  const std::string synth_dir =
+      (std::filesystem::temp_directory_path() / ("retrieval_bench_" + std::to_string(getpid())))
+          .string();
+  const int status = RunBench(flags, synth_dir);
+  if (flags.synth_per_style > 0) std::filesystem::remove_all(synth_dir);
+  return status;
 }
