@@ -224,8 +224,12 @@ if(MOTIONDB_BUILD_BENCH)
     target_link_libraries(${bname} PRIVATE motiondb_index motiondb_core CLI11::CLI11)
     target_compile_options(${bname} PRIVATE ${MOTIONDB_WARNINGS})
   endforeach()
-  # The load run is a gRPC client of the real server binary.
+  # The load run is a gRPC client of the real server binary; its helpers
+  # are named load_*.cc so the glob above does not make them executables.
   if(TARGET load_bench)
+    target_sources(load_bench PRIVATE
+      ${CMAKE_CURRENT_SOURCE_DIR}/bench/load_clients.cc
+      ${CMAKE_CURRENT_SOURCE_DIR}/bench/load_setup.cc)
     target_link_libraries(load_bench PRIVATE motiondb_proto gRPC::grpc++ absl::synchronization)
     if(TARGET motiondb-server)
       add_dependencies(load_bench motiondb-server)
