@@ -317,21 +317,6 @@ Status WritePositionsTrc(const std::string& path,
   return Status::OK();
 }
 
-std::string ContentHash(const std::string& bytes) {
-  uint64_t h = 14695981039346656037ull;  // FNV-1a 64-bit offset basis
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;  // FNV 64-bit prime
-  }
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out(16, '0');
-  for (int i = 15; i >= 0; --i) {
-    out[i] = kHex[h & 0xf];
-    h >>= 4;
-  }
-  return out;
-}
-
 Status ReadFileBytes(const std::string& path, std::string* bytes) {
   File file(std::fopen(path.c_str(), "rb"));
   if (file.get() == nullptr) return ErrnoError(path, "cannot open", errno);

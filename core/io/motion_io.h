@@ -71,9 +71,6 @@ Status WritePositionsC3d(const std::string& path,
                          const std::vector<std::string>& point_names,
                          double fps, const Eigen::MatrixXd& positions);
 
-// Stable 64-bit FNV-1a digest of `bytes` as 16 hex digits (dedupe key).
-std::string ContentHash(const std::string& bytes);
-
 // Reads a whole file into *bytes; IOError names the path.
 Status ReadFileBytes(const std::string& path, std::string* bytes);
 

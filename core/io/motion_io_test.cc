@@ -171,14 +171,6 @@ TEST(ReadFileBytesTest, ReadsBinaryAndReportsErrors) {
   EXPECT_EQ(s.message(), dir + ": is a directory");
 }
 
-TEST(ContentHashTest, Fnv1a64Vectors) {
-  EXPECT_EQ(ContentHash(""), "cbf29ce484222325");
-  EXPECT_EQ(ContentHash("a"), "af63dc4c8601ec8c");
-  EXPECT_EQ(ContentHash("foobar"), "85944171f73967e8");
-  EXPECT_EQ(ContentHash(std::string("\0", 1)), "af63bd4c8601b7df");
-  EXPECT_NE(ContentHash("ab"), ContentHash("ba"));
-}
-
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
   std::string cell;
