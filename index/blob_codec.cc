@@ -311,100 +311,135 @@ std::string EncodeNames(const std::vector<std::string>& names) {
   return out;
 }
 
-Status DecodeNames(const std::string& s, const std::string& what,
-                   std::vector<std::string>* names) {
-  names->clear();
-  size_t i = 0;
-  auto bad = [&](const std::string& why) {
-    return Status::Corruption(what + " is not a JSON array of strings (" +
-                              why + " at byte " + std::to_string(i) + ")");
-  };
-  auto skip_ws = [&] {
-    while (i < s.size() && (s[i] == ' ' || s[i] == '\n' || s[i] == '\r' || s[i] == '\t')) ++i;
-  };
-  auto hex4 = [&](uint32_t* v) {
-    if (i + 4 > s.size()) return false;
+namespace {
+
+// A recursive-descent reader of one JSON array of strings; errors name the
+// byte offset where parsing stopped.
+class NameListParser {
+ public:
+  NameListParser(const std::string& s, const std::string& what) : s_(s), what_(what) {}
+
+  Status Parse(std::vector<std::string>* names) {
+    SkipWhitespace();
+    if (i_ >= s_.size() || s_[i_] != '[') return Bad("expected '['");
+    ++i_;
+    SkipWhitespace();
+    if (i_ < s_.size() && s_[i_] == ']') {
+      ++i_;
+    } else {
+      for (;;) {
+        SkipWhitespace();
+        std::string name;
+        MOTIONDB_RETURN_IF_ERROR(ParseString(&name));
+        names->push_back(std::move(name));
+        SkipWhitespace();
+        if (i_ < s_.size() && s_[i_] == ',') {
+          ++i_;
+          continue;
+        }
+        if (i_ < s_.size() && s_[i_] == ']') {
+          ++i_;
+          break;
+        }
+        return Bad("expected ',' or ']'");
+      }
+    }
+    SkipWhitespace();
+    if (i_ != s_.size()) return Bad("trailing bytes");
+    return Status::OK();
+  }
+
+ private:
+  Status Bad(const std::string& why) const {
+    return Status::Corruption(what_ + " is not a JSON array of strings (" + why +
+                              " at byte " + std::to_string(i_) + ")");
+  }
+
+  void SkipWhitespace() {
+    while (i_ < s_.size() &&
+           (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\r' || s_[i_] == '\t'))
+      ++i_;
+  }
+
+  bool Hex4(uint32_t* v) {
+    if (i_ + 4 > s_.size()) return false;
     *v = 0;
     for (int k = 0; k < 4; ++k) {
-      char c = s[i + k];
+      const char c = s_[i_ + k];
       *v <<= 4;
       if (c >= '0' && c <= '9') *v |= static_cast<uint32_t>(c - '0');
       else if (c >= 'a' && c <= 'f') *v |= static_cast<uint32_t>(c - 'a' + 10);
       else if (c >= 'A' && c <= 'F') *v |= static_cast<uint32_t>(c - 'A' + 10);
       else return false;
     }
-    i += 4;
+    i_ += 4;
     return true;
-  };
-  skip_ws();
-  if (i >= s.size() || s[i] != '[') return bad("expected '['");
-  ++i;
-  skip_ws();
-  if (i < s.size() && s[i] == ']') {
-    ++i;
-  } else {
+  }
+
+  // After the 'u' of an escape: one code point, joining a surrogate pair when the low half
+  // follows (a lone half is encoded as it is).
+  Status ParseUnicodeEscape(std::string* name) {
+    uint32_t cp = 0;
+    if (!Hex4(&cp)) return Bad("bad \\u escape");
+    if (cp >= 0xd800 && cp < 0xdc00 && i_ + 6 <= s_.size() && s_[i_] == '\\' &&
+        s_[i_ + 1] == 'u') {
+      const size_t save = i_;
+      i_ += 2;
+      uint32_t lo = 0;
+      if (Hex4(&lo) && lo >= 0xdc00 && lo < 0xe000) {
+        cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
+      } else {
+        i_ = save;
+      }
+    }
+    AppendUtf8(cp, name);
+    return Status::OK();
+  }
+
+  // After a backslash.
+  Status ParseEscape(std::string* name) {
+    if (i_ >= s_.size()) return Bad("unterminated escape");
+    switch (s_[i_++]) {
+      case '"': name->push_back('"'); break;
+      case '\\': name->push_back('\\'); break;
+      case '/': name->push_back('/'); break;
+      case 'b': name->push_back('\b'); break;
+      case 'f': name->push_back('\f'); break;
+      case 'n': name->push_back('\n'); break;
+      case 'r': name->push_back('\r'); break;
+      case 't': name->push_back('\t'); break;
+      case 'u': return ParseUnicodeEscape(name);
+      default: return Bad("bad escape");
+    }
+    return Status::OK();
+  }
+
+  Status ParseString(std::string* name) {
+    if (i_ >= s_.size() || s_[i_] != '"') return Bad("expected '\"'");
+    ++i_;
     for (;;) {
-      skip_ws();
-      if (i >= s.size() || s[i] != '"') return bad("expected '\"'");
-      ++i;
-      std::string name;
-      for (;;) {
-        if (i >= s.size()) return bad("unterminated string");
-        char c = s[i++];
-        if (c == '"') break;
-        if (c != '\\') {
-          name.push_back(c);
-          continue;
-        }
-        if (i >= s.size()) return bad("unterminated escape");
-        char e = s[i++];
-        switch (e) {
-          case '"': name.push_back('"'); break;
-          case '\\': name.push_back('\\'); break;
-          case '/': name.push_back('/'); break;
-          case 'b': name.push_back('\b'); break;
-          case 'f': name.push_back('\f'); break;
-          case 'n': name.push_back('\n'); break;
-          case 'r': name.push_back('\r'); break;
-          case 't': name.push_back('\t'); break;
-          case 'u': {
-            uint32_t cp = 0;
-            if (!hex4(&cp)) return bad("bad \\u escape");
-            if (cp >= 0xd800 && cp < 0xdc00 && i + 6 <= s.size() &&
-                s[i] == '\\' && s[i + 1] == 'u') {
-              size_t save = i;
-              i += 2;
-              uint32_t lo = 0;
-              if (hex4(&lo) && lo >= 0xdc00 && lo < 0xe000) {
-                cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
-              } else {
-                i = save;
-              }
-            }
-            AppendUtf8(cp, &name);
-            break;
-          }
-          default:
-            return bad("bad escape");
-        }
+      if (i_ >= s_.size()) return Bad("unterminated string");
+      const char c = s_[i_++];
+      if (c == '"') return Status::OK();
+      if (c == '\\') {
+        MOTIONDB_RETURN_IF_ERROR(ParseEscape(name));
+      } else {
+        name->push_back(c);
       }
-      names->push_back(std::move(name));
-      skip_ws();
-      if (i < s.size() && s[i] == ',') {
-        ++i;
-        continue;
-      }
-      if (i < s.size() && s[i] == ']') {
-        ++i;
-        break;
-      }
-      return bad("expected ',' or ']'");
     }
   }
-  skip_ws();
-  if (i != s.size()) return bad("trailing bytes");
-  return Status::OK();
+
+  const std::string& s_;
+  const std::string& what_;
+  size_t i_ = 0;
+};
+
+}  // namespace
+
+Status DecodeNames(const std::string& s, const std::string& what,
+                   std::vector<std::string>* names) {
+  names->clear();
+  return NameListParser(s, what).Parse(names);
 }
 
-// One of two values that must agree; 0 means "not set".
 }  // namespace motiondb

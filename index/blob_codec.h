@@ -1,5 +1,15 @@
 // Exact, host-independent encodings of the catalog's blobs and texts
-// (internal to index/; formats in index/catalog.cc's header comment).
+// (internal to index/).
+//
+// Formats:
+//   point_names  TEXT, a JSON array of strings (any byte survives: '"', '\'
+//                and control characters are escaped, other bytes are kept);
+//   point_parts  BLOB, int32 little-endian per point;
+//   frequencies  BLOB, float64 little-endian per oscillator;
+//   weights      BLOB, int32 rows, int32 cols, then rows*cols float64 in
+//                column-major (Eigen) order, all little-endian;
+//   features     BLOB, float32 little-endian per dimension.
+// REAL columns store NaN as NULL (SQLite has no NaN) and read NULL as NaN.
 #ifndef MOTIONDB_INDEX_BLOB_CODEC_H_
 #define MOTIONDB_INDEX_BLOB_CODEC_H_
 

@@ -5,16 +5,6 @@
 // syncs the WAL on every commit, so a PutMotion that returned OK survives
 // a power cut. One fsync per motion is negligible next to fitting it
 // (seconds), so we take the stronger guarantee.
-//
-// Encodings (all exact, independent of the host byte order):
-//   point_names  TEXT, a JSON array of strings (any byte survives: '"', '\'
-//                and control characters are escaped, other bytes are kept);
-//   point_parts  BLOB, int32 little-endian per point;
-//   frequencies  BLOB, float64 little-endian per oscillator;
-//   weights      BLOB, int32 rows, int32 cols, then rows*cols float64 in
-//                column-major (Eigen) order, all little-endian;
-//   features     BLOB, float32 little-endian per dimension.
-// REAL columns store NaN as NULL (SQLite has no NaN) and read NULL as NaN.
 #include "index/catalog.h"
 
 #include <sqlite3.h>
@@ -104,100 +94,129 @@ Status Catalog::Open(const std::string& path, std::unique_ptr<Catalog>* out) {
   return Status::OK();
 }
 
+namespace {
+
+// The scalar columns PutMotion derives from a motion and its model.
+struct MotionRowScalars {
+  double fps = 0;
+  int frames = 0;
+  int points = 0;
+  int64_t created = 0;
+};
+
+Status DeriveScalars(const StoredMotion& motion, const std::string& what,
+                     MotionRowScalars* out) {
+  const MotionModel& model = motion.model;
+  if (!(std::isnan(motion.fps) && std::isnan(model.fps))) {
+    MOTIONDB_RETURN_IF_ERROR(Reconcile(motion.fps, model.fps, what + ": fps", &out->fps));
+  } else {
+    out->fps = motion.fps;
+  }
+  MOTIONDB_RETURN_IF_ERROR(
+      Reconcile(motion.frames, model.frames, what + ": frame count", &out->frames));
+  out->points =
+      model.points != 0 ? model.points : static_cast<int>(motion.point_names.size());
+  out->created = motion.created_unix != 0 ? motion.created_unix
+                                          : static_cast<int64_t>(std::time(nullptr));
+  return Status::OK();
+}
+
+// AlreadyExists when `hash` is stored as either kind of content hash.
+Status CheckHashFree(sqlite3* db, const std::string& hash, const std::string& what) {
+  if (hash.empty()) return Status::OK();
+  Stmt st(db);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT name FROM motions WHERE content_hash = ?1 OR legacy_hash = ?1", what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, hash));
+  bool row = false;
+  MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+  if (row) {
+    return Status::AlreadyExists("content already stored as motion '" + st.Text(0) + "'");
+  }
+  return Status::OK();
+}
+
+// AlreadyExists when the name or either hash of `motion` is taken.
+Status CheckMotionFree(sqlite3* db, const StoredMotion& motion, const std::string& what) {
+  {
+    Stmt st(db);
+    MOTIONDB_RETURN_IF_ERROR(st.Prepare("SELECT 1 FROM motions WHERE name = ?", what));
+    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion.name));
+    bool row = false;
+    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
+    if (row) return Status::AlreadyExists("motion '" + motion.name + "' already exists");
+  }
+  MOTIONDB_RETURN_IF_ERROR(CheckHashFree(db, motion.content_hash, what));
+  return CheckHashFree(db, motion.legacy_hash, what);
+}
+
+// Inserts the motions row (`source` already encoded) and sets *id.
+Status InsertMotionRow(sqlite3* db, const StoredMotion& motion, const MotionRowScalars& sc,
+                       const std::string& source, const std::string& what, int64_t* id) {
+  const MotionModel& model = motion.model;
+  Stmt st(db);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "INSERT INTO motions (name, label, source_file, source_format, "
+      "content_hash, fps, frames, points, point_names, point_parts, "
+      "fit_settings, relative_error, mpjpe_mm, fit_seconds, created, "
+      "blend_frames, segmentation, source, features, features_version, legacy_hash) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion.name));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion.label));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(3, motion.source_file));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(4, motion.source_format));
+  MOTIONDB_RETURN_IF_ERROR(st.BindTextOrNull(5, motion.content_hash));
+  MOTIONDB_RETURN_IF_ERROR(st.BindDouble(6, sc.fps));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(7, sc.frames));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(8, sc.points));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(9, EncodeNames(motion.point_names)));
+  MOTIONDB_RETURN_IF_ERROR(st.BindBlob(10, EncodeInts(motion.point_parts)));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(11, motion.fit_settings_json));
+  MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, model.relative_error));
+  MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, model.mpjpe_mm));
+  MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, model.fit_seconds));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, sc.created));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, model.blend_frames));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(17, motion.segmentation));
+  MOTIONDB_RETURN_IF_ERROR(source.empty() ? st.BindNull(18) : st.BindBlob(18, source));
+  const bool whole = !motion.whole_features.empty();
+  MOTIONDB_RETURN_IF_ERROR(whole ? st.BindBlob(19, EncodeFloats(motion.whole_features))
+                                 : st.BindNull(19));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(20, whole ? kWindowFeaturesVersion : 0));
+  MOTIONDB_RETURN_IF_ERROR(st.BindTextOrNull(21, motion.legacy_hash));
+  MOTIONDB_RETURN_IF_ERROR(st.Run());
+  *id = sqlite3_last_insert_rowid(db);
+  return Status::OK();
+}
+
+}  // namespace
+
 Status Catalog::PutMotion(StoredMotion* motion) {
   std::lock_guard<std::mutex> lock(mu_);
   const std::string what = "storing motion '" + motion->name + "'";
   if (motion->name.empty()) {
     return Status::InvalidArgument("storing a motion: the name is empty");
   }
-  const MotionModel& model = motion->model;
   MOTIONDB_RETURN_IF_ERROR(CheckStoredShape(*motion, what));
   std::string source;
   if (motion->source.size() > 0) {
     Status st = EncodePositions(motion->source, &source);
     if (!st.ok()) return Status::InvalidArgument(what + ": " + st.message());
   }
-  double fps = 0;
-  int frames = 0;
-  if (!(std::isnan(motion->fps) && std::isnan(model.fps))) {
-    MOTIONDB_RETURN_IF_ERROR(Reconcile(motion->fps, model.fps, what + ": fps", &fps));
-  } else {
-    fps = motion->fps;
-  }
-  MOTIONDB_RETURN_IF_ERROR(
-      Reconcile(motion->frames, model.frames, what + ": frame count", &frames));
-  const int points =
-      model.points != 0 ? model.points : static_cast<int>(motion->point_names.size());
-  const int64_t created =
-      motion->created_unix != 0 ? motion->created_unix
-                                : static_cast<int64_t>(std::time(nullptr));
+  MotionRowScalars scalars;
+  MOTIONDB_RETURN_IF_ERROR(DeriveScalars(*motion, what, &scalars));
 
   Transaction txn(db_);
   MOTIONDB_RETURN_IF_ERROR(txn.Begin(what));
-  {
-    Stmt st(db_);
-    MOTIONDB_RETURN_IF_ERROR(
-        st.Prepare("SELECT 1 FROM motions WHERE name = ?", what));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (row) {
-      return Status::AlreadyExists("motion '" + motion->name +
-                                   "' already exists");
-    }
-  }
-  if (!motion->content_hash.empty()) {
-    Stmt st(db_);
-    MOTIONDB_RETURN_IF_ERROR(
-        st.Prepare("SELECT name FROM motions WHERE content_hash = ?", what));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->content_hash));
-    bool row = false;
-    MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-    if (row) {
-      return Status::AlreadyExists("content already stored as motion '" +
-                                   st.Text(0) + "'");
-    }
-  }
+  MOTIONDB_RETURN_IF_ERROR(CheckMotionFree(db_, *motion, what));
   int64_t id = 0;
-  {
-    Stmt st(db_);
-    MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-        "INSERT INTO motions (name, label, source_file, source_format, "
-        "content_hash, fps, frames, points, point_names, point_parts, "
-        "fit_settings, relative_error, mpjpe_mm, fit_seconds, created, "
-        "blend_frames, segmentation, source, features, features_version) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-        what));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion->name));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion->label));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(3, motion->source_file));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(4, motion->source_format));
-    MOTIONDB_RETURN_IF_ERROR(st.BindTextOrNull(5, motion->content_hash));
-    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(6, fps));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(7, frames));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(8, points));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(9, EncodeNames(motion->point_names)));
-    MOTIONDB_RETURN_IF_ERROR(st.BindBlob(10, EncodeInts(motion->point_parts)));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(11, motion->fit_settings_json));
-    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(12, model.relative_error));
-    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(13, model.mpjpe_mm));
-    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, model.fit_seconds));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, created));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, model.blend_frames));
-    MOTIONDB_RETURN_IF_ERROR(st.BindText(17, motion->segmentation));
-    MOTIONDB_RETURN_IF_ERROR(source.empty() ? st.BindNull(18) : st.BindBlob(18, source));
-    const bool whole = !motion->whole_features.empty();
-    MOTIONDB_RETURN_IF_ERROR(whole ? st.BindBlob(19, EncodeFloats(motion->whole_features))
-                                   : st.BindNull(19));
-    MOTIONDB_RETURN_IF_ERROR(st.BindInt(20, whole ? kWindowFeaturesVersion : 0));
-    MOTIONDB_RETURN_IF_ERROR(st.Run());
-    id = sqlite3_last_insert_rowid(db_);
-  }
+  MOTIONDB_RETURN_IF_ERROR(InsertMotionRow(db_, *motion, scalars, source, what, &id));
   MOTIONDB_RETURN_IF_ERROR(InsertSegments(db_, id, *motion, what));
   MOTIONDB_RETURN_IF_ERROR(InsertWindows(db_, id, motion->window_features, what));
   MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
   motion->id = id;
-  motion->created_unix = created;
+  motion->created_unix = scalars.created;
   return Status::OK();
 }
 
@@ -219,19 +238,37 @@ Status Catalog::GetMotionById(int64_t id, StoredMotion* motion) {
       [&](Stmt* st) { return st->BindInt(1, id); }, motion);
 }
 
-Status Catalog::FindByHash(const std::string& content_hash, std::string* name) {
+Status Catalog::FindByHash(const std::string& hash, std::string* name) {
   std::lock_guard<std::mutex> lock(mu_);
-  const std::string what = "looking up content hash " + content_hash;
-  if (content_hash.empty()) return Status::NotFound("empty content hash");
+  const std::string what = "looking up content hash " + hash;
+  if (hash.empty()) return Status::NotFound("empty content hash");
   Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(
-      st.Prepare("SELECT name FROM motions WHERE content_hash = ?", what));
-  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, content_hash));
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "SELECT name FROM motions WHERE content_hash = ?1 OR legacy_hash = ?1", what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, hash));
   bool row = false;
   MOTIONDB_RETURN_IF_ERROR(st.Step(&row));
-  if (!row) return Status::NotFound("no motion has content hash " + content_hash);
+  if (!row) return Status::NotFound("no motion has content hash " + hash);
   *name = st.Text(0);
   return Status::OK();
+}
+
+Status Catalog::AdoptContentHash(const std::string& legacy_hash,
+                                 const std::string& content_hash) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (legacy_hash.empty() || content_hash.empty()) return Status::OK();
+  const std::string what = "recording content hash " + content_hash +
+                           " for legacy hash " + legacy_hash;
+  // A motion already holding content_hash keeps it (UNIQUE): nothing to do.
+  Stmt st(db_);
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
+      "UPDATE motions SET content_hash = ?1 WHERE legacy_hash = ?2 AND "
+      "content_hash IS NULL AND NOT EXISTS "
+      "(SELECT 1 FROM motions WHERE content_hash = ?1)",
+      what));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, content_hash));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(2, legacy_hash));
+  return st.Run();
 }
 
 Status Catalog::ListMotions(std::vector<MotionSummary>* out) {

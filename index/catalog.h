@@ -26,7 +26,13 @@ struct StoredMotion {
   std::string label;
   std::string source_file;
   std::string source_format;
-  std::string content_hash;  // hex digest of the uploaded bytes
+  // SHA-256 of the uploaded bytes (core/io/content_hash.h), 64 hex digits;
+  // "" when unknown, or for a motion stored before schema version 5 whose
+  // content has not been uploaded again since.
+  std::string content_hash;
+  // The FNV-1a 64 hash (16 hex digits) a motion stored before schema
+  // version 5 was stored under; "" for later motions.
+  std::string legacy_hash;
   double fps = 0.0;
   int frames = 0;
   std::vector<std::string> point_names;
@@ -104,8 +110,8 @@ class Catalog {
   Catalog& operator=(const Catalog&) = delete;
 
   // Stores `motion` atomically and sets motion->id. AlreadyExists when the
-  // name is taken or the content hash is already stored (message names it).
-  // An empty content_hash means "unknown" and never clashes. fps/frames of
+  // name is taken or either hash is already stored as either kind (message
+  // names the motion). An empty hash means "unknown" and never clashes. fps/frames of
   // the motion and of its model must agree where both are non-zero (the
   // stored value fills in the other). InvalidArgument unless there is one
   // kFeatureDims-float vector per segment, the whole vector is empty or
@@ -121,8 +127,14 @@ class Catalog {
   Status GetMotionById(int64_t id, StoredMotion* motion);
   // The kept recording of motion `id`; NotFound when none was kept.
   Status GetSource(int64_t id, Eigen::MatrixXd* positions);
-  // Sets *name to the motion holding `content_hash`, or NotFound.
-  Status FindByHash(const std::string& content_hash, std::string* name);
+  // Sets *name to the motion whose content_hash or legacy_hash is `hash`,
+  // or NotFound. The two kinds differ in length, so never match each other.
+  Status FindByHash(const std::string& hash, std::string* name);
+  // Records `content_hash` as the hash of the motion stored under
+  // `legacy_hash` (the same upload, hashed both ways) when it has none yet;
+  // OK and unchanged when no such motion lacks one.
+  Status AdoptContentHash(const std::string& legacy_hash,
+                          const std::string& content_hash);
   Status ListMotions(std::vector<MotionSummary>* out);
   // Deletes the motion and everything stored with it; NotFound if absent.
   // Sets *id.

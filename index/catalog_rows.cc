@@ -43,6 +43,7 @@ Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
   m->model.blend_frames = static_cast<int>(st.Int(16));
   m->segmentation = st.Text(17);
   m->has_source = st.Int(18) != 0;
+  m->legacy_hash = st.Text(20);
   if (!st.IsNull(19)) {
     MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(19), what + " features", &m->whole_features));
     if (m->whole_features.size() != static_cast<size_t>(kFeatureDims))

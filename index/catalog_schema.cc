@@ -8,7 +8,7 @@ namespace motiondb {
 
 namespace {
 
-constexpr int kSchemaVersion = 4;
+constexpr int kSchemaVersion = 5;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -102,11 +102,27 @@ Status MigrateToV4(sqlite3* db) {
               "migrating to schema version 4");
 }
 
+// Version 5: content hashes are SHA-256 (core/io/content_hash.h). Every
+// hash stored before was FNV-1a 64 and moves to legacy_hash, where lookups
+// still find it. The SHA-256 of those uploads cannot be computed here: the
+// kept sources are quantised positions, not the uploaded bytes. A row gets
+// its SHA-256 when the same content is uploaded again
+// (Catalog::AdoptContentHash).
+Status MigrateToV5(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE motions ADD COLUMN legacy_hash TEXT;"
+              "UPDATE motions SET legacy_hash = content_hash, content_hash = NULL "
+              "WHERE content_hash IS NOT NULL;"
+              "CREATE UNIQUE INDEX motions_legacy_hash ON motions(legacy_hash);",
+              "migrating to schema version 5");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
     {3, MigrateToV3},
     {4, MigrateToV4},
+    {5, MigrateToV5},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");

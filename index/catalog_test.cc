@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "core/features/features.h"
+#include "core/io/content_hash.h"
 #include "index/catalog_test_util.h"
 #include "tests/test_util.h"
 
@@ -93,7 +94,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 4);
+  EXPECT_EQ(stats.schema_version, 5);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -244,7 +245,7 @@ TEST(CatalogTest, ReopenFindsEverything) {
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 4);
+  EXPECT_EQ(stats.schema_version, 5);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
 }
@@ -278,7 +279,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 4);
+  EXPECT_EQ(stats.schema_version, 5);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -314,7 +315,7 @@ TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 4);
+  EXPECT_EQ(stats.schema_version, 5);
   EXPECT_EQ(stats.integrity, "ok");
   std::vector<int64_t> stale;
   ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
@@ -347,6 +348,73 @@ TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
   // The untouched motion keeps its bytes.
   ASSERT_TRUE(c->GetMotion("old_b", &got).ok());
   EXPECT_EQ(got.segment_features, b.segment_features);
+}
+
+TEST(CatalogTest, MigratesVersionFourDatabaseKeepingLegacyHashes) {
+  // A version-4 file: its content hashes are FNV-1a 64 (16 hex digits).
+  const std::string dir = testing_util::MakeTempDir("catalog-v4");
+  const std::string path = dir + "/motions.db";
+  const std::string file = "bytes of an old upload";
+  const std::string fnv = LegacyContentHash(file);
+  const std::string sha = ContentHash(file);
+  {
+    auto c = OpenOrDie(path);
+    StoredMotion old = MakeMotion("old", fnv, 1, 5);
+    StoredMotion unhashed = MakeMotion("unhashed", "", 1, 5);
+    ASSERT_TRUE(c->PutMotion(&old).ok());
+    ASSERT_TRUE(c->PutMotion(&unhashed).ok());
+  }
+  RawExec(path, catalog_test::kBackToVersion4);
+  auto c = OpenOrDie(path);
+  CatalogStats stats;
+  ASSERT_TRUE(c->Stats(&stats).ok());
+  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.integrity, "ok");
+  StoredMotion got;
+  ASSERT_TRUE(c->GetMotion("old", &got).ok());
+  EXPECT_EQ(got.content_hash, "");
+  EXPECT_EQ(got.legacy_hash, fnv);
+  ASSERT_TRUE(c->GetMotion("unhashed", &got).ok());
+  EXPECT_EQ(got.legacy_hash, "");
+
+  // The old hash is still found; the new one only once the row adopts it.
+  std::string name;
+  ASSERT_TRUE(c->FindByHash(fnv, &name).ok());
+  EXPECT_EQ(name, "old");
+  EXPECT_EQ(c->FindByHash(sha, &name).code(), Status::Code::kNotFound);
+  // Neither kind may be stored twice.
+  StoredMotion clash = MakeMotion("clash", fnv, 1, 5);
+  EXPECT_EQ(c->PutMotion(&clash).code(), Status::Code::kAlreadyExists);
+  ASSERT_TRUE(c->AdoptContentHash(fnv, sha).ok());
+  name.clear();
+  ASSERT_TRUE(c->FindByHash(sha, &name).ok());
+  EXPECT_EQ(name, "old");
+  name.clear();
+  ASSERT_TRUE(c->FindByHash(fnv, &name).ok());
+  EXPECT_EQ(name, "old");
+  ASSERT_TRUE(c->GetMotion("old", &got).ok());
+  EXPECT_EQ(got.content_hash, sha);
+  EXPECT_EQ(got.legacy_hash, fnv);
+  // Adopting again, or for an unknown legacy hash, changes nothing.
+  ASSERT_TRUE(c->AdoptContentHash(fnv, ContentHash("other")).ok());
+  ASSERT_TRUE(c->AdoptContentHash(LegacyContentHash("other"), ContentHash("other")).ok());
+  ASSERT_TRUE(c->GetMotion("old", &got).ok());
+  EXPECT_EQ(got.content_hash, sha);
+  EXPECT_EQ(c->FindByHash(ContentHash("other"), &name).code(), Status::Code::kNotFound);
+
+  // New rows are stored and found under their SHA-256.
+  const std::string new_sha = ContentHash("bytes of a new upload");
+  StoredMotion fresh = MakeMotion("fresh", new_sha, 1, 5);
+  ASSERT_TRUE(c->PutMotion(&fresh).ok());
+  ASSERT_TRUE(c->FindByHash(new_sha, &name).ok());
+  EXPECT_EQ(name, "fresh");
+  c.reset();
+  // Reopening migrates nothing again.
+  auto again = OpenOrDie(path);
+  ASSERT_TRUE(again->FindByHash(fnv, &name).ok());
+  EXPECT_EQ(name, "old");
+  ASSERT_TRUE(again->FindByHash(new_sha, &name).ok());
+  EXPECT_EQ(name, "fresh");
 }
 
 TEST(CatalogTest, WrongSizedBlobIsCorruption) {
@@ -396,7 +464,7 @@ TEST(CatalogTest, StatsOnItsOwnConnectionSeesCommitsAndCorruption) {
     EXPECT_EQ(stats.motions, 1);
     EXPECT_EQ(stats.segments, 2);
     EXPECT_EQ(stats.integrity, "ok");
-    EXPECT_EQ(stats.schema_version, 4);
+    EXPECT_EQ(stats.schema_version, 5);
     StoredMotion b = MakeMotion("second", "s", 3, 2);
     ASSERT_TRUE(c->PutMotion(&b).ok());
     ASSERT_TRUE(c->Stats(&stats).ok());

@@ -170,9 +170,20 @@ inline void RawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
+// SQL that takes a current database back to schema version 4 (before
+// SHA-256 content hashes): legacy hashes return to content_hash.
+#define MOTIONDB_BACK_TO_VERSION_4                                     \
+  "DROP INDEX motions_legacy_hash;"                                    \
+  "UPDATE motions SET content_hash = legacy_hash "                     \
+  "WHERE legacy_hash IS NOT NULL;"                                     \
+  "ALTER TABLE motions DROP COLUMN legacy_hash;"
+constexpr const char* kBackToVersion4 =
+    MOTIONDB_BACK_TO_VERSION_4 "PRAGMA user_version = 4;";
+
 // SQL that takes a current database back to schema version 3 (before the
 // kept recordings, windows and whole-motion features).
 constexpr const char* kBackToVersion3 =
+    MOTIONDB_BACK_TO_VERSION_4
     "DROP TABLE windows;"
     "ALTER TABLE motions DROP COLUMN source;"
     "ALTER TABLE motions DROP COLUMN features;"

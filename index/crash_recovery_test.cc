@@ -26,6 +26,7 @@
 
 #include "core/features/features.h"
 #include "core/model/fit.h"
+#include "core/io/content_hash.h"
 #include "core/io/motion_io.h"
 #include "core/synth/synth.h"
 #include "core/features/window_features.h"

@@ -18,19 +18,15 @@
 //   * removal marks rows dead (tombstones), which the search skips; a level
 //     that is more than half dead is rebuilt from its live rows.
 //
-// The tree itself was FLANN's KDTreeSingleIndex until bench/index_bench
-// showed that the same split rule (FLANN's middle split, kept below) in a
-// tree of our own builds 2.5x faster and holds 40% less memory per
-// segment (no reordered copy of the rows, no per-point index
-// indirection), with the same query work: rows are stored in tree order,
-// so a leaf is a contiguous run of rows with their keys and tombstones.
-// Leaves also hold their rows as one-byte codes (see Level), which bound
-// the distance of 8 rows per vector operation; a row's floats are read only
-// when its bound cannot drop it (~60 of ~17,000 rows bounded per query at
-// 1M). Tight per-node bounding boxes (checked at every node, or only
-// before a leaf's rows) measured 1.2-1.7x slower at 1M rows than the
-// incremental cell bound below: they prune little more and cost a box read
-// per node. Leaf columns of floats (no codes) were 1.4x slower than rows.
+// The tree is our own, with FLANN's middle split rule (BuildNode): rows
+// are stored in tree order, so a leaf is a contiguous run of rows with
+// their keys and tombstones, and there is no reordered copy of the rows or
+// per-point index indirection. Leaves also hold their rows as one-byte
+// codes (see Level), which bound the distance of 8 rows per vector
+// operation; a row's floats are read only when its bound cannot drop it.
+// Nodes carry no bounding boxes: the incremental cell bound (Search) prunes
+// nearly as well without a box read per node. Timings of these choices are
+// in bench/README.md (index_bench).
 // Each level owns its rows and is never modified while searchable except
 // for its tombstones; levels are replaced whole, never edited in place.
 //
@@ -75,9 +71,7 @@ using feature_internal::WeightedDistance;
 
 // Leaf size: a node with more rows than this is split. The search is bound
 // by cache misses per leaf visited, and the code filter makes a leaf's rows
-// cheap, so large leaves win: at 1M rows (index_bench, CPU p50/p99) 40:
-// 443/1162 us, 96: 299/777, 128: 218/527, 192: 206/480, 256: 214/505. With
-// float rows and no codes, 40 was best (337/1023; 192: 344/1193).
+// cheap, so large leaves win (index_bench, bench/README.md).
 constexpr size_t kLeafMaxSize = 192;
 // Slack on the k-th distance in the pruning test (see top).
 constexpr double kBoundRelativeSlack = 1e-9;
@@ -171,11 +165,10 @@ void QuantiseLeaf(Level* level, Level::Node* node) {
 
 // Builds nodes over order[begin, end) of `feats`, whose cell (the box cut
 // out by the splits above) is [cell_lo, cell_hi]; returns the node's index.
-// The split rule is FLANN's KDTreeSingleIndex middle split, which measured
-// fastest here: among the dimensions where the cell is (nearly) widest, the
-// one whose rows spread most; split at the cell's middle clamped to the
-// rows' range, moving the boundary among rows equal to it towards the
-// median.
+// The split rule is FLANN's KDTreeSingleIndex middle split: among the
+// dimensions where the cell is (nearly) widest, the one whose rows spread
+// most; split at the cell's middle clamped to the rows' range, moving the
+// boundary among rows equal to it towards the median.
 uint32_t BuildNode(const std::vector<float>& feats, std::vector<uint32_t>* order,
                    uint32_t begin, uint32_t end, const float* cell_lo,
                    const float* cell_hi, std::vector<Level::Node>* nodes) {

@@ -204,6 +204,15 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
     if (st.ok()) return report_skip(existing);
     if (st.code() != Status::Code::kNotFound) return st;
   }
+  if (!options.legacy_content_hash.empty()) {
+    Status st = catalog_->FindByHash(options.legacy_content_hash, &existing);
+    if (st.ok()) {
+      MOTIONDB_RETURN_IF_ERROR(
+          catalog_->AdoptContentHash(options.legacy_content_hash, content_hash));
+      return report_skip(existing);
+    }
+    if (st.code() != Status::Code::kNotFound) return st;
+  }
   {
     StoredMotion probe;
     Status st = catalog_->GetMotion(motion.name, &probe);

@@ -40,6 +40,10 @@ struct IngestOptions {
   std::function<Status(const std::function<Status()>& fit)> fit_runner;
   // Keep the recording (to 0.01 mm) so that Resegment can refit it.
   bool keep_source = true;
+  // The upload's legacy hash (core/io/content_hash.h LegacyUploadContentHash):
+  // a motion stored under it before schema version 5 holds this content, so
+  // the upload is a skip and that motion takes Ingest's content_hash.
+  std::string legacy_content_hash;
 };
 
 struct IngestResult {
@@ -104,7 +108,8 @@ class MotionStore {
   MotionStore& operator=(const MotionStore&) = delete;
 
   // Fits and stores `motion` (positions in mm). `content_hash` identifies
-  // the uploaded bytes; an identical hash is a skip, not a duplicate.
+  // the uploaded bytes; an identical hash (or options.legacy_content_hash)
+  // is a skip, not a duplicate.
   // AlreadyExists when another motion holds the name. Nothing is stored
   // when it fails.
   Status Ingest(const Motion& motion, const std::string& content_hash,
@@ -135,10 +140,10 @@ class MotionStore {
   Status ListMotions(std::vector<MotionSummary>* out);
   Status DeleteMotion(const std::string& name);
   Status Stats(StoreStats* stats);
-  // Sets *name to the motion holding `content_hash`, or NotFound (a client's
-  // resume check before uploading).
-  Status FindByHash(const std::string& content_hash, std::string* name) {
-    return catalog_->FindByHash(content_hash, name);
+  // Sets *name to the motion holding `hash` (SHA-256 or legacy), or
+  // NotFound (a client's resume check before uploading).
+  Status FindByHash(const std::string& hash, std::string* name) {
+    return catalog_->FindByHash(hash, name);
   }
 
  private:

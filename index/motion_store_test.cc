@@ -18,6 +18,8 @@
 #include "core/features/features.h"
 #include "core/base/motion_edit.h"
 #include "core/features/window_features.h"
+#include "core/io/content_hash.h"
+#include "index/catalog_test_util.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -300,8 +302,53 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
   EXPECT_EQ(stats.indexed_windows, kMotions * kWindowScales);
   EXPECT_EQ(stats.catalog.integrity, "ok");
   EXPECT_GT(stats.catalog.db_bytes, 0);
-  EXPECT_EQ(stats.catalog.schema_version, 4);
+  EXPECT_EQ(stats.catalog.schema_version, 5);
   RecordProperty("stats_calls", calls);
+}
+
+// A file stored before schema version 5 (under its FNV-1a 64 hash) is
+// still a skip when uploaded again, and then answers its SHA-256 too.
+TEST(MotionStoreTest, ReingestingContentStoredUnderALegacyHashIsASkip) {
+  const std::string dir = testing_util::MakeTempDir("motion-store-legacy-hash");
+  const std::string db = dir + "/motions.db";
+  const Motion m = SynthMotion("walk", 1.0, 3, "old_walk");
+  const std::string file = "the uploaded file's bytes";
+  IngestOptions io;
+  io.fit.satellites = 10;
+  {
+    std::unique_ptr<MotionStore> store;
+    ASSERT_TRUE(MotionStore::Open(db, &store).ok());
+    IngestResult r;
+    // What a schema-4 server stored: the FNV hash as the content hash.
+    ASSERT_TRUE(store->Ingest(m, LegacyContentHash(file), io, &r).ok());
+  }
+  catalog_test::RawExec(db, catalog_test::kBackToVersion4);
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(db, &store).ok());
+  std::string name;
+  EXPECT_EQ(store->FindByHash(ContentHash(file), &name).code(), Status::Code::kNotFound);
+  ASSERT_TRUE(store->FindByHash(LegacyContentHash(file), &name).ok());
+  EXPECT_EQ(name, "old_walk");
+
+  Motion again = m;
+  again.name = "new_walk";
+  IngestOptions with_legacy = io;
+  with_legacy.legacy_content_hash = LegacyContentHash(file);
+  IngestResult r;
+  ASSERT_TRUE(store->Ingest(again, ContentHash(file), with_legacy, &r).ok());
+  EXPECT_TRUE(r.skipped);
+  EXPECT_EQ(r.stored_name, "old_walk");
+  ASSERT_TRUE(store->FindByHash(ContentHash(file), &name).ok());
+  EXPECT_EQ(name, "old_walk");
+  StoreStats stats;
+  ASSERT_TRUE(store->Stats(&stats).ok());
+  EXPECT_EQ(stats.catalog.motions, 1);
+
+  // Other content with the same name is not a skip by either hash.
+  IngestResult other;
+  with_legacy.legacy_content_hash = LegacyContentHash("other bytes");
+  EXPECT_EQ(store->Ingest(m, ContentHash("other bytes"), with_legacy, &other).code(),
+            Status::Code::kAlreadyExists);
 }
 
 // The fit runner gets the fit exactly once and the stored result is the
