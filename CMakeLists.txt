@@ -142,7 +142,8 @@ target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/server_main.cc)
   add_executable(motiondb-server server/server_main.cc)
-  target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization)
+  target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization
+    CLI11::CLI11)
   target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
 endif()
 

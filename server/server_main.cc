@@ -18,6 +18,7 @@
 #include <string>
 #include <thread>
 
+#include <CLI/CLI.hpp>
 #include <grpc/support/log.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <absl/synchronization/mutex.h>
@@ -30,31 +31,6 @@
 #include "server/service.h"
 
 namespace {
-
-constexpr char kUsage[] =
-    "usage: motiondb-server [--db PATH] [--listen HOST:PORT] [--token TOKEN]\n"
-    "                       [--tls-cert FILE --tls-key FILE] [--threads N]\n"
-    "                       [--max-upload-mb N] [--max-streams N] [--max-frames N]\n"
-    "                       [--index kdtree|flann] [--fit-priority idle|low|normal]\n"
-    "                       [--help]\n"
-    "\n"
-    "Serves the MotionDB gRPC API (proto/motiondb.proto) over the database PATH.\n"
-    "  --db PATH          SQLite database, created if missing (default ./motiondb.sqlite)\n"
-    "  --listen HOST:PORT address to bind (default 127.0.0.1:50051; port 0 picks one)\n"
-    "  --token TOKEN      require metadata 'authorization: Bearer TOKEN' on every\n"
-    "                     MotionDb RPC (health checks stay open)\n"
-    "  --tls-cert FILE    PEM certificate chain; serve TLS (needs --tls-key)\n"
-    "  --tls-key FILE     PEM private key (needs --tls-cert)\n"
-    "  --threads N        fits (ingest, query by clip) run at once (default: CPUs - 1,\n"
-    "                     at least 1: a core stays free for queries)\n"
-    "  --fit-priority P   CPU priority of the ingest fit threads: idle (SCHED_IDLE,\n"
-    "                     default: queries always go first), low (nice 19) or normal\n"
-    "  --max-upload-mb N  largest accepted upload in MiB (default 256)\n"
-    "  --max-streams N    Ingest/Reconstruct streams at once (default 64)\n"
-    "  --max-frames N     most frames per uploaded motion (default 2000000)\n"
-    "  --index KIND       k-NN index: kdtree (own tree, default) or flann\n"
-    "                     (FLANN KDTreeSingleIndex trees: same exact results)\n"
-    "Prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut down cleanly.\n";
 
 // See GRPC_ARG_MAX_CONCURRENT_STREAMS below; enough for `ingest --jobs 64`.
 constexpr int kMaxCallsPerConnection = 100;
@@ -70,7 +46,7 @@ struct Flags {
   int max_streams = 64;
   int max_frames = 2000000;
   std::string index = "kdtree";
-  motiondb::FitPriority fit_priority = motiondb::FitPriority::kIdle;
+  std::string fit_priority = "idle";
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -78,75 +54,60 @@ struct Flags {
   std::exit(2);
 }
 
-int ParseInt(const std::string& flag, const std::string& value, int lo, int hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(value.c_str(), &end, 10);
-  if (value.empty() || end == nullptr || *end != '\0' || errno != 0 || v < lo || v > hi) {
-    UsageError(flag + " must be an integer in " + std::to_string(lo) + ".." +
-               std::to_string(hi) + " (got '" + value + "')");
-  }
-  return static_cast<int>(v);
+// Rejects an empty value with `what` (CLI11 prefixes the flag name).
+CLI::Validator NonEmpty(const std::string& what) {
+  return CLI::Validator(
+      [what](std::string& value) { return value.empty() ? what : std::string(); },
+      "", "NonEmpty");
 }
 
+// Parses argv; prints --help and exits 0, or prints a usage error and
+// exits 2.
 Flags ParseFlags(int argc, char** argv) {
   Flags flags;
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    }
-    if (arg.rfind("--", 0) != 0) UsageError("unexpected argument '" + arg + "'");
-    std::string value;
-    bool has_value = false;
-    const size_t eq = arg.find('=');
-    if (eq != std::string::npos) {
-      value = arg.substr(eq + 1);
-      arg = arg.substr(0, eq);
-      has_value = true;
-    }
-    auto take = [&]() -> std::string {
-      if (has_value) return value;
-      if (i + 1 >= argc) UsageError(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--db") {
-      flags.db = take();
-      if (flags.db.empty()) UsageError("--db needs a path");
-    } else if (arg == "--listen") {
-      flags.listen = take();
-    } else if (arg == "--token") {
-      flags.token = take();
-      if (flags.token.empty()) UsageError("--token must not be empty");
-    } else if (arg == "--tls-cert") {
-      flags.tls_cert = take();
-    } else if (arg == "--tls-key") {
-      flags.tls_key = take();
-    } else if (arg == "--threads") {
-      flags.threads = ParseInt(arg, take(), 1, 4096);
-    } else if (arg == "--max-upload-mb") {
-      flags.max_upload_mb = ParseInt(arg, take(), 1, 16384);
-    } else if (arg == "--max-streams") {
-      flags.max_streams = ParseInt(arg, take(), 1, 100000);
-    } else if (arg == "--max-frames") {
-      flags.max_frames = ParseInt(arg, take(), 1, 1000000000);
-    } else if (arg == "--index") {
-      flags.index = take();
-      if (flags.index != "flann" && flags.index != "kdtree") {
-        UsageError("--index must be flann or kdtree (got '" + flags.index + "')");
-      }
-    } else if (arg == "--fit-priority") {
-      const std::string priority = take();
-      if (!motiondb::ParseFitPriority(priority, &flags.fit_priority)) {
-        UsageError("--fit-priority must be idle, low or normal (got '" + priority + "')");
-      }
-    } else {
-      UsageError("unknown flag " + arg);
-    }
-  }
-  if (flags.tls_cert.empty() != flags.tls_key.empty()) {
-    UsageError("--tls-cert and --tls-key must be given together");
+  CLI::App app("Serves the MotionDB gRPC API (proto/motiondb.proto) over the database "
+               "PATH.\nPrints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut "
+               "down cleanly.",
+               "motiondb-server");
+  app.add_option("--db", flags.db, "SQLite database, created if missing")
+      ->type_name("PATH")->capture_default_str()->check(NonEmpty("needs a path"));
+  app.add_option("--listen", flags.listen, "address to bind (port 0 picks one)")
+      ->type_name("HOST:PORT")->capture_default_str();
+  app.add_option("--token", flags.token,
+                 "require metadata 'authorization: Bearer TOKEN' on every MotionDb "
+                 "RPC (health checks stay open)")
+      ->type_name("TOKEN")->check(NonEmpty("must not be empty"));
+  CLI::Option* cert = app.add_option("--tls-cert", flags.tls_cert,
+                                     "PEM certificate chain; serve TLS")->type_name("FILE");
+  CLI::Option* key = app.add_option("--tls-key", flags.tls_key, "PEM private key")
+                         ->type_name("FILE");
+  cert->needs(key);
+  key->needs(cert);
+  app.add_option("--threads", flags.threads,
+                 "fits (ingest, query by clip) run at once (default: CPUs - 1, at "
+                 "least 1: a core stays free for queries)")
+      ->check(CLI::Range(1, 4096));
+  app.add_option("--fit-priority", flags.fit_priority,
+                 "CPU priority of the ingest fit threads: idle (SCHED_IDLE: queries "
+                 "always go first), low (nice 19) or normal")
+      ->capture_default_str()->check(CLI::IsMember({"idle", "low", "normal"}));
+  app.add_option("--max-upload-mb", flags.max_upload_mb, "largest accepted upload in MiB")
+      ->capture_default_str()->check(CLI::Range(1, 16384));
+  app.add_option("--max-streams", flags.max_streams, "Ingest/Reconstruct streams at once")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--max-frames", flags.max_frames, "most frames per uploaded motion")
+      ->capture_default_str()->check(CLI::Range(1, 1000000000));
+  app.add_option("--index", flags.index,
+                 "k-NN index: kdtree (own tree) or flann (FLANN KDTreeSingleIndex "
+                 "trees: same exact results)")
+      ->type_name("KIND")->capture_default_str()->check(CLI::IsMember({"kdtree", "flann"}));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    std::exit(0);
+  } catch (const CLI::ParseError& e) {
+    UsageError(e.what());
   }
   return flags;
 }
@@ -238,12 +199,77 @@ void ReleaseGrpcLog() {
   g_held_log.clear();
 }
 
+// The server's credentials: TLS from the PEM files when given; exits 2
+// when one cannot be read.
+std::shared_ptr<grpc::ServerCredentials> MakeCredentials(const Flags& flags) {
+  if (flags.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  motiondb::Status st = motiondb::ReadFileBytes(flags.tls_cert, &pair.cert_chain);
+  if (st.ok()) st = motiondb::ReadFileBytes(flags.tls_key, &pair.private_key);
+  if (!st.ok()) {
+    std::cerr << "motiondb-server: " << st.message() << std::endl;
+    std::exit(2);
+  }
+  grpc::SslServerCredentialsOptions ssl;
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  return grpc::SslServerCredentials(ssl);
+}
+
+motiondb::ServiceOptions ServiceOptionsFrom(const Flags& flags) {
+  motiondb::ServiceOptions options;
+  options.max_upload_bytes = int64_t{flags.max_upload_mb} << 20;
+  options.fit_workers = flags.threads;
+  // Already checked to be one of the names ParseFitPriority knows.
+  motiondb::ParseFitPriority(flags.fit_priority, &options.fit_priority);
+  options.max_concurrent_streams = flags.max_streams;
+  options.max_frames = flags.max_frames;
+  options.token = flags.token;
+  return options;
+}
+
+// Builds and starts the server on flags.listen; sets *port to the bound
+// port. Null (and a message on stderr) when it cannot listen.
+std::unique_ptr<grpc::Server> StartServer(
+    const Flags& flags, const std::shared_ptr<grpc::ServerCredentials>& credentials,
+    int64_t max_upload_bytes, motiondb::MotionDbService* service, int* port) {
+  gpr_set_log_function(GrpcLog);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  *port = 0;
+  // gRPC defaults to SO_REUSEPORT, which would let a second server silently
+  // share a port that is already serving; a busy port must be an error.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // Calls in flight per client connection. Beyond it HTTP/2 makes the client
+  // queue its calls, so an overloaded server's memory stays flat instead of
+  // holding every waiting call.
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, kMaxCallsPerConnection);
+  builder.AddListeningPort(flags.listen, credentials, port);
+  builder.RegisterService(service);
+  // A clip query carries its whole file in one message; ingest chunks are
+  // smaller. Leave 1 MiB for the rest of the message.
+  const int64_t max_message = max_upload_bytes + (int64_t{1} << 20);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(std::min<int64_t>(max_message, INT_MAX)));
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || *port == 0) {
+    const std::string reason = HeldOsError();
+    std::cerr << "motiondb-server: cannot listen on " << flags.listen
+              << (reason.empty() ? "" : ": " + reason) << std::endl;
+    return nullptr;
+  }
+  ReleaseGrpcLog();
+  if (auto* health = server->GetHealthCheckService()) {
+    health->SetServingStatus("motiondb.v1.MotionDb", true);
+  }
+  return server;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // Debian builds abseil with mutex deadlock detection on, which records a
-  // lock graph on every absl::Mutex acquisition inside gRPC: 3-5% of the
-  // server's CPU under query load (perf, bench/load_bench).
+  // lock graph on every absl::Mutex acquisition inside gRPC; the server
+  // does not need it and it costs CPU under query load.
   absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   const Flags flags = ParseFlags(argc, argv);
   std::string host;
@@ -251,74 +277,23 @@ int main(int argc, char** argv) {
   if (!SplitHostPort(flags.listen, &host, &port)) {
     UsageError("--listen must be HOST:PORT (got '" + flags.listen + "')");
   }
-
-  std::shared_ptr<grpc::ServerCredentials> credentials;
-  if (!flags.tls_cert.empty()) {
-    grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-    motiondb::Status st = motiondb::ReadFileBytes(flags.tls_cert, &pair.cert_chain);
-    if (st.ok()) st = motiondb::ReadFileBytes(flags.tls_key, &pair.private_key);
-    if (!st.ok()) {
-      std::cerr << "motiondb-server: " << st.message() << std::endl;
-      return 2;
-    }
-    grpc::SslServerCredentialsOptions ssl;
-    ssl.pem_key_cert_pairs.push_back(std::move(pair));
-    credentials = grpc::SslServerCredentials(ssl);
-  } else {
-    credentials = grpc::InsecureServerCredentials();
-  }
-
+  const std::shared_ptr<grpc::ServerCredentials> credentials = MakeCredentials(flags);
   InstallSignalHandlers();
 
   std::unique_ptr<motiondb::MotionStore> store;
   motiondb::StoreOptions store_options;
   store_options.index = flags.index;
-  motiondb::Status st =
-      motiondb::MotionStore::Open(flags.db, store_options, &store);
+  motiondb::Status st = motiondb::MotionStore::Open(flags.db, store_options, &store);
   if (!st.ok()) {
     std::cerr << "motiondb-server: " << st.message() << std::endl;
     return 1;
   }
-
-  motiondb::ServiceOptions options;
-  options.max_upload_bytes = int64_t{flags.max_upload_mb} << 20;
-  options.fit_workers = flags.threads;
-  options.fit_priority = flags.fit_priority;
-  options.max_concurrent_streams = flags.max_streams;
-  options.max_frames = flags.max_frames;
-  options.token = flags.token;
+  const motiondb::ServiceOptions options = ServiceOptionsFrom(flags);
   auto service = std::make_unique<motiondb::MotionDbService>(store.get(), options);
-
-  gpr_set_log_function(GrpcLog);
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
   int selected_port = 0;
-  // gRPC defaults to SO_REUSEPORT, which would let a second server silently
-  // share a port that is already serving; a busy port must be an error.
-  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  // Calls in flight per client connection. Beyond it HTTP/2 makes the client
-  // queue its calls, so an overloaded server's memory stays flat instead of
-  // holding every waiting call (load_bench at 2x capacity: +55 MiB/s).
-  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, kMaxCallsPerConnection);
-  builder.AddListeningPort(flags.listen, credentials, &selected_port);
-  builder.RegisterService(service.get());
-  // A clip query carries its whole file in one message; ingest chunks are
-  // smaller. Leave 1 MiB for the rest of the message.
-  const int64_t max_message = options.max_upload_bytes + (int64_t{1} << 20);
-  builder.SetMaxReceiveMessageSize(
-      static_cast<int>(std::min<int64_t>(max_message, INT_MAX)));
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || selected_port == 0) {
-    const std::string reason = HeldOsError();
-    std::cerr << "motiondb-server: cannot listen on " << flags.listen
-              << (reason.empty() ? "" : ": " + reason) << std::endl;
-    return 1;
-  }
-  ReleaseGrpcLog();
-  if (auto* health = server->GetHealthCheckService()) {
-    health->SetServingStatus("motiondb.v1.MotionDb", true);
-  }
+  std::unique_ptr<grpc::Server> server =
+      StartServer(flags, credentials, options.max_upload_bytes, service.get(), &selected_port);
+  if (server == nullptr) return 1;
 
   std::thread shutdown_thread([&server] {
     WaitForSignal();
