@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/features/features.h"
+#include "core/io/content_hash.h"
 #include "core/io/motion_io.h"
 
 namespace motiondb {
@@ -148,7 +149,9 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out) {
   out->set_label(motion.label);
   out->set_source_file(motion.source_file);
   out->set_source_format(motion.source_format);
-  out->set_content_hash(motion.content_hash);
+  // Motions stored before schema version 5 may only have their legacy hash.
+  out->set_content_hash(motion.content_hash.empty() ? motion.legacy_hash
+                                                    : motion.content_hash);
   out->set_fps(motion.fps);
   out->set_frames(motion.frames);
   for (size_t i = 0; i < motion.point_names.size(); ++i) {
@@ -335,7 +338,7 @@ Status FramesUpload::Add(const v1::FrameChunk& chunk, int chunk_index) {
 }
 
 Status FramesUpload::Finish(const std::string& name, Motion* motion,
-                            std::string* content_hash) {
+                            UploadHashes* hashes) {
   if (received_ != frames_) {
     return Status::InvalidArgument(
         "frames: received " + std::to_string(received_) +
@@ -368,14 +371,11 @@ Status FramesUpload::Finish(const std::string& name, Motion* motion,
       hashed[start + 4 * i + b] = static_cast<char>((bits >> (8 * b)) & 0xff);
     }
   }
-  *content_hash = ContentHash(hashed);
+  hashes->content = ContentHash(hashed);
+  hashes->legacy = LegacyContentHash(hashed);
   *motion = std::move(m);
   std::vector<float>().swap(values_);
   return Status::OK();
-}
-
-std::string UploadContentHash(const std::string& bytes, const std::string& asf) {
-  return asf.empty() ? ContentHash(bytes) : ContentHash(asf + bytes);
 }
 
 }  // namespace motiondb

@@ -41,6 +41,13 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out);
 void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out);
 void HitToProto(const QueryHit& hit, v1::QueryHit* out);
 
+// What identifies an upload's content (core/io/content_hash.h): its SHA-256
+// and the legacy FNV-1a 64 hash catalogs before schema version 5 stored.
+struct UploadHashes {
+  std::string content;
+  std::string legacy;
+};
+
 // A position upload (IngestHeader.frames then FrameChunk messages) being
 // assembled into a Motion. Every error is InvalidArgument naming the field
 // and, for values, the chunk, frame and point; ResourceExhausted when the
@@ -55,10 +62,9 @@ class FramesUpload {
   // frames only, no more than declared, Inf never, NaN only in all of x, y, z.
   Status Add(const v1::FrameChunk& chunk, int chunk_index);
   // The motion (named `name`, source_format "frames", body parts guessed),
-  // and its content hash (see FindContentRequest in the proto). Fails unless
+  // and its content hashes (see FindContentRequest in the proto). Fails unless
   // exactly the declared number of frames arrived.
-  Status Finish(const std::string& name, Motion* motion,
-                std::string* content_hash);
+  Status Finish(const std::string& name, Motion* motion, UploadHashes* hashes);
 
  private:
   std::vector<std::string> names_;
@@ -68,9 +74,6 @@ class FramesUpload {
   std::vector<float> values_;
 };
 
-// The content hash of a file upload: ContentHash(bytes), or of asf + bytes
-// when an ASF skeleton came with it.
-std::string UploadContentHash(const std::string& bytes, const std::string& asf);
 
 }  // namespace motiondb
 

@@ -22,6 +22,8 @@
 
 namespace motiondb {
 
+struct UploadHashes;  // server/convert.h
+
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
   int64_t max_upload_bytes = int64_t{256} << 20;
@@ -31,10 +33,8 @@ struct ServiceOptions {
   // Fits (Ingest, Query by clip) running at once; <= 0 = one less than the
   // hardware threads (at least 1). Ingest fits run on this many dedicated
   // threads at fit_priority, so that queries preempt them; a clip query
-  // fits on its own (gRPC) thread. A core is left free: with fits on every
-  // core the host stayed at 100% even at idle priority, and load_bench saw
-  // Query handlers stall ~100 ms, most likely the host's CPU quota
-  // throttling the VM (server/README).
+  // fits on its own (gRPC) thread. One core is left free because fits on
+  // every core delay queries even at idle priority (server/README).
   int fit_workers = 0;
   FitPriority fit_priority = FitPriority::kIdle;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
@@ -116,11 +116,17 @@ class MotionDbService final
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);
   // Reads the rest of an Ingest stream (after the header) into *motion and
-  // *content_hash: file chunks parsed by ParseMotion, or frame chunks.
+  // *hashes: file chunks parsed by ParseMotion, or frame chunks.
   grpc::Status ReceiveUpload(grpc::ServerContext* ctx,
                              grpc::ServerReader<v1::IngestRequest>* reader,
                              const v1::IngestHeader& header, Motion* motion,
-                             std::string* content_hash);
+                             UploadHashes* hashes);
+  // INVALID_ARGUMENT / RESOURCE_EXHAUSTED unless an uploaded motion has a
+  // name, at most max_frames frames and cuts and fit options that fit it.
+  grpc::Status CheckUploadedMotion(const Motion& motion, const FitOptions& fit) const;
+  // Fills the reply of an Ingest that stored (or skipped) `name`.
+  void IngestReplyFor(const IngestResult& result, const std::string& name,
+                      double wall_s, v1::IngestReply* reply);
   // Counts a clip-query thread out (or one that could not start).
   void EndClipThread();
   // Waits for a fit permit; a non-OK status when the call ended meanwhile.

@@ -29,7 +29,9 @@
 #include "core/features/features.h"
 #include "core/model/fit.h"
 #include "core/base/motion.h"
+#include "core/io/content_hash.h"
 #include "core/io/motion_io.h"
+#include "index/catalog_test_util.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
 #include "tests/test_util.h"
@@ -382,6 +384,36 @@ TEST_F(ServiceCorpusTest, IngestReplyDescribesTheStoredMotion) {
   }
   const auto& left_leg = info_a_.body_parts().at("left_leg").names();
   EXPECT_NE(std::find(left_leg.begin(), left_leg.end(), "LeftLeg"), left_leg.end());
+}
+
+// A motion stored before schema version 5 knows only the FNV-1a 64 hash of
+// its upload: FindContent answers it, and uploading the same bytes again
+// is a skip that gives the motion its SHA-256.
+TEST_F(ServiceCorpusTest, ContentStoredUnderItsLegacyHashIsStillFound) {
+  const std::string sha = ContentHash(bvh_a_);
+  const std::string fnv = LegacyContentHash(bvh_a_);
+  catalog_test::RawExec(dir_ + "/db.sqlite",
+                        "UPDATE motions SET content_hash = NULL, legacy_hash = '" + fnv +
+                            "' WHERE name = 'walk_a'");
+  v1::FindContentReply found;
+  grpc::Status st = FindContent({sha, fnv}, &found);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(found.motions_size(), 2);
+  EXPECT_EQ(found.motions(0), "");
+  EXPECT_EQ(found.motions(1), "walk_a");
+
+  v1::IngestReply reply;
+  st = UploadBvh("copy_of_a.bvh", bvh_a_, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(reply.skipped());
+  EXPECT_EQ(reply.motion().name(), "walk_a");
+  EXPECT_EQ(reply.motion().content_hash(), sha);
+  found.Clear();
+  st = FindContent({sha, fnv}, &found);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(found.motions_size(), 2);
+  EXPECT_EQ(found.motions(0), "walk_a");
+  EXPECT_EQ(found.motions(1), "walk_a");
 }
 
 TEST_F(ServiceCorpusTest, SecondIdenticalUploadIsSkipped) {
@@ -1056,7 +1088,7 @@ TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
   EXPECT_EQ(m.body_parts_size(), info_a_.body_parts_size());
   // Same motion up to float rounding: a fit of the same quality.
   EXPECT_NEAR(m.mpjpe_mm(), info_a_.mpjpe_mm(), 0.05 * info_a_.mpjpe_mm() + 0.05);
-  EXPECT_EQ(m.content_hash().size(), 16u);
+  EXPECT_EQ(m.content_hash().size(), 64u);
   // A copy: `m` points into `reply`, which the next upload overwrites.
   const std::string frames_hash = m.content_hash();
 

@@ -26,6 +26,7 @@
 #include "clients/cli/position_output.h"
 #include "core/base/text.h"
 #include "core/io/body_part_map.h"
+#include "core/io/content_hash.h"
 #include "core/model/fit.h"
 #include "core/base/motion.h"
 #include "core/io/motion_io.h"
@@ -237,8 +238,9 @@ void IngestOne(const Client& client, IngestPlan* plan, IngestItem* item) {
 
   if (plan->resume && plan->find_content_supported.load()) {
     v1::FindContentRequest find;
-    find.add_content_hashes(
-        header.asf().empty() ? ContentHash(bytes) : ContentHash(header.asf() + bytes));
+    find.add_content_hashes(UploadContentHash(bytes, header.asf()));
+    // Content stored before schema version 5 is known by its legacy hash.
+    find.add_content_hashes(LegacyUploadContentHash(bytes, header.asf()));
     v1::FindContentReply found;
     grpc::ClientContext ctx;
     client.Prepare(&ctx);
@@ -248,9 +250,10 @@ void IngestOne(const Client& client, IngestPlan* plan, IngestItem* item) {
     } else if (!status.ok()) {
       item->message = RpcMessage(status);
       return;
-    } else if (found.motions_size() == 1 && !found.motions(0).empty()) {
+    } else if (found.motions_size() == 2 &&
+               (!found.motions(0).empty() || !found.motions(1).empty())) {
       v1::GetMotionRequest get;
-      get.set_motion(found.motions(0));
+      get.set_motion(found.motions(0).empty() ? found.motions(1) : found.motions(0));
       v1::MotionInfo info;
       grpc::ClientContext get_ctx;
       client.Prepare(&get_ctx);

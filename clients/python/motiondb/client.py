@@ -11,6 +11,7 @@ server's message unchanged.
 """
 import concurrent.futures
 import dataclasses
+import hashlib
 import math
 import os
 from typing import Dict, Iterable, List, Optional, Sequence
@@ -41,16 +42,12 @@ def _raise(err: grpc.RpcError):
 
 
 def content_hash(data: bytes) -> str:
-    """The server's content hash (core ContentHash, FNV-1a 64, 16 hex digits).
+    """The server's content hash (core/io/content_hash.h: SHA-256, 64 hex digits).
 
     For an AMC uploaded with its skeleton the hashed bytes are asf + amc (see
-    FindContentRequest in proto/motiondb.proto). Pure Python: ~0.3 s per MB.
+    FindContentRequest in proto/motiondb.proto).
     """
-    h = 14695981039346656037
-    for byte in data:
-        h ^= byte
-        h = (h * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    return "%016x" % h
+    return hashlib.sha256(data).hexdigest()
 
 
 def find_asf(amc_path: str) -> str:
@@ -206,7 +203,7 @@ class Client:
         """Uploads one motion file (an .amc with its skeleton: `asf`, else
         find_asf). The server skips content it already stores; with
         resume=True the client first asks FindContent and skips without
-        uploading (costs a pure-Python hash of the file)."""
+        uploading (costs a hash of the file)."""
         with open(path, "rb") as f:
             data = f.read()
         fmt = os.path.splitext(path)[1][1:].lower() if format in ("", "auto") else format
