@@ -79,7 +79,7 @@ function(motiondb_core_library name dir)
   target_compile_options(${name} PRIVATE ${MOTIONDB_WARNINGS})
 endfunction()
 motiondb_core_library(motiondb_base base Eigen3::Eigen Threads::Threads)
-motiondb_core_library(motiondb_io io motiondb_base)
+motiondb_core_library(motiondb_io io motiondb_base OpenSSL::Crypto)
 motiondb_core_library(motiondb_model model motiondb_base)
 motiondb_core_library(motiondb_features features motiondb_model motiondb_base)
 motiondb_core_library(motiondb_synth synth motiondb_base)
@@ -142,7 +142,8 @@ target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/server_main.cc)
   add_executable(motiondb-server server/server_main.cc)
-  target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization)
+  target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization
+    CLI11::CLI11)
   target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
 endif()
 
