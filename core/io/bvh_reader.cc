@@ -225,126 +225,143 @@ class Parser {
     if (token != "HIERARCHY") {
       return Error(line, "expected HIERARCHY, got " + Quote(token));
     }
-    std::vector<Joint>& joints = out->joints;
-    std::vector<bool> has_offset;
-    std::vector<bool> has_channels;
-    std::vector<int> open;  // joints whose '{' is open, innermost last
     while (true) {
       MOTIONDB_RETURN_IF_ERROR(Expect("MOTION", &token, &line));
-      const bool is_root = token == "ROOT";
-      const bool is_joint = token == "JOINT";
-      const bool is_end = token == "End";
-      if (is_root || is_joint || is_end) {
-        Joint joint;
-        joint.line = line;
-        if (is_root && !open.empty()) {
-          return Error(line,
-                       "ROOT inside joint '" + joints[open.back()].name + "'");
-        }
-        if (!is_root) {
-          if (open.empty()) {
-            return Error(line, std::string(token) + " outside any ROOT");
-          }
-          if (joints[open.back()].end_site) {
-            return Error(line, std::string(token) + " inside an End Site");
-          }
-          joint.parent = open.back();
-        }
-        std::string_view name;
-        int name_line = 0;
-        MOTIONDB_RETURN_IF_ERROR(Expect("a joint name", &name, &name_line));
-        if (is_end) {
-          if (name != "Site") {
-            return Error(name_line,
-                         "expected 'Site' after 'End', got " + Quote(name));
-          }
-          joint.end_site = true;
-          joint.name = "End Site";
-        } else {
-          if (name == "{" || name == "}" || name_line != line) {
-            return Error(line, std::string(token) + " without a name");
-          }
-          joint.name = std::string(name);
-        }
-        std::string_view brace;
-        int brace_line = 0;
-        MOTIONDB_RETURN_IF_ERROR(Expect("'{'", &brace, &brace_line));
-        if (brace != "{") {
-          return Error(brace_line, "expected '{', got " + Quote(brace));
-        }
-        open.push_back(static_cast<int>(joints.size()));
-        joints.push_back(std::move(joint));
-        has_offset.push_back(false);
-        has_channels.push_back(false);
+      if (token == "ROOT" || token == "JOINT" || token == "End") {
+        MOTIONDB_RETURN_IF_ERROR(OpenJoint(token, line, out));
       } else if (token == "OFFSET") {
-        if (open.empty()) return Error(line, "OFFSET outside any joint");
-        const int j = open.back();
-        if (has_offset[j]) {
-          return Error(line, "second OFFSET for '" + joints[j].name + "'");
-        }
-        for (int k = 0; k < 3; ++k) {
-          int value_line = 0;
-          MOTIONDB_RETURN_IF_ERROR(ExpectNumber(
-              "an OFFSET value", &joints[j].offset[k], &value_line));
-        }
-        has_offset[j] = true;
+        MOTIONDB_RETURN_IF_ERROR(ParseOffset(line, out));
       } else if (token == "CHANNELS") {
-        if (open.empty()) return Error(line, "CHANNELS outside any joint");
-        const int j = open.back();
-        if (joints[j].end_site) {
-          return Error(line, "CHANNELS inside an End Site");
-        }
-        if (has_channels[j]) {
-          return Error(line, "second CHANNELS for '" + joints[j].name + "'");
-        }
-        std::string_view count_token;
-        int count_line = 0;
-        MOTIONDB_RETURN_IF_ERROR(
-            Expect("a channel count", &count_token, &count_line));
-        int64_t count = 0;
-        if (!ParseCount(count_token, &count) || count < 0 || count > 6) {
-          return Error(count_line, "expected a channel count 0..6, got " +
-                                       Quote(count_token));
-        }
-        joints[j].first_channel = out->num_channels;
-        for (int64_t k = 0; k < count; ++k) {
-          std::string_view name;
-          int name_line = 0;
-          MOTIONDB_RETURN_IF_ERROR(Expect("a channel name", &name, &name_line));
-          Channel channel;
-          if (!ParseChannel(name, &channel)) {
-            return Error(name_line, "unknown channel " + Quote(name) +
-                                        " (CHANNELS says " +
-                                        std::to_string(count) + ")");
-          }
-          if (std::find(joints[j].channels.begin(), joints[j].channels.end(),
-                        channel) != joints[j].channels.end()) {
-            return Error(name_line, "duplicate channel " + Quote(name));
-          }
-          joints[j].channels.push_back(channel);
-        }
-        out->num_channels += static_cast<int>(count);
-        has_channels[j] = true;
+        MOTIONDB_RETURN_IF_ERROR(ParseChannels(line, out));
       } else if (token == "}") {
-        if (open.empty()) return Error(line, "unmatched '}'");
-        const int j = open.back();
-        if (!has_offset[j]) {
-          return Error(joints[j].line,
-                       "'" + joints[j].name + "' has no OFFSET");
-        }
-        open.pop_back();
+        MOTIONDB_RETURN_IF_ERROR(CloseJoint(line, *out));
       } else if (token == "MOTION") {
-        if (!open.empty()) {
-          const Joint& j = joints[open.back()];
+        if (!open_.empty()) {
+          const Joint& j = out->joints[open_.back()];
           return Error(line, "MOTION before '" + j.name + "' (line " +
                                  std::to_string(j.line) + ") is closed");
         }
-        if (joints.empty()) return Error(line, "no ROOT before MOTION");
+        if (out->joints.empty()) return Error(line, "no ROOT before MOTION");
         return Status::OK();
       } else {
         return Error(line, "unknown keyword " + Quote(token));
       }
     }
+  }
+
+  // `keyword` (ROOT, JOINT or End) on `line`: reads the name and '{'.
+  Status OpenJoint(std::string_view keyword, int line, BvhData* out) {
+    std::vector<Joint>& joints = out->joints;
+    const bool is_root = keyword == "ROOT";
+    const bool is_end = keyword == "End";
+    Joint joint;
+    joint.line = line;
+    if (is_root && !open_.empty()) {
+      return Error(line,
+                   "ROOT inside joint '" + joints[open_.back()].name + "'");
+    }
+    if (!is_root) {
+      if (open_.empty()) {
+        return Error(line, std::string(keyword) + " outside any ROOT");
+      }
+      if (joints[open_.back()].end_site) {
+        return Error(line, std::string(keyword) + " inside an End Site");
+      }
+      joint.parent = open_.back();
+    }
+    std::string_view name;
+    int name_line = 0;
+    MOTIONDB_RETURN_IF_ERROR(Expect("a joint name", &name, &name_line));
+    if (is_end) {
+      if (name != "Site") {
+        return Error(name_line,
+                     "expected 'Site' after 'End', got " + Quote(name));
+      }
+      joint.end_site = true;
+      joint.name = "End Site";
+    } else {
+      if (name == "{" || name == "}" || name_line != line) {
+        return Error(line, std::string(keyword) + " without a name");
+      }
+      joint.name = std::string(name);
+    }
+    std::string_view brace;
+    int brace_line = 0;
+    MOTIONDB_RETURN_IF_ERROR(Expect("'{'", &brace, &brace_line));
+    if (brace != "{") {
+      return Error(brace_line, "expected '{', got " + Quote(brace));
+    }
+    open_.push_back(static_cast<int>(joints.size()));
+    joints.push_back(std::move(joint));
+    has_offset_.push_back(false);
+    has_channels_.push_back(false);
+    return Status::OK();
+  }
+
+  Status ParseOffset(int line, BvhData* out) {
+    if (open_.empty()) return Error(line, "OFFSET outside any joint");
+    const int j = open_.back();
+    Joint& joint = out->joints[j];
+    if (has_offset_[j]) {
+      return Error(line, "second OFFSET for '" + joint.name + "'");
+    }
+    for (int k = 0; k < 3; ++k) {
+      int value_line = 0;
+      MOTIONDB_RETURN_IF_ERROR(
+          ExpectNumber("an OFFSET value", &joint.offset[k], &value_line));
+    }
+    has_offset_[j] = true;
+    return Status::OK();
+  }
+
+  Status ParseChannels(int line, BvhData* out) {
+    if (open_.empty()) return Error(line, "CHANNELS outside any joint");
+    const int j = open_.back();
+    Joint& joint = out->joints[j];
+    if (joint.end_site) return Error(line, "CHANNELS inside an End Site");
+    if (has_channels_[j]) {
+      return Error(line, "second CHANNELS for '" + joint.name + "'");
+    }
+    std::string_view count_token;
+    int count_line = 0;
+    MOTIONDB_RETURN_IF_ERROR(
+        Expect("a channel count", &count_token, &count_line));
+    int64_t count = 0;
+    if (!ParseCount(count_token, &count) || count < 0 || count > 6) {
+      return Error(count_line, "expected a channel count 0..6, got " +
+                                   Quote(count_token));
+    }
+    joint.first_channel = out->num_channels;
+    for (int64_t k = 0; k < count; ++k) {
+      std::string_view name;
+      int name_line = 0;
+      MOTIONDB_RETURN_IF_ERROR(Expect("a channel name", &name, &name_line));
+      Channel channel;
+      if (!ParseChannel(name, &channel)) {
+        return Error(name_line, "unknown channel " + Quote(name) +
+                                    " (CHANNELS says " +
+                                    std::to_string(count) + ")");
+      }
+      if (std::find(joint.channels.begin(), joint.channels.end(), channel) !=
+          joint.channels.end()) {
+        return Error(name_line, "duplicate channel " + Quote(name));
+      }
+      joint.channels.push_back(channel);
+    }
+    out->num_channels += static_cast<int>(count);
+    has_channels_[j] = true;
+    return Status::OK();
+  }
+
+  Status CloseJoint(int line, const BvhData& out) {
+    if (open_.empty()) return Error(line, "unmatched '}'");
+    const int j = open_.back();
+    if (!has_offset_[j]) {
+      const Joint& joint = out.joints[j];
+      return Error(joint.line, "'" + joint.name + "' has no OFFSET");
+    }
+    open_.pop_back();
+    return Status::OK();
   }
 
   Status ParseMotionHeader(BvhData* out) {
@@ -375,6 +392,44 @@ class Parser {
     }
     out->frame_time = frame_time;
     data_line_ = line;
+    return Status::OK();
+  }
+
+  // The numbers of one data row [q, eol) (q at its first non-space): the
+  // first nch go to row[], *count is how many the line holds.
+  Status ParseRow(const char* q, const char* eol, int line, int nch,
+                  double* row, int* count) {
+    while (q < eol) {
+      double value = 0.0;
+      const char* fast = ParsePlainDecimal(q, eol, &value);
+      if (fast != nullptr) {
+        if (*count < nch) row[*count] = value;
+        ++*count;
+        q = fast;
+        while (q < eol && IsSpace(*q)) ++q;
+        continue;
+      }
+      const char* start = q;
+      if (*q == '+' && q + 1 < eol && q[1] != '-') ++q;
+      auto [ptr, ec] = std::from_chars(q, eol, value);
+      if (ec != std::errc() || (ptr < eol && !IsSpace(*ptr)) ||
+          !std::isfinite(value)) {
+        const char* tok_end = start;
+        while (tok_end < eol && !IsSpace(*tok_end)) ++tok_end;
+        const std::string_view tok(start, static_cast<size_t>(tok_end - start));
+        if (ec == std::errc() && (ptr == eol || IsSpace(*ptr))) {
+          return Error(line, "non-finite value " + Quote(tok));
+        }
+        if (ec == std::errc::result_out_of_range) {
+          return Error(line, "value out of range " + Quote(tok));
+        }
+        return Error(line, "bad number " + Quote(tok));
+      }
+      if (*count < nch) row[*count] = value;
+      ++*count;
+      q = ptr;
+      while (q < eol && IsSpace(*q)) ++q;
+    }
     return Status::OK();
   }
 
@@ -424,38 +479,7 @@ class Parser {
       }
       double* row = out->values.data() + static_cast<size_t>(rows) * nch;
       int count = 0;
-      while (q < eol) {
-        double value = 0.0;
-        const char* fast = ParsePlainDecimal(q, eol, &value);
-        if (fast != nullptr) {
-          if (count < nch) row[count] = value;
-          ++count;
-          q = fast;
-          while (q < eol && IsSpace(*q)) ++q;
-          continue;
-        }
-        const char* start = q;
-        if (*q == '+' && q + 1 < eol && q[1] != '-') ++q;
-        auto [ptr, ec] = std::from_chars(q, eol, value);
-        if (ec != std::errc() || (ptr < eol && !IsSpace(*ptr)) ||
-            !std::isfinite(value)) {
-          const char* tok_end = start;
-          while (tok_end < eol && !IsSpace(*tok_end)) ++tok_end;
-          const std::string_view tok(start,
-                                     static_cast<size_t>(tok_end - start));
-          if (ec == std::errc() && (ptr == eol || IsSpace(*ptr))) {
-            return Error(line, "non-finite value " + Quote(tok));
-          }
-          if (ec == std::errc::result_out_of_range) {
-            return Error(line, "value out of range " + Quote(tok));
-          }
-          return Error(line, "bad number " + Quote(tok));
-        }
-        if (count < nch) row[count] = value;
-        ++count;
-        q = ptr;
-        while (q < eol && IsSpace(*q)) ++q;
-      }
+      MOTIONDB_RETURN_IF_ERROR(ParseRow(q, eol, line, nch, row, &count));
       if (count != nch) {
         return Error(line, "expected " + std::to_string(nch) + " values, got " +
                                std::to_string(count));
@@ -478,20 +502,13 @@ class Parser {
   std::string_view text_;
   std::string_view source_;
   Lexer lexer_;
+  // Hierarchy state, per joint in file order, and the joints whose '{' is
+  // open, innermost last.
+  std::vector<bool> has_offset_;
+  std::vector<bool> has_channels_;
+  std::vector<int> open_;
   int data_line_ = 0;  // line of "Frame Time:"
 };
-
-// m = m * R_axis(angle): only two columns change.
-inline void RotateRight(Eigen::Matrix3d* m, int axis, double radians) {
-  const double c = std::cos(radians);
-  const double s = std::sin(radians);
-  const int a = (axis + 1) % 3;  // X: (1,2)  Y: (2,0)  Z: (0,1)
-  const int b = (axis + 2) % 3;
-  const Eigen::Vector3d ca = m->col(a);
-  const Eigen::Vector3d cb = m->col(b);
-  m->col(a) = c * ca + s * cb;
-  m->col(b) = c * cb - s * ca;
-}
 
 }  // namespace
 
@@ -504,139 +521,6 @@ Status ParseBvh(std::string_view text, std::string_view source_name,
   Parser parser(text, source_name);
   MOTIONDB_RETURN_IF_ERROR(parser.Parse(&out));
   *bvh = std::move(out);
-  return Status::OK();
-}
-
-// Unit rule. H = the largest side of the bounding box of every joint and
-// End Site in the rest pose (offsets only), i.e. about a person's height
-// or arm span; leg length is about H / 2.
-//   H < 4        metres (1000 mm)               person 1.5-2 m
-//   4 <= H < 50  CMU unit, 1/0.45 inch (56.444) cgspeed CMU: H ~ 24-35
-//   50 <= H < 90 inches (25.4)                  person 60-75 in
-//   90 <= H < 400 centimetres (10)              person 150-200 cm
-//   H >= 400     millimetres (1); also when H is 0 (no offsets at all).
-double InferUnitScaleMm(const BvhData& bvh) {
-  const size_t n = bvh.joints.size();
-  std::vector<Eigen::Vector3d> rest(n);
-  Eigen::Vector3d lo =
-      Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (size_t j = 0; j < n; ++j) {
-    const Joint& joint = bvh.joints[j];
-    rest[j] = joint.offset;
-    if (joint.parent >= 0) rest[j] += rest[joint.parent];
-    lo = lo.cwiseMin(rest[j]);
-    hi = hi.cwiseMax(rest[j]);
-  }
-  const double h = n == 0 ? 0.0 : (hi - lo).maxCoeff();
-  if (!(h > 0.0) || !std::isfinite(h)) return 1.0;
-  if (h < 4.0) return 1000.0;
-  if (h < 50.0) return kCmuUnitMm;
-  if (h < 90.0) return 25.4;
-  if (h < 400.0) return 10.0;
-  return 1.0;
-}
-
-std::vector<std::string> PointNames(const BvhData& bvh) {
-  std::vector<std::string> names;
-  for (const Joint& joint : bvh.joints) {
-    if (!joint.end_site) names.push_back(joint.name);
-  }
-  return names;
-}
-
-void ComputePositions(const BvhData& bvh, double unit_scale_mm,
-                      Eigen::MatrixXd* positions) {
-  const int nj = static_cast<int>(bvh.joints.size());
-  std::vector<int> point_of(nj, -1);
-  int points = 0;
-  for (int j = 0; j < nj; ++j) {
-    if (!bvh.joints[j].end_site) point_of[j] = points++;
-  }
-  // Per channel: joint-local action, precomputed once.
-  struct Op {
-    int column;
-    int axis;  // 0, 1, 2
-    bool rotation;
-  };
-  std::vector<bool> has_children(nj, false);
-  for (int j = 0; j < nj; ++j) {
-    const Joint& joint = bvh.joints[j];
-    if (joint.parent >= 0 && !joint.end_site) has_children[joint.parent] = true;
-  }
-  std::vector<std::vector<Op>> ops(nj);
-  for (int j = 0; j < nj; ++j) {
-    const Joint& joint = bvh.joints[j];
-    for (size_t k = 0; k < joint.channels.size(); ++k) {
-      const int c = static_cast<int>(joint.channels[k]);
-      ops[j].push_back(
-          Op{joint.first_channel + static_cast<int>(k), c % 3, c >= 3});
-    }
-  }
-  positions->resize(bvh.frames, 3 * points);
-  std::vector<Eigen::Matrix3d> world_r(nj);
-  std::vector<Eigen::Vector3d> world_t(nj);
-  const size_t nch = static_cast<size_t>(bvh.num_channels);
-  for (int f = 0; f < bvh.frames; ++f) {
-    const double* row = bvh.values.data() + static_cast<size_t>(f) * nch;
-    for (int j = 0; j < nj; ++j) {
-      const Joint& joint = bvh.joints[j];
-      if (joint.end_site) continue;
-      Eigen::Vector3d t = joint.offset;
-      Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-      for (const Op& op : ops[j]) {
-        const double v = row[op.column];
-        if (op.rotation) {
-          // Exact zeros are common (unused degrees of freedom).
-          if (v != 0.0) RotateRight(&r, op.axis, v * kDegToRad);
-        } else {
-          t[op.axis] += v;
-        }
-      }
-      if (joint.parent < 0) {
-        world_r[j] = r;
-        world_t[j] = t;
-      } else {
-        const int p = joint.parent;
-        world_t[j].noalias() = world_r[p] * t;
-        world_t[j] += world_t[p];
-        if (has_children[j]) world_r[j].noalias() = world_r[p] * r;
-      }
-      const int col = 3 * point_of[j];
-      (*positions)(f, col + 0) = world_t[j].x() * unit_scale_mm;
-      (*positions)(f, col + 1) = world_t[j].y() * unit_scale_mm;
-      (*positions)(f, col + 2) = world_t[j].z() * unit_scale_mm;
-    }
-  }
-}
-
-Status ReadBvh(std::string_view text, std::string_view source_name,
-               const ReadOptions& options, Motion* motion) {
-  if (!std::isfinite(options.unit_scale_mm)) {
-    return Status::InvalidArgument(std::string(source_name) +
-                                   ": unit_scale_mm must be finite");
-  }
-  BvhData bvh;
-  MOTIONDB_RETURN_IF_ERROR(ParseBvh(text, source_name, &bvh));
-  const double scale = options.unit_scale_mm > 0.0 ? options.unit_scale_mm
-                                                   : InferUnitScaleMm(bvh);
-  Eigen::MatrixXd positions;
-  ComputePositions(bvh, scale, &positions);
-  if (!positions.allFinite()) {
-    return Status::InvalidArgument(
-        std::string(source_name) +
-        ": joint positions overflow (values too large for the unit scale)");
-  }
-  double fps = 1.0 / bvh.frame_time;
-  // CMU writes ".0083333" for 120 Hz: snap rates that are near-integers.
-  const double rounded = std::round(fps);
-  if (std::fabs(fps - rounded) < 0.01) fps = rounded;
-
-  motion->source_format = "bvh";
-  motion->fps = fps;
-  motion->point_names = PointNames(bvh);
-  motion->positions = std::move(positions);
-  AssignBodyParts(motion);
   return Status::OK();
 }
 

@@ -95,11 +95,9 @@ class ParameterWriter {
   size_t last_offset_at_ = 0;
 };
 
-}  // namespace
-
-Status WritePositionsC3d(const std::string& path,
-                         const std::vector<std::string>& point_names,
-                         double fps, const Eigen::MatrixXd& positions) {
+Status CheckC3dArgs(const std::string& path,
+                    const std::vector<std::string>& point_names, double fps,
+                    const Eigen::MatrixXd& positions) {
   const size_t points = point_names.size();
   if (positions.cols() != static_cast<Eigen::Index>(3 * points)) {
     return Status::InvalidArgument(path + ": positions have " +
@@ -119,13 +117,20 @@ Status WritePositionsC3d(const std::string& path,
     return Status::InvalidArgument(path + ": C3D needs 1..10000000 frames, got " +
                                    std::to_string(frames));
   }
+  return Status::OK();
+}
+
+// The parameter section (whole blocks); *data_start is the block where
+// the point data begins.
+std::string ParameterSection(const std::vector<std::string>& point_names,
+                             double fps, int64_t frames, int* data_start) {
+  const size_t points = point_names.size();
   size_t width = 1;
   for (const std::string& n : point_names)
     width = std::max(width, std::min(n.size(), kMaxLabelLength));
-
   // The section size decides DATA_START, which is itself a parameter: write
   // it with a placeholder, then patch (the entry's size does not change).
-  int data_start = 0;
+  *data_start = 0;
   std::string section;
   for (int pass = 0; pass < 2; ++pass) {
     ParameterWriter pw;
@@ -133,7 +138,7 @@ Status WritePositionsC3d(const std::string& path,
     pw.Int(1, "USED", static_cast<int>(points));
     pw.Float(1, "SCALE", -1.0f);
     pw.Float(1, "RATE", static_cast<float>(fps));
-    pw.Int(1, "DATA_START", data_start);
+    pw.Int(1, "DATA_START", *data_start);
     // Header frame words are 16-bit; longer motions state FRAMES as float.
     if (frames <= 32767) {
       pw.Int(1, "FRAMES", static_cast<int>(frames));
@@ -162,9 +167,13 @@ Status WritePositionsC3d(const std::string& path,
     PutU8(&section, kIntelProcessor);
     section += entries;
     section.resize(static_cast<size_t>(blocks) * kBlock, '\0');
-    data_start = kParameterBlock + blocks;
+    *data_start = kParameterBlock + blocks;
   }
+  return section;
+}
 
+std::string HeaderBlock(size_t points, int64_t frames, double fps,
+                        int data_start) {
   std::string header;
   PutU8(&header, kParameterBlock);
   PutU8(&header, 0x50);
@@ -178,11 +187,13 @@ Status WritePositionsC3d(const std::string& path,
   PutI16(&header, 0);  // analog samples per frame
   PutF32(&header, static_cast<float>(fps));
   header.resize(kBlock, '\0');
+  return header;
+}
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return Status::IOError(path + ": cannot open for writing");
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(section.data(), static_cast<std::streamsize>(section.size()));
+// Float points, residual 0 (valid) or -1 (missing), padded to a block.
+void WritePointData(const Eigen::MatrixXd& positions, size_t points,
+                    std::ofstream* out) {
+  const int64_t frames = positions.rows();
   std::string frame;
   for (int64_t f = 0; f < frames; ++f) {
     frame.clear();
@@ -199,12 +210,31 @@ Status WritePositionsC3d(const std::string& path,
         PutF32(&frame, -1.0f);  // negative residual: invalid sample
       }
     }
-    out.write(frame.data(), static_cast<std::streamsize>(frame.size()));
+    out->write(frame.data(), static_cast<std::streamsize>(frame.size()));
   }
   // Readers expect whole 512-byte blocks.
   const uint64_t data_bytes = static_cast<uint64_t>(frames) * points * 16;
   const std::string pad((kBlock - data_bytes % kBlock) % kBlock, '\0');
-  out.write(pad.data(), static_cast<std::streamsize>(pad.size()));
+  out->write(pad.data(), static_cast<std::streamsize>(pad.size()));
+}
+
+}  // namespace
+
+Status WritePositionsC3d(const std::string& path,
+                         const std::vector<std::string>& point_names,
+                         double fps, const Eigen::MatrixXd& positions) {
+  MOTIONDB_RETURN_IF_ERROR(CheckC3dArgs(path, point_names, fps, positions));
+  const size_t points = point_names.size();
+  const int64_t frames = positions.rows();
+  int data_start = 0;
+  const std::string section =
+      ParameterSection(point_names, fps, frames, &data_start);
+  const std::string header = HeaderBlock(points, frames, fps, data_start);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::IOError(path + ": cannot open for writing");
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  out.write(section.data(), static_cast<std::streamsize>(section.size()));
+  WritePointData(positions, points, &out);
   out.flush();
   if (!out) return Status::IOError(path + ": write failed");
   return Status::OK();

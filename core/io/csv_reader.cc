@@ -310,33 +310,54 @@ class Parser {
       }
       values.resize(values.size() + 3 * nm, kNaN);
       double* row = values.data() + rows * 3 * nm;
-      for (const Column& col : columns) {
-        if (col.index >= cells.size()) continue;
-        const std::string_view cell = Trim(cells[col.index]);
-        double v = kNaN;
-        if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
-          return Error(line, "column " + std::to_string(col.index + 1) +
-                                 ": bad number " + Quote(cell));
-        }
-        row[3 * col.marker + col.axis] = v;
-      }
-      if (time_col >= 0) {
-        double v = kNaN;
-        if (static_cast<size_t>(time_col) < cells.size()) {
-          const std::string_view cell =
-              Trim(cells[static_cast<size_t>(time_col)]);
-          if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
-            return Error(line, "column " + std::to_string(time_col + 1) +
-                                   ": bad time " + Quote(cell));
-          }
-        }
-        times.push_back(v);
-      }
+      MOTIONDB_RETURN_IF_ERROR(
+          ParseRowCells(cells, columns, time_col, line, row, &times));
       ++rows;
     }
     if (rows == 0) {
       return Error(std::max(1, lines_.line()), "no data rows after the header");
     }
+    FinishTable(std::move(names), values, rows, out);
+    out->times = std::move(times);
+    return Status::OK();
+  }
+
+  // The coordinates of one row into row[] (3 per marker, NaN-filled) and
+  // its time, when there is a time column, onto *times.
+  Status ParseRowCells(const std::vector<std::string>& cells,
+                       const std::vector<Column>& columns, int time_col,
+                       int line, double* row, std::vector<double>* times) {
+    for (const Column& col : columns) {
+      if (col.index >= cells.size()) continue;
+      const std::string_view cell = Trim(cells[col.index]);
+      double v = kNaN;
+      if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
+        return Error(line, "column " + std::to_string(col.index + 1) +
+                               ": bad number " + Quote(cell));
+      }
+      row[3 * col.marker + col.axis] = v;
+    }
+    if (time_col >= 0) {
+      double v = kNaN;
+      if (static_cast<size_t>(time_col) < cells.size()) {
+        const std::string_view cell =
+            Trim(cells[static_cast<size_t>(time_col)]);
+        if (!cell.empty() && !reader_util::ParseDoubleOrNan(cell, &v)) {
+          return Error(line, "column " + std::to_string(time_col + 1) +
+                                 ": bad time " + Quote(cell));
+        }
+      }
+      times->push_back(v);
+    }
+    return Status::OK();
+  }
+
+  // Unique names and the positions matrix (a point is all three
+  // coordinates or missing) from row-major `values`.
+  static void FinishTable(std::vector<std::string> names,
+                          const std::vector<double>& values, size_t rows,
+                          CsvData* out) {
+    const size_t nm = names.size();
     std::map<std::string, int> seen;
     for (std::string& n : names) {
       const int k = ++seen[n];
@@ -358,8 +379,6 @@ class Parser {
       }
     }
     out->names = std::move(names);
-    out->times = std::move(times);
-    return Status::OK();
   }
 
   reader_util::LineReader lines_;
