@@ -50,6 +50,115 @@ bool Centroid(const Eigen::MatrixXd& x, const std::vector<int>& points,
 }
 
 
+// Per-part centroid tracks and the root track (trunk, else all points,
+// else zero).
+struct PartTracks {
+  std::array<Eigen::MatrixXd, kNumBodyParts> centroid;
+  std::array<bool, kNumBodyParts> present{};
+  Eigen::MatrixXd root;
+};
+
+void GatherParts(const Eigen::MatrixXd& positions,
+                 const std::vector<int>& point_parts, PartTracks* t) {
+  const int frames = static_cast<int>(positions.rows());
+  const int points = static_cast<int>(point_parts.size());
+  std::array<std::vector<int>, kNumBodyParts> members;
+  std::vector<int> all;
+  for (int k = 0; k < points; ++k) {
+    if (point_parts[k] >= 0 && point_parts[k] < kNumBodyParts)
+      members[point_parts[k]].push_back(k);
+    all.push_back(k);
+  }
+  for (int p = 0; p < kNumBodyParts; ++p)
+    t->present[p] =
+        !members[p].empty() && Centroid(positions, members[p], &t->centroid[p]);
+  const int trunk = static_cast<int>(BodyPart::kTrunk);
+  if (t->present[trunk]) {
+    t->root = t->centroid[trunk];
+  } else if (!Centroid(positions, all, &t->root)) {
+    t->root.setZero(frames, 3);
+  }
+}
+
+// Body frame from the segment's means: up from the legs to the root (else
+// root to head, else +Y), left from the right to the left side. *rot has
+// rows left, up, forward; *size is the mean up-vector length.
+void BodyAxes(const PartTracks& t, int frames, Eigen::Matrix3d* rot,
+              double* size) {
+  const int ll = static_cast<int>(BodyPart::kLeftLeg);
+  const int rl = static_cast<int>(BodyPart::kRightLeg);
+  const int la = static_cast<int>(BodyPart::kLeftArm);
+  const int ra = static_cast<int>(BodyPart::kRightArm);
+  const int head = static_cast<int>(BodyPart::kHead);
+  Eigen::Vector3d up(0, 1, 0);
+  *size = 0.0;
+  if (t.present[ll] || t.present[rl]) {
+    Eigen::MatrixXd legs = Eigen::MatrixXd::Zero(frames, 3);
+    int n = 0;
+    for (int p : {ll, rl})
+      if (t.present[p]) {
+        legs += t.centroid[p];
+        ++n;
+      }
+    legs /= n;
+    const Eigen::MatrixXd d = t.root - legs;
+    up = d.colwise().mean().transpose();
+    *size = d.rowwise().norm().mean();
+  } else if (t.present[head]) {
+    const Eigen::MatrixXd d = t.centroid[head] - t.root;
+    up = d.colwise().mean().transpose();
+    *size = d.rowwise().norm().mean();
+  }
+  if (up.norm() < 1e-9) up = Eigen::Vector3d(0, 1, 0);
+  up.normalize();
+  Eigen::Vector3d left = Eigen::Vector3d::Zero();
+  if (t.present[ll] && t.present[rl]) {
+    left = (t.centroid[ll] - t.centroid[rl]).colwise().mean().transpose();
+  } else if (t.present[la] && t.present[ra]) {
+    left = (t.centroid[la] - t.centroid[ra]).colwise().mean().transpose();
+  }
+  left -= left.dot(up) * up;
+  if (left.norm() < 1e-9) {
+    // No sides: any horizontal axis (the recording's X projected).
+    left = Eigen::Vector3d(1, 0, 0) - up.x() * up;
+    if (left.norm() < 1e-9) left = Eigen::Vector3d(0, 0, 1) - up.z() * up;
+  }
+  left.normalize();
+  const Eigen::Vector3d forward = left.cross(up);
+  rot->row(0) = left.transpose();
+  rot->row(1) = up.transpose();
+  rot->row(2) = forward.transpose();
+}
+
+// Each present part relative to the root (the trunk: the detrended root),
+// rotated, scaled and linearly resampled to n samples.
+void ResampleParts(const PartTracks& t, const Eigen::Matrix3d& rot,
+                   double scale, int frames, int n, PartTrajectories* out) {
+  const int trunk = static_cast<int>(BodyPart::kTrunk);
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    out->parts[p].clear();
+    if (!t.present[p]) continue;
+    Eigen::MatrixXd rel;
+    if (p == trunk) {
+      rel = t.root;
+      DetrendColumns(&rel);
+    } else {
+      rel = t.centroid[p] - t.root;
+    }
+    rel = (rel * rot.transpose()) * scale;
+    std::vector<float>& v = out->parts[p];
+    v.resize(3 * n);
+    for (int i = 0; i < n; ++i) {
+      const double tt = static_cast<double>(i) * (frames - 1) / (n - 1);
+      const int r0 = std::min(static_cast<int>(tt), frames - 2);
+      const double a = tt - r0;
+      for (int c = 0; c < 3; ++c)
+        v[3 * i + c] =
+            static_cast<float>((1 - a) * rel(r0, c) + a * rel(r0 + 1, c));
+    }
+  }
+}
+
 }  // namespace
 
 Status ComputePartTrajectories(const Eigen::MatrixXd& positions,
@@ -69,75 +178,12 @@ Status ComputePartTrajectories(const Eigen::MatrixXd& positions,
     return Status::InvalidArgument(
         "trajectories: rate_hz must be > 0 and max_samples >= 2");
 
-  std::array<std::vector<int>, kNumBodyParts> members;
-  std::vector<int> all;
-  for (int k = 0; k < points; ++k) {
-    if (point_parts[k] >= 0 && point_parts[k] < kNumBodyParts)
-      members[point_parts[k]].push_back(k);
-    all.push_back(k);
-  }
-  std::array<Eigen::MatrixXd, kNumBodyParts> centroid;
-  std::array<bool, kNumBodyParts> present{};
-  for (int p = 0; p < kNumBodyParts; ++p)
-    present[p] = !members[p].empty() && Centroid(positions, members[p], &centroid[p]);
-  Eigen::MatrixXd root;
-  const int trunk = static_cast<int>(BodyPart::kTrunk);
-  if (present[trunk]) {
-    root = centroid[trunk];
-  } else if (!Centroid(positions, all, &root)) {
-    root.setZero(frames, 3);
-  }
-
-  // Body frame from the segment's means: up from the legs to the root (else
-  // root to head, else +Y), left from the right to the left side.
-  const int ll = static_cast<int>(BodyPart::kLeftLeg);
-  const int rl = static_cast<int>(BodyPart::kRightLeg);
-  const int la = static_cast<int>(BodyPart::kLeftArm);
-  const int ra = static_cast<int>(BodyPart::kRightArm);
-  const int head = static_cast<int>(BodyPart::kHead);
-  Eigen::Vector3d up(0, 1, 0);
+  PartTracks tracks;
+  GatherParts(positions, point_parts, &tracks);
+  Eigen::Matrix3d rot;
   double size = 0.0;
-  if (present[ll] || present[rl]) {
-    Eigen::MatrixXd legs = Eigen::MatrixXd::Zero(frames, 3);
-    int n = 0;
-    for (int p : {ll, rl})
-      if (present[p]) {
-        legs += centroid[p];
-        ++n;
-      }
-    legs /= n;
-    const Eigen::MatrixXd d = root - legs;
-    up = d.colwise().mean().transpose();
-    size = d.rowwise().norm().mean();
-  } else if (present[head]) {
-    const Eigen::MatrixXd d = centroid[head] - root;
-    up = d.colwise().mean().transpose();
-    size = d.rowwise().norm().mean();
-  }
-  if (up.norm() < 1e-9) up = Eigen::Vector3d(0, 1, 0);
-  up.normalize();
-  Eigen::Vector3d left = Eigen::Vector3d::Zero();
-  if (present[ll] && present[rl]) {
-    left = (centroid[ll] - centroid[rl]).colwise().mean().transpose();
-  } else if (present[la] && present[ra]) {
-    left = (centroid[la] - centroid[ra]).colwise().mean().transpose();
-  }
-  left -= left.dot(up) * up;
-  if (left.norm() < 1e-9) {
-    // No sides: any horizontal axis (the recording's X projected).
-    left = Eigen::Vector3d(1, 0, 0) - up.x() * up;
-    if (left.norm() < 1e-9) left = Eigen::Vector3d(0, 0, 1) - up.z() * up;
-  }
-  left.normalize();
-  const Eigen::Vector3d forward = left.cross(up);
-  Eigen::Matrix3d rot;  // rows: left, up, forward
-  if (options.heading_normalise) {
-    rot.row(0) = left.transpose();
-    rot.row(1) = up.transpose();
-    rot.row(2) = forward.transpose();
-  } else {
-    rot.setIdentity();
-  }
+  BodyAxes(tracks, frames, &rot, &size);
+  if (!options.heading_normalise) rot.setIdentity();
   const double scale =
       options.scale_normalise && size > 1e-6 ? 1.0 / size : 1.0;
 
@@ -145,28 +191,7 @@ Status ComputePartTrajectories(const Eigen::MatrixXd& positions,
   const int n = std::clamp(static_cast<int>(std::lround(duration * options.rate_hz)),
                            2, options.max_samples);
   out->samples = n;
-  for (int p = 0; p < kNumBodyParts; ++p) {
-    out->parts[p].clear();
-    if (!present[p]) continue;
-    Eigen::MatrixXd rel;
-    if (p == trunk) {
-      rel = root;
-      DetrendColumns(&rel);
-    } else {
-      rel = centroid[p] - root;
-    }
-    rel = (rel * rot.transpose()) * scale;
-    std::vector<float>& v = out->parts[p];
-    v.resize(3 * n);
-    for (int i = 0; i < n; ++i) {
-      const double t = static_cast<double>(i) * (frames - 1) / (n - 1);
-      const int r0 = std::min(static_cast<int>(t), frames - 2);
-      const double a = t - r0;
-      for (int c = 0; c < 3; ++c)
-        v[3 * i + c] =
-            static_cast<float>((1 - a) * rel(r0, c) + a * rel(r0 + 1, c));
-    }
-  }
+  ResampleParts(tracks, rot, scale, frames, n, out);
   return Status::OK();
 }
 

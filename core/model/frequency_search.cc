@@ -296,32 +296,12 @@ Candidate Refine(Objective& objective, Candidate cur, double df, int rounds,
 
 bool ByError(const Candidate& a, const Candidate& b) { return a.error < b.error; }
 
-}  // namespace
-
-SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
-                                 const FitOptions& options,
-                                 const std::vector<double>& known) {
-  const int frames = static_cast<int>(coords.rows());
-  const SearchPlan plan = PlanSearch(options, frames, fps);
-  const SearchTarget target = MakeTarget(coords, fps, plan.stride);
-  // Candidates are ranked with a coarse network (a few bumps per
-  // oscillator, ~10x cheaper to fit); the winners are refined with the
-  // network actually requested.
-  BasisSpec coarse_spec = plan.spec;
-  coarse_spec.per_axis = std::min(plan.spec.per_axis, kCoarsePerAxis);
-  {
-    const std::vector<double> sharp = SharpnessCandidates(coarse_spec);
-    coarse_spec.sharpness = sharp[sharp.size() / 2];
-  }
-  Objective coarse(target, coarse_spec);
-  Objective full(target, plan.spec);
-  const int n = options.oscillators;
-  const double lo = plan.lo_hz, hi = plan.hi_hz;
-  const double duration = frames / fps;
-  const double df = 1.0 / (4.0 * duration);
-
-  // Candidate frequencies: spectral peaks, their halves (the basis already
-  // represents harmonics of an oscillator), and slow clocks.
+// Candidate frequencies: spectral peaks, their halves (the basis already
+// represents harmonics of an oscillator), and slow clocks; clamped to
+// [lo, hi] and at least df / 2 apart.
+std::vector<double> CandidateFrequencies(const SearchTarget& target, double lo,
+                                         double hi, double df,
+                                         double duration) {
   std::vector<double> cand;
   for (double p : SpectralPeaks(target, lo, hi, df)) {
     cand.push_back(p);
@@ -334,12 +314,18 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
     c = std::clamp(c, lo, hi);
     if (uniq.empty() || c - uniq.back() > df / 2) uniq.push_back(c);
   }
+  return uniq;
+}
 
+// Starting vectors of n frequencies scored with `rank`, best first: the
+// candidates (or, for the uniform grid, `grid` points), extended from
+// `known` when given, paired for n = 2 and sampled at random for n > 2.
+std::vector<Candidate> StartingPoints(Objective& rank,
+                                      const std::vector<double>& uniq,
+                                      const std::vector<double>& known, int n,
+                                      bool uniform, int grid, double lo,
+                                      double hi) {
   std::vector<Candidate> starts;
-  // The paper's search scores every grid point with the requested network;
-  // the spectral search ranks its (few) candidates with the coarse one.
-  const bool uniform = options.search == FrequencySearchKind::kUniformGrid;
-  Objective& rank = uniform ? full : coarse;
   auto consider = [&](std::vector<double> f) {
     if (known.empty()) std::sort(f.begin(), f.end());
     Candidate c;
@@ -347,17 +333,6 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
     c.freqs = std::move(f);
     starts.push_back(std::move(c));
   };
-  // A grid point must fall well inside its basin (~df wide): spacing df/2.
-  const int grid =
-      options.grid_points > 0
-          ? options.grid_points
-          : std::clamp(static_cast<int>(std::ceil(2 * (hi - lo) / df)) + 1, 2,
-                       400);
-  if (uniform) {
-    const int g = grid;
-    uniq.clear();
-    for (int i = 0; i < g; ++i) uniq.push_back(lo + (hi - lo) * i / (g - 1));
-  }
   const int u = static_cast<int>(uniq.size());
   if (!known.empty()) {
     for (double f : uniq) {
@@ -395,6 +370,70 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
     }
   }
   std::sort(starts.begin(), starts.end(), ByError);
+  return starts;
+}
+
+// Octave check: a network at f/2 can replay anything one at f does, so
+// the search may land on a subharmonic. Prefer the highest frequency
+// that explains the data as well (the shortest period), as pitch
+// trackers do.
+// Octave-checks the first n frequencies.
+void PreferHigherOctaves(Objective& full, int n, double hi, Candidate* best) {
+  for (int i = 0; i < n; ++i) {
+    while (best->freqs[i] * 2 <= hi) {
+      std::vector<double> f = best->freqs;
+      f[i] *= 2;
+      std::sort(f.begin(), f.end());
+      const double e = full(f);
+      if (!(e <= best->error * 1.05 + 1e-12)) break;
+      best->freqs = f;
+      best->error = std::min(e, best->error);
+    }
+  }
+}
+
+}  // namespace
+
+SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
+                                 const FitOptions& options,
+                                 const std::vector<double>& known) {
+  const int frames = static_cast<int>(coords.rows());
+  const SearchPlan plan = PlanSearch(options, frames, fps);
+  const SearchTarget target = MakeTarget(coords, fps, plan.stride);
+  // Candidates are ranked with a coarse network (a few bumps per
+  // oscillator, ~10x cheaper to fit); the winners are refined with the
+  // network actually requested.
+  BasisSpec coarse_spec = plan.spec;
+  coarse_spec.per_axis = std::min(plan.spec.per_axis, kCoarsePerAxis);
+  {
+    const std::vector<double> sharp = SharpnessCandidates(coarse_spec);
+    coarse_spec.sharpness = sharp[sharp.size() / 2];
+  }
+  Objective coarse(target, coarse_spec);
+  Objective full(target, plan.spec);
+  const int n = options.oscillators;
+  const double lo = plan.lo_hz, hi = plan.hi_hz;
+  const double duration = frames / fps;
+  const double df = 1.0 / (4.0 * duration);
+  std::vector<double> uniq = CandidateFrequencies(target, lo, hi, df, duration);
+
+  // The paper's search scores every grid point with the requested network;
+  // the spectral search ranks its (few) candidates with the coarse one.
+  const bool uniform = options.search == FrequencySearchKind::kUniformGrid;
+  Objective& rank = uniform ? full : coarse;
+  // A grid point must fall well inside its basin (~df wide): spacing df/2.
+  const int grid =
+      options.grid_points > 0
+          ? options.grid_points
+          : std::clamp(static_cast<int>(std::ceil(2 * (hi - lo) / df)) + 1, 2,
+                       400);
+  if (uniform) {
+    const int g = grid;
+    uniq.clear();
+    for (int i = 0; i < g; ++i) uniq.push_back(lo + (hi - lo) * i / (g - 1));
+  }
+  const std::vector<Candidate> starts =
+      StartingPoints(rank, uniq, known, n, uniform, grid, lo, hi);
 
   // Refine the best few coarsely, then judge them with the full network.
   std::vector<Candidate> finalists;
@@ -412,22 +451,7 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
   // are interpolated, so one round suffices for them).
   Candidate best =
       Refine(full, finalists.front(), df / 4, uniform ? 4 : 1, lo, hi);
-
-  // Octave check: a network at f/2 can replay anything one at f does, so
-  // the search may land on a subharmonic. Prefer the highest frequency
-  // that explains the data as well (the shortest period), as pitch
-  // trackers do.
-  for (int i = 0; i < n; ++i) {
-    while (best.freqs[i] * 2 <= hi) {
-      std::vector<double> f = best.freqs;
-      f[i] *= 2;
-      std::sort(f.begin(), f.end());
-      const double e = full(f);
-      if (!(e <= best.error * 1.05 + 1e-12)) break;
-      best.freqs = f;
-      best.error = std::min(e, best.error);
-    }
-  }
+  PreferHigherOctaves(full, n, hi, &best);
   SearchOutcome out;
   out.frequencies_hz = best.freqs;
   out.error = best.error;
