@@ -257,18 +257,17 @@ TEST(BvhReaderTest, ParseKeepsSkeletonAndRawValues) {
             (std::vector<std::string>{"root", "child", "tip"}));
 }
 
-TEST(BvhReaderTest, ErrorsNameSourceAndLine) {
+struct ErrorCase {
+  std::string text;
+  std::string message;  // expected in the error message
+};
+
+// Broken data rows, frame counts and frame times of kTwoBone.
+std::vector<ErrorCase> MotionErrorCases() {
   const std::string t = kTwoBone;
   const int row0 = LineOf(t, "1 2 3 90");
   const int row1 = row0 + 1;
-  struct Case {
-    std::string text;
-    std::string message;
-  };
-  const std::vector<Case> cases = {
-      {Replace(t, "OFFSET 0 10 0", "OFSET 0 10 0"),
-       "src.bvh:" + std::to_string(LineOf(t, "OFFSET 0 10 0")) +
-           ": unknown keyword 'OFSET'"},
+  return {
       {Replace(t, "1 2 3 90 0 0 0 0 90", "1 2 3 90 0 0 0 0"),
        "src.bvh:" + std::to_string(row0) + ": expected 9 values, got 8"},
       {Replace(t, "1 2 3 90 0 0 0 0 90", "1 2 3 90 0 0 0 0 90 7"),
@@ -304,6 +303,16 @@ TEST(BvhReaderTest, ErrorsNameSourceAndLine) {
        ": Frame Time must be > 0, got '-0.01'"},
       {Replace(t, "Frame Time: 0.01", "Frame Time: nan"),
        ": expected a frame time in seconds, got 'nan'"},
+  };
+}
+
+// Broken hierarchies and headers.
+std::vector<ErrorCase> HierarchyErrorCases() {
+  const std::string t = kTwoBone;
+  return {
+      {Replace(t, "OFFSET 0 10 0", "OFSET 0 10 0"),
+       "src.bvh:" + std::to_string(LineOf(t, "OFFSET 0 10 0")) +
+           ": unknown keyword 'OFSET'"},
       {Replace(t, "Xrotation\n  JOINT child", "Wrotation\n  JOINT child"),
        "src.bvh:" + std::to_string(LineOf(t, "CHANNELS 6")) +
            ": unknown channel 'Wrotation'"},
@@ -335,7 +344,13 @@ TEST(BvhReaderTest, ErrorsNameSourceAndLine) {
       {Replace(t, "Frame Time: 0.01", "Frame Time: 0.01 1 2 3"),
        ": unexpected text after Frame Time"},
   };
-  for (const Case& c : cases) {
+}
+
+TEST(BvhReaderTest, ErrorsNameSourceAndLine) {
+  std::vector<ErrorCase> cases = MotionErrorCases();
+  const std::vector<ErrorCase> more = HierarchyErrorCases();
+  cases.insert(cases.end(), more.begin(), more.end());
+  for (const ErrorCase& c : cases) {
     const std::string message = ErrorOf(c.text);
     EXPECT_NE(message.find(c.message), std::string::npos)
         << "got: " << message << "\nwant: " << c.message;

@@ -344,16 +344,19 @@ TEST(C3dDataTest, ByteOrderVariantsGiveIdenticalPositions) {
                  0.282);
 }
 
+// Reads a file of the shared data set into *bytes.
+void ReadSample(const std::string& relative_path, std::string* bytes) {
+  ASSERT_TRUE(
+      ReadFileBytes(testing_util::DataPath(relative_path), bytes).ok());
+}
+
 TEST(C3dDataTest, DocumentedFallbacks) {
   MOTIONDB_REQUIRE_DATA();
   C3dData c;
   std::string bytes;
   // PhaseSpace: no parameters at all; the header describes the data.
-  ASSERT_TRUE(
-      ReadFileBytes(testing_util::DataPath(
-                        "c3d_org_samples/sample_20/phasespace_sample.c3d"),
-                    &bytes)
-          .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_20/phasespace_sample.c3d", &bytes));
   Status s = ParseC3d(bytes, "phasespace_sample.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_TRUE(c.parameters.empty());
@@ -362,11 +365,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   EXPECT_EQ(c.labels[0], "point1");
 
   // A parameter section ending in a junk record keeps what came before.
-  ASSERT_TRUE(
-      ReadFileBytes(testing_util::DataPath(
-                        "c3d_org_samples/sample_18/bad_parameter_section.c3d"),
-                    &bytes)
-          .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_18/bad_parameter_section.c3d", &bytes));
   s = ParseC3d(bytes, "bad_parameter_section.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 332);
@@ -375,10 +375,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // SIMI: every residual -1 but real coordinates, in metres without
   // POINT:UNITS.
-  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
-                                "c3d_org_samples/sample_16/basketball.c3d"),
-                            &bytes)
-                  .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_16/basketball.c3d", &bytes));
   s = ParseC3d(bytes, "basketball.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_TRUE(c.residuals_ignored);
@@ -387,11 +385,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // MotionMonitor: the header's analog count is per-channel only; the
   // parameters' count is what fits the file.
-  ASSERT_TRUE(
-      ReadFileBytes(testing_util::DataPath(
-                        "c3d_org_samples/sample_24/MotionMonitorC3D.c3d"),
-                    &bytes)
-          .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_24/MotionMonitorC3D.c3d", &bytes));
   s = ParseC3d(bytes, "MotionMonitorC3D.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 840);
@@ -399,10 +394,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // Vicon PlugInGait outputs (angles, forces, moments, powers) are not
   // positions: 89 points, 34 of them model outputs.
-  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
-                                "c3d_org_samples/sample_23/Vicon_analysis.c3d"),
-                            &bytes)
-                  .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_23/Vicon_analysis.c3d", &bytes));
   s = ParseC3d(bytes, "Vicon_analysis.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.model_outputs_dropped, 34);
@@ -410,10 +403,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
   EXPECT_EQ(c.positions.cols(), 3 * 55);
 
   // SIMI giant.c3d marks gaps with -1e9 (and residual -1 everywhere).
-  ASSERT_TRUE(
-      ReadFileBytes(
-          testing_util::DataPath("c3d_org_samples/sample_16/giant.c3d"), &bytes)
-          .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_16/giant.c3d", &bytes));
   s = ParseC3d(bytes, "giant.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_TRUE(c.residuals_ignored);
@@ -426,10 +417,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // Float residual 65535.0 is the word 0xFFFF = -1: invalid. In
   // 16bitanalog.c3d every point is so flagged (and zero): an error.
-  ASSERT_TRUE(ReadFileBytes(testing_util::DataPath(
-                                "c3d_org_samples/sample_07/16bitanalog.c3d"),
-                            &bytes)
-                  .ok());
+  ASSERT_NO_FATAL_FAILURE(
+      ReadSample("c3d_org_samples/sample_07/16bitanalog.c3d", &bytes));
   s = ParseC3d(bytes, "16bitanalog.c3d", &c);
   EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
   EXPECT_NE(s.message().find("16bitanalog.c3d: no valid 3D samples"),

@@ -107,14 +107,12 @@ struct Row {
   double fps = -1;
 };
 
-TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
-  MOTIONDB_REQUIRE_DATA();
-  const auto start = std::chrono::steady_clock::now();
+// The motion rows of catalog.csv (tables and documents are skipped).
+void ReadCatalogRows(std::vector<Row>* rows) {
   std::ifstream in(testing_util::DataPath("catalog.csv"));
   ASSERT_TRUE(in.good());
   std::string line;
   std::getline(in, line);  // header
-  std::vector<Row> rows;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::vector<std::string> f = SplitCsvLine(line);
@@ -131,8 +129,84 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
     double v = 0;
     if (ParseNumber(f[4], &v)) r.frames = v;
     if (ParseNumber(f[5], &v)) r.fps = v;
-    rows.push_back(r);
+    rows->push_back(r);
   }
+}
+
+// A file that did not load: it must be a listed failure, and the error
+// must name the file (and the expected reason).
+void CheckFailure(const Row& r, const Exception* e, const std::string& path,
+                  const Status& s, std::vector<std::string>* failed) {
+  failed->push_back(r.path + " (" +
+                    (e != nullptr ? e->reason : "UNEXPECTED") + ")\n      " +
+                    s.ToString());
+  EXPECT_FALSE(s.message().empty());
+  EXPECT_NE(s.message().find(path), std::string::npos)
+      << "error does not name the file: " << s.message();
+  if (e == nullptr || e->expect != Expect::kFails) {
+    ADD_FAILURE() << "failed to load: " << s.ToString();
+  } else {
+    EXPECT_NE(s.message().find(e->error_part), std::string::npos)
+        << s.message();
+  }
+}
+
+// With CATALOG_WALK_EXTENTS set: prints the coordinate extent and the
+// points without a body part (for tuning unit inference and part guesses).
+void PrintExtent(const Row& r, const Motion& m) {
+  double lo = 1e300, hi = -1e300;
+  for (Eigen::Index i = 0; i < m.positions.size(); ++i) {
+    const double v = m.positions.data()[i];
+    if (std::isfinite(v)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  std::string unknown;
+  int n_unknown = 0;
+  for (int p = 0; p < m.points(); ++p) {
+    if (m.point_parts[p] < 0) {
+      ++n_unknown;
+      unknown += " " + m.point_names[p];
+    }
+  }
+  std::printf("EXTENT %10.0f %s %d pts, %d unknown:%s\n", hi - lo,
+              r.path.c_str(), m.points(), n_unknown, unknown.c_str());
+}
+
+// Frames and fps of a loaded file against the catalog (or the listed
+// exception); listed differences go to *differing.
+void CheckAgainstCatalog(const Row& r, const Exception* e, const Motion& m,
+                         std::vector<std::string>* differing) {
+  const int want_frames = e != nullptr && e->expect == Expect::kFramesDiffer
+                              ? e->frames
+                              : static_cast<int>(r.frames);
+  if (r.frames >= 0) {
+    EXPECT_EQ(m.frames(), want_frames);
+    if (want_frames != static_cast<int>(r.frames)) {
+      differing->push_back(r.path + ": " + std::to_string(m.frames()) +
+                           " frames, catalog " +
+                           std::to_string(static_cast<int>(r.frames)) + " (" +
+                           e->reason + ")");
+    }
+  }
+  const double want_fps =
+      e != nullptr && e->expect == Expect::kFpsDiffer ? e->fps : r.fps;
+  if (r.fps > 0) {
+    EXPECT_NEAR(m.fps, want_fps, 1e-4 * want_fps + 1e-3);
+    if (want_fps != r.fps) {
+      differing->push_back(r.path + ": fps " + std::to_string(m.fps) +
+                           ", catalog " + std::to_string(r.fps) + " (" +
+                           e->reason + ")");
+    }
+  }
+}
+
+TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
+  MOTIONDB_REQUIRE_DATA();
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<Row> rows;
+  ASSERT_NO_FATAL_FAILURE(ReadCatalogRows(&rows));
   ASSERT_GT(rows.size(), 150u);
 
   std::map<std::string, const Exception*> exceptions;
@@ -149,18 +223,7 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
     const Exception* e = it == exceptions.end() ? nullptr : it->second;
     if (it != exceptions.end()) exceptions.erase(it);
     if (!s.ok()) {
-      failed.push_back(r.path + " (" +
-                       (e != nullptr ? e->reason : "UNEXPECTED") + ")\n      " +
-                       s.ToString());
-      EXPECT_FALSE(s.message().empty());
-      EXPECT_NE(s.message().find(path), std::string::npos)
-          << "error does not name the file: " << s.message();
-      if (e == nullptr || e->expect != Expect::kFails) {
-        ADD_FAILURE() << "failed to load: " << s.ToString();
-      } else {
-        EXPECT_NE(s.message().find(e->error_part), std::string::npos)
-            << s.message();
-      }
+      CheckFailure(r, e, path, s, &failed);
       continue;
     }
     ++loaded;
@@ -174,49 +237,8 @@ TEST(CatalogWalkTest, EveryMotionFileLoadsOrFailsClearly) {
     // Every sample is a finite number or NaN (missing), never infinite.
     EXPECT_FALSE(m.positions.array().isInf().any());
     EXPECT_TRUE(m.positions.array().isFinite().any()) << "no valid sample";
-    if (std::getenv("CATALOG_WALK_EXTENTS") != nullptr) {
-      double lo = 1e300, hi = -1e300;
-      for (Eigen::Index i = 0; i < m.positions.size(); ++i) {
-        const double v = m.positions.data()[i];
-        if (std::isfinite(v)) {
-          lo = std::min(lo, v);
-          hi = std::max(hi, v);
-        }
-      }
-      std::string unknown;
-      int n_unknown = 0;
-      for (int p = 0; p < m.points(); ++p) {
-        if (m.point_parts[p] < 0) {
-          ++n_unknown;
-          unknown += " " + m.point_names[p];
-        }
-      }
-      std::printf("EXTENT %10.0f %s %d pts, %d unknown:%s\n", hi - lo,
-                  r.path.c_str(), m.points(), n_unknown, unknown.c_str());
-    }
-
-    const int want_frames = e != nullptr && e->expect == Expect::kFramesDiffer
-                                ? e->frames
-                                : static_cast<int>(r.frames);
-    if (r.frames >= 0) {
-      EXPECT_EQ(m.frames(), want_frames);
-      if (want_frames != static_cast<int>(r.frames)) {
-        differing.push_back(r.path + ": " + std::to_string(m.frames()) +
-                            " frames, catalog " +
-                            std::to_string(static_cast<int>(r.frames)) + " (" +
-                            e->reason + ")");
-      }
-    }
-    const double want_fps =
-        e != nullptr && e->expect == Expect::kFpsDiffer ? e->fps : r.fps;
-    if (r.fps > 0) {
-      EXPECT_NEAR(m.fps, want_fps, 1e-4 * want_fps + 1e-3);
-      if (want_fps != r.fps) {
-        differing.push_back(r.path + ": fps " + std::to_string(m.fps) +
-                            ", catalog " + std::to_string(r.fps) + " (" +
-                            e->reason + ")");
-      }
-    }
+    if (std::getenv("CATALOG_WALK_EXTENTS") != nullptr) PrintExtent(r, m);
+    CheckAgainstCatalog(r, e, m, &differing);
   }
   for (const auto& [path, e] : exceptions) {
     ADD_FAILURE() << "exception for a file not in the catalog: " << path;
