@@ -1,7 +1,6 @@
 // The C3D parameter section: records, groups and typed parameter values.
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <map>
 #include <string>
@@ -191,43 +190,6 @@ std::vector<std::string> Strings(const Parameter& p) {
 }
 
 }  // namespace internal
-
-float DecodeFloat(const unsigned char* p, Processor processor) {
-  uint32_t bits = 0;
-  switch (processor) {
-    case Processor::kIntel:
-      bits = static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
-             (static_cast<uint32_t>(p[2]) << 16) |
-             (static_cast<uint32_t>(p[3]) << 24);
-      break;
-    case Processor::kMips:
-      bits = (static_cast<uint32_t>(p[0]) << 24) |
-             (static_cast<uint32_t>(p[1]) << 16) |
-             (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]);
-      break;
-    case Processor::kDec: {
-      // VAX F_floating: two little-endian 16-bit words, the first holding
-      // sign, exponent (bias 128) and the high mantissa bits with the same
-      // layout as IEEE single; the mantissa is 0.1f rather than 1.f, so the
-      // IEEE reading of the swapped words is 4x the value.
-      bits = (static_cast<uint32_t>(p[1]) << 24) |
-             (static_cast<uint32_t>(p[0]) << 16) |
-             (static_cast<uint32_t>(p[3]) << 8) | static_cast<uint32_t>(p[2]);
-      if (((bits >> 23) & 0xff) == 0) {
-        // Zero, or (sign set) a VAX reserved operand.
-        return (bits & 0x80000000u) != 0
-                   ? std::numeric_limits<float>::quiet_NaN()
-                   : 0.0f;
-      }
-      float f;
-      std::memcpy(&f, &bits, sizeof(f));
-      return f / 4.0f;
-    }
-  }
-  float f;
-  std::memcpy(&f, &bits, sizeof(f));
-  return f;
-}
 
 const Parameter* C3dData::Find(std::string_view group,
                                std::string_view name) const {

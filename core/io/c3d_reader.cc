@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <string>
@@ -347,19 +348,26 @@ int64_t DecodePoints(std::string_view bytes, bool honor_residuals,
   // |coordinate| >= 1e8 units is a gap sentinel (SIMI writes -1e9), never
   // a position.
   constexpr double kSentinel = 1e8;
+  // Locals, so the stores into the matrix need not reload *out.
   const int np = out->points;
+  const int frames = out->frames;
   const Processor pr = out->processor;
+  const bool float_storage = out->float_storage;
+  const double scale = out->scale;
+  const size_t data_offset = out->data_offset;
   const size_t frame_bytes =
       static_cast<size_t>(4 * np + out->analog_per_frame) *
-      (out->float_storage ? 4 : 2);
-  out->positions.resize(out->frames, 3 * np);
+      (float_storage ? 4 : 2);
+  out->positions.resize(frames, 3 * np);
+  double* const pos = out->positions.data();  // column-major
+  const size_t rows = static_cast<size_t>(frames);
   int64_t valid = 0;
-  for (int f = 0; f < out->frames; ++f) {
+  for (int f = 0; f < frames; ++f) {
     const unsigned char* base =
-        U8(bytes, out->data_offset + static_cast<size_t>(f) * frame_bytes);
+        U8(bytes, data_offset + static_cast<size_t>(f) * frame_bytes);
     for (int p = 0; p < np; ++p) {
       double x, y, z, r;
-      if (out->float_storage) {
+      if (float_storage) {
         const unsigned char* q = base + 16 * static_cast<size_t>(p);
         x = DecodeFloat(q, pr);
         y = DecodeFloat(q + 4, pr);
@@ -367,22 +375,23 @@ int64_t DecodePoints(std::string_view bytes, bool honor_residuals,
         r = DecodeFloat(q + 12, pr);
       } else {
         const unsigned char* q = base + 8 * static_cast<size_t>(p);
-        x = DecodeInt16(q, pr) * out->scale;
-        y = DecodeInt16(q + 2, pr) * out->scale;
-        z = DecodeInt16(q + 4, pr) * out->scale;
+        x = DecodeInt16(q, pr) * scale;
+        y = DecodeInt16(q + 2, pr) * scale;
+        z = DecodeInt16(q + 4, pr) * scale;
         r = DecodeInt16(q + 6, pr);
       }
       bool ok = std::fabs(x) < kSentinel && std::fabs(y) < kSentinel &&
                 std::fabs(z) < kSentinel;  // also false for NaN
       if (honor_residuals) {
-        ok = ok && !InvalidResidual(r, out->float_storage);
+        ok = ok && !InvalidResidual(r, float_storage);
       } else {
         ok = ok && !(x == 0.0 && y == 0.0 && z == 0.0);
       }
       const double nan = std::numeric_limits<double>::quiet_NaN();
-      out->positions(f, 3 * p + 0) = ok ? x : nan;
-      out->positions(f, 3 * p + 1) = ok ? y : nan;
-      out->positions(f, 3 * p + 2) = ok ? z : nan;
+      double* col = pos + static_cast<size_t>(3 * p) * rows + f;
+      col[0] = ok ? x : nan;
+      col[rows] = ok ? y : nan;
+      col[2 * rows] = ok ? z : nan;
       if (ok) ++valid;
     }
   }
@@ -446,6 +455,43 @@ Status DropModelOutputs(const std::vector<std::string>& raw_labels,
 }
 
 }  // namespace
+
+float DecodeFloat(const unsigned char* p, Processor processor) {
+  uint32_t bits = 0;
+  switch (processor) {
+    case Processor::kIntel:
+      bits = static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+             (static_cast<uint32_t>(p[2]) << 16) |
+             (static_cast<uint32_t>(p[3]) << 24);
+      break;
+    case Processor::kMips:
+      bits = (static_cast<uint32_t>(p[0]) << 24) |
+             (static_cast<uint32_t>(p[1]) << 16) |
+             (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]);
+      break;
+    case Processor::kDec: {
+      // VAX F_floating: two little-endian 16-bit words, the first holding
+      // sign, exponent (bias 128) and the high mantissa bits with the same
+      // layout as IEEE single; the mantissa is 0.1f rather than 1.f, so the
+      // IEEE reading of the swapped words is 4x the value.
+      bits = (static_cast<uint32_t>(p[1]) << 24) |
+             (static_cast<uint32_t>(p[0]) << 16) |
+             (static_cast<uint32_t>(p[3]) << 8) | static_cast<uint32_t>(p[2]);
+      if (((bits >> 23) & 0xff) == 0) {
+        // Zero, or (sign set) a VAX reserved operand.
+        return (bits & 0x80000000u) != 0
+                   ? std::numeric_limits<float>::quiet_NaN()
+                   : 0.0f;
+      }
+      float f;
+      std::memcpy(&f, &bits, sizeof(f));
+      return f / 4.0f;
+    }
+  }
+  float f;
+  std::memcpy(&f, &bits, sizeof(f));
+  return f;
+}
 
 Status ParseC3d(std::string_view bytes, std::string_view source_name,
                 C3dData* c3d) {
