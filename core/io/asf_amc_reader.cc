@@ -160,7 +160,9 @@ class AmcParser {
                                    std::to_string(line) + ": " + message);
   }
 
-  void Flush() { out_.values.insert(out_.values.end(), row_.begin(), row_.end()); }
+  void Flush() {
+    out_.values.insert(out_.values.end(), row_.begin(), row_.end());
+  }
 
   // A frame number line: ends the previous frame and starts the next.
   Status FrameNumber(int64_t number, int line) {

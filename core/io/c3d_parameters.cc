@@ -27,7 +27,9 @@ struct RawParam {
 std::string ReadParameterBody(std::string_view bytes, size_t pos, size_t q,
                               const std::string& name, RawParam* rp) {
   const size_t end = bytes.size();
-  if (q + 2 > end) return "parameter " + name + " runs past the end of the file";
+  if (q + 2 > end) {
+    return "parameter " + name + " runs past the end of the file";
+  }
   rp->p.name = name;
   rp->p.offset = pos;
   rp->p.type = static_cast<int8_t>(bytes[q]);

@@ -366,7 +366,8 @@ TEST(C3dDataTest, DocumentedFallbacks) {
 
   // A parameter section ending in a junk record keeps what came before.
   ASSERT_NO_FATAL_FAILURE(
-      ReadSample("c3d_org_samples/sample_18/bad_parameter_section.c3d", &bytes));
+      ReadSample("c3d_org_samples/sample_18/bad_parameter_section.c3d",
+                 &bytes));
   s = ParseC3d(bytes, "bad_parameter_section.c3d", &c);
   ASSERT_TRUE(s.ok()) << s.ToString();
   EXPECT_EQ(c.frames, 332);

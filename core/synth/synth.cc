@@ -180,7 +180,8 @@ void Draw(uint64_t seed, const std::string& style, MotionDraws* d) {
   d->env_phase = rng.Uniform(0, kTwoPi);
   for (int j = 0; j < kNumJoints; ++j) {
     for (int axis = 0; axis < 3; ++axis) {
-      d->noise[j][axis].Init(&rng, j == kHips ? 1.5 : IsLegJoint(j) ? 0.6 : 1.0);
+      const double total_deg = j == kHips ? 1.5 : IsLegJoint(j) ? 0.6 : 1.0;
+      d->noise[j][axis].Init(&rng, total_deg);
     }
   }
   d->step_seed = rng.Next();
@@ -245,8 +246,8 @@ class MotionMaker {
     const double c =
         tempo_hz_ * t + d_.phase0 +
         d_.drift_cycles * std::sin(kTwoPi * d_.drift_hz * t + d_.drift_phase);
-    params_.amp =
-        base_amp_ * (1 + 0.04 * std::sin(kTwoPi * d_.env_hz * t + d_.env_phase));
+    params_.amp = base_amp_ * (1 + 0.04 * std::sin(kTwoPi * d_.env_hz * t +
+                                                d_.env_phase));
     Pose pose;
     def_.pose(params_, c, &pose);
     for (int j = 1; j < kNumJoints; ++j) {
