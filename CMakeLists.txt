@@ -150,7 +150,7 @@ endif()
 motiondb_sources(CLI_SRCS clients/cli)
 add_library(motiondb_cli STATIC ${CLI_SRCS} ${PROTO_OUT}/motiondb.pb.h)
 target_link_libraries(motiondb_cli PUBLIC motiondb_io motiondb_model motiondb_features
-  motiondb_synth motiondb_proto gRPC::grpc++)
+  motiondb_synth motiondb_proto gRPC::grpc++ nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_options(motiondb_cli PRIVATE ${MOTIONDB_WARNINGS})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/clients/cli/motiondb_main.cc)
   add_executable(motiondb clients/cli/motiondb_main.cc)

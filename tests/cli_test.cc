@@ -1,5 +1,6 @@
 // End-to-end tests of the `motiondb` CLI and `motiondb-server` binaries
-// (CONTRACT.md), plus unit tests of the CLI's JSON writer and flag parser.
+// (CONTRACT.md), plus unit tests of the CLI's JSON output and command-line
+// parsing.
 // The binaries run as child processes; every server gets a temp database
 // and a free port (--listen 127.0.0.1:0).
 #include <fcntl.h>
@@ -26,8 +27,10 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
-#include "clients/cli/flags.h"
-#include "clients/cli/json.h"
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/command_line.h"
+#include "clients/cli/json_output.h"
 #include "tests/test_util.h"
 
 extern char** environ;
@@ -36,7 +39,14 @@ namespace motiondb {
 namespace {
 
 namespace fs = std::filesystem;
-using cli::JsonValue;
+using JsonValue = nlohmann::json;
+
+// The member `key` of an object, or nullptr.
+const JsonValue* Find(const JsonValue& v, const char* key) {
+  if (!v.is_object()) return nullptr;
+  auto it = v.find(key);
+  return it == v.end() ? nullptr : &*it;
+}
 using testing_util::BinaryDir;
 
 std::string ReadAll(const std::string& path) {
@@ -142,10 +152,8 @@ class CliTest : public ::testing::Test {
   }
   // Parses r.out as one JSON document (test fails otherwise).
   JsonValue Json(const RunResult& r) {
-    JsonValue v;
-    std::string error;
-    EXPECT_TRUE(cli::ParseJson(r.out, &v, &error))
-        << error << " in: " << r.out;
+    JsonValue v = JsonValue::parse(r.out, nullptr, /*allow_exceptions=*/false);
+    EXPECT_FALSE(v.is_discarded()) << "not one JSON document: " << r.out;
     return v;
   }
 
@@ -205,10 +213,10 @@ class CliTest : public ::testing::Test {
     RunResult r = Run(args);
     EXPECT_EQ(r.code, 0) << Describe(args, r);
     JsonValue v = Json(r);
-    const JsonValue* files = v.Find("files");
+    const JsonValue* files = Find(v, "files");
     EXPECT_TRUE(files != nullptr && files->is_array()) << r.out;
     if (files != nullptr) {
-      EXPECT_EQ(files->array.size(), static_cast<size_t>(count));
+      EXPECT_EQ(files->size(), static_cast<size_t>(count));
     }
     EXPECT_TRUE(fs::exists(dir + "/labels.csv"));
     return dir;
@@ -220,13 +228,13 @@ class CliTest : public ::testing::Test {
 };
 
 double Num(const JsonValue& v, const char* key) {
-  const JsonValue* m = v.Find(key);
-  return m != nullptr && m->is_number() ? m->number
+  const JsonValue* m = Find(v, key);
+  return m != nullptr && m->is_number() ? m->get<double>()
                                         : std::numeric_limits<double>::quiet_NaN();
 }
 std::string Str(const JsonValue& v, const char* key) {
-  const JsonValue* m = v.Find(key);
-  return m != nullptr && m->is_string() ? m->string : "<missing " + std::string(key) + ">";
+  const JsonValue* m = Find(v, key);
+  return m != nullptr && m->is_string() ? m->get<std::string>() : "<missing " + std::string(key) + ">";
 }
 
 const char* const kParts[] = {"head",      "trunk",    "left_arm",
@@ -239,21 +247,21 @@ std::map<std::string, std::pair<double, std::map<std::string, double>>>
 CheckHits(const JsonValue& reply, const std::string& query_motion, size_t k,
           const std::map<std::string, double>& weights) {
   std::map<std::string, std::pair<double, std::map<std::string, double>>> out;
-  const JsonValue* hits = reply.Find("hits");
+  const JsonValue* hits = Find(reply, "hits");
   EXPECT_TRUE(hits != nullptr && hits->is_array());
   if (hits == nullptr) return out;
-  EXPECT_LE(hits->array.size(), k);
+  EXPECT_LE(hits->size(), k);
   double prev = -1;
-  for (const JsonValue& hit : hits->array) {
+  for (const JsonValue& hit : *hits) {
     const std::string motion = Str(hit, "motion");
     EXPECT_NE(motion, query_motion) << "query motion not excluded";
     const double d = Num(hit, "distance");
     EXPECT_TRUE(std::isfinite(d));
     EXPECT_GE(d, prev) << "hits not sorted ascending at " << motion;
     prev = d;
-    EXPECT_TRUE(hit.Find("label") != nullptr);
-    EXPECT_TRUE(hit.Find("segment") != nullptr);
-    const JsonValue* parts = hit.Find("part_distances");
+    EXPECT_TRUE(Find(hit, "label") != nullptr);
+    EXPECT_TRUE(Find(hit, "segment") != nullptr);
+    const JsonValue* parts = Find(hit, "part_distances");
     EXPECT_TRUE(parts != nullptr && parts->is_object());
     if (parts == nullptr) continue;
     std::map<std::string, double> pd;
@@ -344,11 +352,11 @@ TEST_F(CliTest, ServerRoundTrip) {
   r = RunClient({"list", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  const JsonValue* motions = v.Find("motions");
+  const JsonValue* motions = Find(v, "motions");
   ASSERT_TRUE(motions != nullptr && motions->is_array()) << r.out;
-  EXPECT_EQ(motions->array.size(), 10u);
+  EXPECT_EQ(motions->size(), 10u);
   std::map<std::string, JsonValue> by_name;
-  for (const JsonValue& m : motions->array) by_name[Str(m, "name")] = m;
+  for (const JsonValue& m : *motions) by_name[Str(m, "name")] = m;
   ASSERT_EQ(by_name.count("synth_walk_000"), 1u) << r.out;
   EXPECT_EQ(Str(by_name["synth_walk_000"], "label"), "synthetic-walk");
   EXPECT_EQ(Str(by_name["synth_run_000"], "label"), "synthetic");
@@ -401,9 +409,9 @@ TEST_F(CliTest, ServerRoundTrip) {
                  "synthetic-walk", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  ASSERT_TRUE(v.Find("hits") != nullptr);
-  EXPECT_EQ(v.Find("hits")->array.size(), 2u) << r.out;
-  for (const JsonValue& hit : v.Find("hits")->array) {
+  ASSERT_TRUE(Find(v, "hits") != nullptr);
+  EXPECT_EQ(Find(v, "hits")->size(), 2u) << r.out;
+  for (const JsonValue& hit : *Find(v, "hits")) {
     EXPECT_EQ(Str(hit, "label"), "synthetic-walk");
   }
   // Readable table.
@@ -473,9 +481,9 @@ TEST_F(CliTest, ServerRoundTrip) {
   v = Json(r);
   EXPECT_EQ(Num(v, "motions"), 9) << r.out;
   EXPECT_EQ(Num(v, "segments"), 9) << r.out;
-  EXPECT_TRUE(v.Find("indexed_segments") != nullptr);
-  EXPECT_TRUE(v.Find("db_bytes") != nullptr);
-  EXPECT_TRUE(v.Find("integrity") != nullptr);
+  EXPECT_TRUE(Find(v, "indexed_segments") != nullptr);
+  EXPECT_TRUE(Find(v, "db_bytes") != nullptr);
+  EXPECT_TRUE(Find(v, "integrity") != nullptr);
   r = RunClient({"stats"});
   EXPECT_EQ(r.code, 0) << r.err;
 
@@ -485,9 +493,9 @@ TEST_F(CliTest, ServerRoundTrip) {
   r = RunClient({"list", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  ASSERT_TRUE(v.Find("motions") != nullptr);
+  ASSERT_TRUE(Find(v, "motions") != nullptr);
   std::set<std::string> names;
-  for (const JsonValue& m : v.Find("motions")->array) names.insert(Str(m, "name"));
+  for (const JsonValue& m : *Find(v, "motions")) names.insert(Str(m, "name"));
   EXPECT_EQ(names.size(), 9u) << r.out;
   EXPECT_EQ(names.count("synth_walk_000"), 1u);
   EXPECT_EQ(names.count("synth_run_000"), 0u);
@@ -625,13 +633,13 @@ TEST_F(CliTest, OfflineCommandsOnSynthetic) {
   EXPECT_EQ(Str(v, "units"), "mm");
   EXPECT_EQ(Num(v, "fps"), 60);
   const int frames = static_cast<int>(Num(v, "frames"));
-  ASSERT_TRUE(v.Find("markers") != nullptr && v.Find("markers")->is_array());
-  const size_t points = v.Find("markers")->array.size();
-  const JsonValue* parts = v.Find("body_parts");
+  ASSERT_TRUE(Find(v, "markers") != nullptr && Find(v, "markers")->is_array());
+  const size_t points = Find(v, "markers")->size();
+  const JsonValue* parts = Find(v, "body_parts");
   ASSERT_TRUE(parts != nullptr && parts->is_object());
   for (const char* p : kParts) {
-    ASSERT_TRUE(parts->Find(p) != nullptr) << p;
-    EXPECT_FALSE(parts->Find(p)->array.empty()) << p;
+    ASSERT_TRUE(Find(*parts, p) != nullptr) << p;
+    EXPECT_FALSE(Find(*parts, p)->empty()) << p;
   }
   const std::string csv = tmp_ + "/walk.csv";
   r = Run({"convert", file, "--out", csv});
@@ -645,7 +653,7 @@ TEST_F(CliTest, OfflineCommandsOnSynthetic) {
   r = Run({"inspect", trc, "--json"});  // TRC reads back
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Num(Json(r), "frames"), frames);
-  EXPECT_EQ(Json(r).Find("markers")->array.size(), points);
+  EXPECT_EQ(Find(Json(r), "markers")->size(), points);
   r = Run({"fit", file, "--segments", "40", "--out", tmp_ + "/fit.csv"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("mpjpe"), std::string::npos) << r.out;
@@ -664,7 +672,7 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
        {"motion", "frames", "fps", "duration_s", "fit_seconds", "basis",
         "oscillators", "satellites", "segments", "relative_error",
         "mpjpe_mm"}) {
-    EXPECT_TRUE(v.Find(key) != nullptr) << "missing key " << key;
+    EXPECT_TRUE(Find(v, key) != nullptr) << "missing key " << key;
   }
   EXPECT_EQ(Str(v, "motion"), "131_01");
   EXPECT_EQ(Num(v, "frames"), 994);
@@ -674,29 +682,29 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
   EXPECT_TRUE(std::isfinite(Num(v, "mpjpe_mm")));
   EXPECT_GE(Num(v, "mpjpe_mm"), 0);
   EXPECT_TRUE(std::isfinite(Num(v, "relative_error")));
-  const JsonValue* segs = v.Find("segments");
+  const JsonValue* segs = Find(v, "segments");
   ASSERT_TRUE(segs != nullptr && segs->is_array());
-  ASSERT_EQ(segs->array.size(), 1u);
-  const JsonValue& s = segs->array[0];
+  ASSERT_EQ(segs->size(), 1u);
+  const JsonValue& s = segs->at(0);
   for (const char* key : {"start", "end", "frequencies_hz", "relative_error",
                           "rmse_mm", "mpjpe_mm"}) {
-    EXPECT_TRUE(s.Find(key) != nullptr) << "missing segment key " << key;
+    EXPECT_TRUE(Find(s, key) != nullptr) << "missing segment key " << key;
   }
   EXPECT_EQ(Num(s, "start"), 0);
   EXPECT_EQ(Num(s, "end"), 994);
-  ASSERT_TRUE(s.Find("frequencies_hz") != nullptr);
-  EXPECT_EQ(s.Find("frequencies_hz")->array.size(), 2u);
+  ASSERT_TRUE(Find(s, "frequencies_hz") != nullptr);
+  EXPECT_EQ(Find(s, "frequencies_hz")->size(), 2u);
   EXPECT_EQ(ReadLines(csv).size(), 995u);
   // --segments auto: AICc-chosen cuts tile the motion.
   r = Run({"fit", file, "--segments", "auto", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  segs = v.Find("segments");
-  ASSERT_TRUE(segs != nullptr && segs->is_array() && !segs->array.empty());
-  EXPECT_EQ(Num(segs->array.front(), "start"), 0);
-  EXPECT_EQ(Num(segs->array.back(), "end"), 994);
-  for (size_t i = 1; i < segs->array.size(); ++i) {
-    EXPECT_EQ(Num(segs->array[i], "start"), Num(segs->array[i - 1], "end"));
+  segs = Find(v, "segments");
+  ASSERT_TRUE(segs != nullptr && segs->is_array() && !segs->empty());
+  EXPECT_EQ(Num(segs->front(), "start"), 0);
+  EXPECT_EQ(Num(segs->back(), "end"), 994);
+  for (size_t i = 1; i < segs->size(); ++i) {
+    EXPECT_EQ(Num(segs->at(i), "start"), Num(segs->at(i - 1), "end"));
   }
   EXPECT_TRUE(std::isfinite(Num(v, "mpjpe_mm")));
 }
@@ -854,17 +862,17 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   EXPECT_EQ(Num(v, "skipped"), 3) << r.out;
   EXPECT_EQ(Num(v, "failed"), 0) << r.out;
   const double full_seconds = Num(v, "seconds");
-  const JsonValue* files = v.Find("files");
+  const JsonValue* files = Find(v, "files");
   ASSERT_TRUE(files != nullptr && files->is_array());
-  ASSERT_EQ(files->array.size(), static_cast<size_t>(clips));
+  ASSERT_EQ(files->size(), static_cast<size_t>(clips));
   std::map<std::string, double> mpjpe_at_ingest;
-  for (const JsonValue& f : files->array) {
+  for (const JsonValue& f : *files) {
     const bool was_first = std::find(first_amcs.begin(), first_amcs.end(),
                                      Str(f, "path")) != first_amcs.end();
     EXPECT_EQ(Str(f, "status"), was_first ? "skipped" : "ingested") << Str(f, "path");
-    const JsonValue* uploaded = f.Find("uploaded");
+    const JsonValue* uploaded = Find(f, "uploaded");
     ASSERT_TRUE(uploaded != nullptr) << Str(f, "path");
-    EXPECT_EQ(uploaded->boolean, !was_first) << Str(f, "path");
+    EXPECT_EQ(uploaded->get<bool>(), !was_first) << Str(f, "path");
     EXPECT_GT(Num(f, "frames"), 0);
     mpjpe_at_ingest[Str(f, "motion")] = Num(f, "mpjpe_mm");
   }
@@ -874,17 +882,17 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   v = Json(r);
   EXPECT_EQ(Num(v, "skipped"), clips) << r.out;
   EXPECT_EQ(Num(v, "ingested"), 0) << r.out;
-  for (const JsonValue& f : v.Find("files")->array) {
-    EXPECT_FALSE(f.Find("uploaded")->boolean) << Str(f, "path");
+  for (const JsonValue& f : *Find(v, "files")) {
+    EXPECT_FALSE(Find(f, "uploaded")->get<bool>()) << Str(f, "path");
   }
   EXPECT_LT(Num(v, "seconds"), full_seconds) << r.out;
 
   r = RunClient({"list", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  ASSERT_TRUE(v.Find("motions") != nullptr);
-  EXPECT_EQ(v.Find("motions")->array.size(), static_cast<size_t>(clips));
-  for (const JsonValue& m : v.Find("motions")->array) {
+  ASSERT_TRUE(Find(v, "motions") != nullptr);
+  EXPECT_EQ(Find(v, "motions")->size(), static_cast<size_t>(clips));
+  for (const JsonValue& m : *Find(v, "motions")) {
     EXPECT_EQ(Str(m, "label"), "cmu");
   }
 
@@ -914,8 +922,8 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   r = RunClient({"query", "--file", first_amcs[1], "-k", "1", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   v = Json(r);
-  ASSERT_TRUE(v.Find("hits") != nullptr && v.Find("hits")->array.size() == 1) << r.out;
-  EXPECT_EQ(Str(v.Find("hits")->array[0], "motion"),
+  ASSERT_TRUE(Find(v, "hits") != nullptr && Find(v, "hits")->size() == 1) << r.out;
+  EXPECT_EQ(Str(Find(v, "hits")->at(0), "motion"),
             fs::path(first_amcs[1]).stem().string());
 
   // Reconstruct to CSV; the server's mpjpe equals the one recomputed from
@@ -995,91 +1003,126 @@ TEST_F(CliTest, IngestAmcWithoutSkeletonFailsThatFile) {
 TEST(CliJsonTest, EscapesAndRoundTrips) {
   const std::string nasty =
       std::string("q\"b\\s/\n\r\t\b\f\x01\x1f") + "\xC3\xA9" + "\xF0\x9F\x98\x80";
-  cli::JsonWriter w;
-  w.BeginObject()
-      .KeyString("s", nasty)
-      .KeyDouble("pi", 3.141592653589793)
-      .KeyDouble("tiny", 1e-300)
-      .KeyDouble("fps", 120)
-      .KeyDouble("nan", std::nan(""))
-      .KeyDouble("inf", std::numeric_limits<double>::infinity())
-      .KeyInt("big", int64_t{1} << 53)
-      .Key("a")
-      .BeginArray()
-      .Bool(true)
-      .Null()
-      .BeginObject()
-      .EndObject()
-      .EndArray()
-      .EndObject();
-  const std::string& text = w.str();
-  EXPECT_NE(text.find("\"fps\": 120.0"), std::string::npos) << text;
-  EXPECT_NE(text.find("\"nan\": null"), std::string::npos) << text;
+  cli::Json out;
+  out["s"] = nasty;
+  out["pi"] = 3.141592653589793;
+  out["tiny"] = 1e-300;
+  out["fps"] = 120.0;
+  out["nan"] = std::nan("");
+  out["inf"] = std::numeric_limits<double>::infinity();
+  out["big"] = int64_t{1} << 53;
+  out["a"] = cli::Json::array({true, nullptr, cli::Json::object()});
+  const std::string text = cli::JsonText(out);
+  EXPECT_NE(text.find("\"fps\":120.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"nan\":null"), std::string::npos) << text;
   EXPECT_NE(text.find("\\u0001"), std::string::npos) << text;
-  JsonValue v;
-  std::string error;
-  ASSERT_TRUE(cli::ParseJson(text, &v, &error)) << error << ": " << text;
+  EXPECT_EQ(text.find('\n'), std::string::npos) << "not one line: " << text;
+  EXPECT_EQ(text.find("\"s\""), 1u) << "keys not in insertion order: " << text;
+  const JsonValue v = JsonValue::parse(text, nullptr, false);
+  ASSERT_FALSE(v.is_discarded()) << text;
   EXPECT_EQ(Str(v, "s"), nasty);
   EXPECT_EQ(Num(v, "pi"), 3.141592653589793);
   EXPECT_EQ(Num(v, "tiny"), 1e-300);
-  EXPECT_TRUE(v.Find("inf")->is_null());
+  EXPECT_TRUE(Find(v, "inf")->is_null());
+  EXPECT_TRUE(Find(v, "big")->is_number_integer());
   EXPECT_EQ(Num(v, "big"), 9007199254740992.0);
-  EXPECT_EQ(v.Find("a")->array.size(), 3u);
+  EXPECT_TRUE(Find(v, "fps")->is_number_float());
+  EXPECT_EQ(Find(v, "a")->size(), 3u);
 }
 
 TEST(CliJsonTest, InvalidUtf8BecomesReplacementCharacter) {
-  std::string out;
-  cli::AppendJsonString("a\xFF" "b\xC3", &out);
-  EXPECT_EQ(out, "\"a\xEF\xBF\xBD" "b\xEF\xBF\xBD\"");
+  EXPECT_EQ(cli::JsonText(cli::Json("a\xFF" "b\xC3")),
+            "\"a\xEF\xBF\xBD" "b\xEF\xBF\xBD\"");
 }
 
+// The tests read the CLI's output with nlohmann-json; it must be strict.
 TEST(CliJsonTest, ParserRejectsMalformed) {
-  JsonValue v;
-  std::string error;
   for (const char* bad : {"", "{", "[1,]", "{\"a\" 1}", "01x", "\"\\q\"",
                           "nul", "[1] 2", "\"\x01\""}) {
-    EXPECT_FALSE(cli::ParseJson(bad, &v, &error)) << bad;
+    EXPECT_FALSE(JsonValue::accept(bad)) << bad;
   }
-  EXPECT_TRUE(cli::ParseJson(" {\"a\": [1.5e3, -0, \"\\u00e9\\ud83d\\ude00\"]} ",
-                             &v, &error))
-      << error;
-  EXPECT_EQ(v.Find("a")->array[0].number, 1500);
-  EXPECT_EQ(v.Find("a")->array[2].string, "\xC3\xA9\xF0\x9F\x98\x80");
+  const JsonValue v = JsonValue::parse(
+      " {\"a\": [1.5e3, -0, \"\\u00e9\\ud83d\\ude00\"]} ", nullptr, false);
+  ASSERT_FALSE(v.is_discarded());
+  EXPECT_EQ(Find(v, "a")->at(0).get<double>(), 1500);
+  EXPECT_EQ(Find(v, "a")->at(2).get<std::string>(), "\xC3\xA9\xF0\x9F\x98\x80");
+}
+
+// Runs cli::ParseCommand on `args`; returns its result and *err the stderr.
+int ParseCaptured(CLI::App* app, const std::vector<std::string>& args,
+                  std::string* err) {
+  testing::internal::CaptureStderr();
+  const int rc = cli::ParseCommand(app, args);
+  *err = testing::internal::GetCapturedStderr();
+  return rc;
 }
 
 TEST(CliFlagsTest, ParsesValuesBoolsAndPositionals) {
-  cli::FlagParser flags("query", "query ...", "test");
-  flags.AddValue("--motion", "NAME", "");
-  flags.AddValue("-k", "N", "");
-  flags.AddBool("--json", "");
-  flags.AllowPositional("X", "");
-  std::string error;
-  ASSERT_TRUE(flags.Parse({"a", "--motion=m1", "-k", "-5", "--json", "--",
-                           "--literal"},
-                          &error))
-      << error;
-  EXPECT_EQ(flags.Get("--motion"), "m1");
-  EXPECT_EQ(flags.Get("-k"), "-5");
-  EXPECT_TRUE(flags.Has("--json"));
-  EXPECT_EQ(flags.Position("-k"), 3);
-  EXPECT_EQ(flags.positional(), (std::vector<std::string>{"a", "--literal"}));
+  CLI::App flags;
+  cli::SetUpCommand(&flags, "query", "query ...", "test");
+  std::string motion;
+  int k = 0;
+  bool json = false;
+  std::vector<std::string> positional;
+  flags.add_option("--motion", motion, "");
+  flags.add_option("-k", k, "")->transform(cli::IntRange(-100, 100));
+  flags.add_flag("--json", json, "")->disable_flag_override();
+  flags.add_option("X", positional, "");
+  std::string err;
+  ASSERT_EQ(ParseCaptured(&flags, {"a", "--motion=m1", "-k", "7", "-k", "-5",
+                                   "--json", "--", "--literal"},
+                          &err),
+            -1)
+      << err;
+  EXPECT_EQ(motion, "m1");
+  EXPECT_EQ(k, -5);  // the last occurrence wins
+  EXPECT_TRUE(json);
+  EXPECT_EQ(positional, (std::vector<std::string>{"a", "--literal"}));
 
-  cli::FlagParser strict("list", "list", "test");
-  strict.AddBool("--json", "");
-  EXPECT_FALSE(strict.Parse({"--json=1"}, &error));
-  EXPECT_FALSE(strict.Parse({"stray"}, &error));
-  EXPECT_NE(error.find("argument 1"), std::string::npos) << error;
+  CLI::App strict;
+  cli::SetUpCommand(&strict, "list", "list", "test");
+  strict.add_flag("--json", json, "")->disable_flag_override();
+  EXPECT_EQ(ParseCaptured(&strict, {"--json=1"}, &err), cli::kExitUsage);
+  EXPECT_EQ(ParseCaptured(&strict, {"stray"}, &err), cli::kExitUsage);
+  EXPECT_NE(err.find("stray"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_EQ(ParseCaptured(&strict, {"--bogus"}, &err), cli::kExitUsage);
+  EXPECT_EQ(err.rfind("motiondb list: ", 0), 0u) << err;
+  EXPECT_NE(err.find("--bogus"), std::string::npos) << err;
 
-  long long n = 0;
-  EXPECT_FALSE(cli::ParseIntFlag("-k", "12abc", 1, 100, &n, &error));
-  EXPECT_FALSE(cli::ParseIntFlag("-k", "0", 1, 100, &n, &error));
-  EXPECT_TRUE(cli::ParseIntFlag("-k", "100", 1, 100, &n, &error));
-  double d = 0;
-  EXPECT_FALSE(cli::ParseDoubleFlag("--w", "nan", 0, 1, &d, &error));
+  const auto parse_k = [&](const std::string& text, std::string* e) {
+    CLI::App app;
+    cli::SetUpCommand(&app, "query", "query ...", "test");
+    k = 0;
+    app.add_option("-k", k, "")->transform(cli::IntRange(1, 100));
+    return ParseCaptured(&app, {"-k", text}, e);
+  };
+  EXPECT_EQ(parse_k("12abc", &err), cli::kExitUsage);
+  EXPECT_NE(err.find("-k: '12abc' is not an integer"), std::string::npos) << err;
+  EXPECT_EQ(parse_k("0", &err), cli::kExitUsage);
+  EXPECT_NE(err.find("-k: 0 is out of range [1, 100]"), std::string::npos) << err;
+  EXPECT_EQ(parse_k("100", &err), -1) << err;
+  EXPECT_EQ(k, 100);
+  EXPECT_EQ(parse_k("010", &err), -1) << err;
+  EXPECT_EQ(k, 10);  // decimal, not octal
+  EXPECT_EQ(parse_k("", &err), cli::kExitUsage);
+  EXPECT_EQ(parse_k("0x10", &err), cli::kExitUsage);
+
+  CLI::App numbers;
+  cli::SetUpCommand(&numbers, "fit", "fit ...", "test");
+  double w = 0;
+  numbers.add_option("--w", w, "")->transform(cli::NumberRange(0, 1));
+  EXPECT_EQ(ParseCaptured(&numbers, {"--w", "nan"}, &err), cli::kExitUsage);
+  EXPECT_NE(err.find("--w"), std::string::npos) << err;
+  EXPECT_EQ(ParseCaptured(&numbers, {"--w", "0.1"}, &err), -1) << err;
+  EXPECT_EQ(w, 0.1);
+  EXPECT_EQ(ParseCaptured(&numbers, {"--w"}, &err), cli::kExitUsage);
+  EXPECT_NE(err.find("--w"), std::string::npos) << err;
+
   std::vector<int> cuts;
-  EXPECT_TRUE(cli::ParseIntListFlag("--segments", "10,20", &cuts, &error));
+  EXPECT_TRUE(cli::ParseIntList("--segments", "10,20", &cuts, &err));
   EXPECT_EQ(cuts, (std::vector<int>{10, 20}));
-  EXPECT_FALSE(cli::ParseIntListFlag("--segments", "10,,20", &cuts, &error));
+  EXPECT_FALSE(cli::ParseIntList("--segments", "10,,20", &cuts, &err));
 }
 
 }  // namespace

@@ -11,17 +11,26 @@
 namespace motiondb {
 namespace cli {
 
-void AddClientFlags(FlagParser* flags) {
-  flags->AddValue("--server", "HOST:PORT",
-                  std::string("server address (default $MOTIONDB_SERVER or ") +
-                      kDefaultServer + ")");
-  flags->AddValue("--token", "TOKEN",
-                  "send 'authorization: Bearer TOKEN' (default "
-                  "$MOTIONDB_TOKEN)");
-  flags->AddValue("--tls-ca", "FILE",
-                  "use TLS, trusting the PEM root certificates in FILE");
-  flags->AddValue("--timeout", "SECONDS",
-                  "deadline per request (default: none)");
+void AddClientFlags(CLI::App* app, ClientFlags* flags) {
+  flags->server_option =
+      app->add_option("--server", flags->server,
+                      std::string("server address (default $MOTIONDB_SERVER "
+                                  "or ") +
+                          kDefaultServer + ")")
+          ->type_name("HOST:PORT");
+  flags->token_option =
+      app->add_option("--token", flags->token,
+                      "send 'authorization: Bearer TOKEN' (default "
+                      "$MOTIONDB_TOKEN)")
+          ->type_name("TOKEN");
+  flags->tls_ca_option =
+      app->add_option("--tls-ca", flags->tls_ca,
+                      "use TLS, trusting the PEM root certificates in FILE")
+          ->type_name("FILE");
+  app->add_option("--timeout", flags->timeout_s,
+                  "deadline per request (default: none)")
+      ->type_name("SECONDS")
+      ->transform(NumberRange(0.001, 86400.0));
 }
 
 const char* GrpcCodeName(grpc::StatusCode code) {
@@ -54,79 +63,83 @@ int ReportRpcError(const grpc::Status& status) {
                                                                    : kExitRuntime;
 }
 
-void AddFitFlags(FlagParser* flags) {
-  flags->AddValue("--oscillators", "N", "fit: oscillator centers");
-  flags->AddValue("--satellites", "M", "fit: satellites per segment");
-  flags->AddValue("--basis", "KIND", "fit: paper|torus|harmonic|polynomial");
-  flags->AddValue("--segments", "none|auto|F1,...",
+void AddFitFlags(CLI::App* app, FitFlags* flags) {
+  flags->oscillators_option =
+      app->add_option("--oscillators", flags->oscillators,
+                      "fit: oscillator centers")
+          ->type_name("N")
+          ->transform(IntRange(1, 16));
+  flags->satellites_option =
+      app->add_option("--satellites", flags->satellites,
+                      "fit: satellites per segment")
+          ->type_name("M")
+          ->transform(IntRange(1, 1000000));
+  flags->basis_option =
+      app->add_option("--basis", flags->basis,
+                      "fit: paper|torus|harmonic|polynomial")
+          ->type_name("KIND");
+  app->add_option("--segments", flags->segments,
                   "fit: one segment, cut where the motion changes (default), "
-                  "or interior cut frames");
+                  "or interior cut frames")
+      ->type_name("none|auto|F1,...");
 }
 
-bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
+bool FitSettingsFromFlags(const FitFlags& flags, v1::FitSettings* fit,
                           std::string* error) {
-  long long n = 0;
-  if (flags.Has("--oscillators")) {
-    if (!ParseIntFlag("--oscillators", flags.Get("--oscillators"), 1, 16, &n,
-                      error)) {
-      return false;
-    }
-    fit->set_oscillators(static_cast<int>(n));
+  if (flags.oscillators_option->count() > 0) {
+    fit->set_oscillators(flags.oscillators);
   }
-  if (flags.Has("--satellites")) {
-    if (!ParseIntFlag("--satellites", flags.Get("--satellites"), 1, 1000000,
-                      &n, error)) {
-      return false;
-    }
-    fit->set_satellites(static_cast<int>(n));
+  if (flags.satellites_option->count() > 0) {
+    fit->set_satellites(flags.satellites);
   }
-  if (flags.Has("--basis")) {
+  if (flags.basis_option->count() > 0) {
     BasisKind kind;
-    if (!ParseBasisKind(flags.Get("--basis"), &kind)) {
-      *error = "--basis: unknown basis '" + flags.Get("--basis") +
+    if (!ParseBasisKind(flags.basis, &kind)) {
+      *error = "--basis: unknown basis '" + flags.basis +
                "' (expected paper, torus, harmonic or polynomial)";
       return false;
     }
     fit->set_basis(BasisKindName(kind));
   }
-  const std::string segments = flags.Get("--segments", "auto");
-  if (segments == "auto" || segments == "none") {
-    fit->set_segments(segments);
+  if (flags.segments == "auto" || flags.segments == "none") {
+    fit->set_segments(flags.segments);
   } else {
     std::vector<int> cuts;
-    if (!ParseIntListFlag("--segments", segments, &cuts, error)) return false;
+    if (!ParseIntList("--segments", flags.segments, &cuts, error)) {
+      return false;
+    }
     for (int c : cuts) fit->add_cuts(c);
     fit->set_segments("cuts");
   }
   return true;
 }
 
-
-
-std::unique_ptr<Client> Client::FromFlags(const FlagParser& flags,
+std::unique_ptr<Client> Client::FromFlags(const ClientFlags& flags,
                                           std::string* error) {
   std::unique_ptr<Client> client(new Client());
   const char* env_server = std::getenv("MOTIONDB_SERVER");
   const char* env_token = std::getenv("MOTIONDB_TOKEN");
-  client->target_ = flags.Get(
-      "--server", env_server != nullptr && env_server[0] != '\0'
-                      ? env_server
-                      : kDefaultServer);
+  if (flags.server_option->count() > 0) {
+    client->target_ = flags.server;
+  } else {
+    client->target_ = env_server != nullptr && env_server[0] != '\0'
+                          ? env_server
+                          : kDefaultServer;
+  }
   if (client->target_.empty()) {
     *error = "--server: an address HOST:PORT is required";
     return nullptr;
   }
-  client->token_ =
-      flags.Get("--token", env_token != nullptr ? env_token : "");
-  if (flags.Has("--timeout") &&
-      !ParseDoubleFlag("--timeout", flags.Get("--timeout"), 0.001, 86400.0,
-                       &client->timeout_s_, error)) {
-    return nullptr;
+  if (flags.token_option->count() > 0) {
+    client->token_ = flags.token;
+  } else {
+    client->token_ = env_token != nullptr ? env_token : "";
   }
+  client->timeout_s_ = flags.timeout_s;
   std::shared_ptr<grpc::ChannelCredentials> creds;
-  if (flags.Has("--tls-ca")) {
+  if (flags.tls_ca_option->count() > 0) {
     grpc::SslCredentialsOptions ssl;
-    Status st = ReadFileBytes(flags.Get("--tls-ca"), &ssl.pem_root_certs);
+    Status st = ReadFileBytes(flags.tls_ca, &ssl.pem_root_certs);
     if (!st.ok()) {
       *error = "--tls-ca: " + st.message();
       return nullptr;
@@ -160,10 +173,11 @@ void Client::Prepare(grpc::ClientContext* context) const {
   }
 }
 
-std::unique_ptr<Client> Connect(const FlagParser& flags, int* rc) {
+std::unique_ptr<Client> Connect(const std::string& command,
+                                const ClientFlags& flags, int* rc) {
   std::string error;
   std::unique_ptr<Client> client = Client::FromFlags(flags, &error);
-  if (client == nullptr) *rc = UsageError(flags.command(), error);
+  if (client == nullptr) *rc = UsageError(command, error);
   return client;
 }
 

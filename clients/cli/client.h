@@ -9,7 +9,7 @@
 
 #include <grpcpp/grpcpp.h>
 
-#include "clients/cli/flags.h"
+#include "clients/cli/command_line.h"
 #include "motiondb.grpc.pb.h"
 
 namespace motiondb {
@@ -17,8 +17,19 @@ namespace cli {
 
 constexpr char kDefaultServer[] = "127.0.0.1:50051";
 
-// Adds --server, --token, --tls-ca and --timeout to `flags`.
-void AddClientFlags(FlagParser* flags);
+// Values of --server, --token, --tls-ca and --timeout.
+struct ClientFlags {
+  std::string server;
+  std::string token;
+  std::string tls_ca;
+  double timeout_s = 0.0;
+  CLI::Option* server_option = nullptr;
+  CLI::Option* token_option = nullptr;
+  CLI::Option* tls_ca_option = nullptr;
+};
+
+// Adds --server, --token, --tls-ca and --timeout to `app`.
+void AddClientFlags(CLI::App* app, ClientFlags* flags);
 
 // "NOT_FOUND", "UNAVAILABLE", ... for a gRPC status code.
 const char* GrpcCodeName(grpc::StatusCode code);
@@ -27,11 +38,22 @@ const char* GrpcCodeName(grpc::StatusCode code);
 // INVALID_ARGUMENT (bad input), else kExitRuntime.
 int ReportRpcError(const grpc::Status& status);
 
+// Values of the fit flags of ingest and resegment.
+struct FitFlags {
+  int oscillators = 0;
+  int satellites = 0;
+  std::string basis;
+  std::string segments = "auto";
+  CLI::Option* oscillators_option = nullptr;
+  CLI::Option* satellites_option = nullptr;
+  CLI::Option* basis_option = nullptr;
+};
+
 // Adds the fit flags of ingest and resegment: --oscillators, --satellites,
 // --basis and --segments none|auto|F1,... (default auto).
-void AddFitFlags(FlagParser* flags);
-// Parses them into *fit; false with a message in *error on a bad value.
-bool FitSettingsFromFlags(const FlagParser& flags, v1::FitSettings* fit,
+void AddFitFlags(CLI::App* app, FitFlags* flags);
+// Converts them into *fit; false with a message in *error on a bad value.
+bool FitSettingsFromFlags(const FitFlags& flags, v1::FitSettings* fit,
                           std::string* error);
 
 class Client {
@@ -39,7 +61,7 @@ class Client {
   // Reads the client flags (falling back to $MOTIONDB_SERVER and
   // $MOTIONDB_TOKEN). Returns nullptr and stores a usage message in *error
   // when a flag value is bad.
-  static std::unique_ptr<Client> FromFlags(const FlagParser& flags,
+  static std::unique_ptr<Client> FromFlags(const ClientFlags& flags,
                                            std::string* error);
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
@@ -63,8 +85,9 @@ class Client {
 };
 
 // Connects per the client flags; returns nullptr after reporting a usage
-// error (then *rc holds the exit code).
-std::unique_ptr<Client> Connect(const FlagParser& flags, int* rc);
+// error for `command` (then *rc holds the exit code).
+std::unique_ptr<Client> Connect(const std::string& command,
+                                const ClientFlags& flags, int* rc);
 
 }  // namespace cli
 }  // namespace motiondb

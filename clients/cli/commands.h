@@ -12,13 +12,13 @@ namespace cli {
 
 using Args = std::vector<std::string>;
 
-// Offline commands (offline_commands.cc): no server needed.
+// Offline commands, no server needed; each in <name>_command.cc.
 int RunInspect(const Args& args);
 int RunFit(const Args& args);
 int RunConvert(const Args& args);
 int RunSynth(const Args& args);
 
-// Client commands (client_commands.cc): talk to a motiondb-server.
+// Client commands: talk to a motiondb-server; each in <name>_command.cc.
 int RunIngest(const Args& args);
 int RunQuery(const Args& args);
 int RunReconstruct(const Args& args);
@@ -26,7 +26,7 @@ int RunList(const Args& args);
 int RunInfo(const Args& args);
 int RunDelete(const Args& args);
 int RunStats(const Args& args);
-int RunResegment(const Args& args);  // resegment_command.cc
+int RunResegment(const Args& args);
 
 // Dispatches argv[1] to the subcommand (motiondb_main.cc calls this).
 int RunMain(int argc, char** argv);

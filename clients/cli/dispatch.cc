@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "clients/cli/commands.h"
-#include "clients/cli/flags.h"
+#include "clients/cli/command_line.h"
 
 namespace motiondb {
 namespace cli {

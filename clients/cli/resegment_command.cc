@@ -7,8 +7,7 @@
 #include "clients/cli/client.h"
 #include "clients/cli/command_util.h"
 #include "clients/cli/commands.h"
-#include "clients/cli/flags.h"
-#include "clients/cli/json.h"
+#include "clients/cli/json_output.h"
 
 namespace motiondb {
 namespace cli {
@@ -55,35 +54,41 @@ void ResegmentOne(const Client& client, const v1::FitSettings& fit, Outcome* o) 
   o->segments_after = reply.motion().segment_count();
 }
 
-void PrintJson(const std::vector<Outcome>& outcomes, double seconds) {
+void PrintResegmentJson(const std::vector<Outcome>& outcomes,
+                        double seconds) {
   int counts[3] = {0, 0, 0};
-  JsonWriter w;
-  w.BeginObject();
-  w.Key("motions").BeginArray();
+  Json motions = Json::array();
   for (const Outcome& o : outcomes) {
     counts[o.result == "resegmented" ? 0 : o.result == "unchanged" ? 1 : 2]++;
-    w.BeginObject();
-    w.KeyString("motion", o.name);
-    w.KeyString("result", o.result);
-    w.KeyInt("segments_before", o.segments_before);
-    if (o.result != "failed") w.KeyInt("segments", o.segments_after);
-    if (!o.error.empty()) w.KeyString("error", o.error);
-    w.EndObject();
+    Json m;
+    m["motion"] = o.name;
+    m["result"] = o.result;
+    m["segments_before"] = o.segments_before;
+    if (o.result != "failed") m["segments"] = o.segments_after;
+    if (!o.error.empty()) m["error"] = o.error;
+    motions.push_back(std::move(m));
   }
-  w.EndArray();
-  w.KeyInt("resegmented", counts[0]);
-  w.KeyInt("unchanged", counts[1]);
-  w.KeyInt("failed", counts[2]);
-  w.KeyDouble("seconds", seconds);
-  w.EndObject();
-  std::cout << w.str() << "\n";
+  Json out;
+  out["motions"] = std::move(motions);
+  out["resegmented"] = counts[0];
+  out["unchanged"] = counts[1];
+  out["failed"] = counts[2];
+  out["seconds"] = seconds;
+  PrintJson(out);
 }
 
-}  // namespace
+struct ResegmentFlags {
+  std::string motion;
+  bool all = false;
+  FitFlags fit;
+  bool json = false;
+  ClientFlags client;
+  CLI::Option* motion_option = nullptr;
+};
 
-int RunResegment(const Args& args) {
-  FlagParser flags(
-      "resegment",
+void AddResegmentFlags(CLI::App* app, ResegmentFlags* f) {
+  SetUpCommand(
+      app, "resegment",
       "resegment (--motion NAME | --all) [--oscillators N] [--satellites M]\n"
       "           [--basis KIND] [--segments none|auto|F1,...] [--json]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
@@ -94,36 +99,52 @@ int RunResegment(const Args& args) {
       "again. Motions stored\nwithout a recording (before schema version 4) "
       "fail with FAILED_PRECONDITION;\nthe others continue; exit 1 if any "
       "failed.");
-  flags.AddValue("--motion", "NAME", "the stored motion to re-segment");
-  flags.AddBool("--all", "every stored motion, by name");
-  AddFitFlags(&flags);
-  flags.AddBool("--json", "print one JSON object");
-  AddClientFlags(&flags);
-  int rc = ParseFlags(&flags, args);
+  f->motion_option =
+      app->add_option("--motion", f->motion, "the stored motion to re-segment")
+          ->type_name("NAME");
+  app->add_flag("--all", f->all, "every stored motion, by name")
+      ->disable_flag_override();
+  AddFitFlags(app, &f->fit);
+  app->add_flag("--json", f->json, "print one JSON object")
+      ->disable_flag_override();
+  AddClientFlags(app, &f->client);
+}
+
+}  // namespace
+
+int RunResegment(const Args& args) {
+  CLI::App app;
+  ResegmentFlags flags;
+  AddResegmentFlags(&app, &flags);
+  int rc = ParseCommand(&app, args);
   if (rc >= 0) return rc;
-  if (flags.Has("--motion") == flags.Has("--all")) {
-    return UsageError("resegment", flags.Has("--all") ? "--motion and --all are exclusive"
-                                                      : "one of --motion NAME or --all is required");
+  const bool by_motion = flags.motion_option->count() > 0;
+  if (by_motion == flags.all) {
+    return UsageError("resegment",
+                      flags.all ? "--motion and --all are exclusive"
+                                : "one of --motion NAME or --all is required");
   }
   v1::FitSettings fit;
   std::string error;
-  if (!FitSettingsFromFlags(flags, &fit, &error)) return UsageError("resegment", error);
-  std::unique_ptr<Client> client = Connect(flags, &rc);
+  if (!FitSettingsFromFlags(flags.fit, &fit, &error)) {
+    return UsageError("resegment", error);
+  }
+  std::unique_ptr<Client> client = Connect("resegment", flags.client, &rc);
   if (client == nullptr) return rc;
 
   std::vector<Outcome> outcomes;
-  if (flags.Has("--all")) {
+  if (flags.all) {
     grpc::Status st = ListAll(*client, &outcomes);
     if (!st.ok()) return ReportRpcError(st);
   } else {
-    outcomes.push_back(Outcome{flags.Get("--motion"), "", 0, 0, ""});
+    outcomes.push_back(Outcome{flags.motion, "", 0, 0, ""});
   }
   const auto start = std::chrono::steady_clock::now();
   int failed = 0;
   for (Outcome& o : outcomes) {
     ResegmentOne(*client, fit, &o);
     if (o.result == "failed") ++failed;
-    if (flags.Has("--json")) continue;
+    if (flags.json) continue;
     if (o.result == "failed") {
       std::cerr << "motiondb resegment: " << o.name << ": " << o.error << "\n";
     } else {
@@ -133,10 +154,12 @@ int RunResegment(const Args& args) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (flags.Has("--json")) PrintJson(outcomes, seconds);
+  if (flags.json) PrintResegmentJson(outcomes, seconds);
   // A single motion's failure is that motion's exit code (2 for bad input).
-  if (!flags.Has("--all") && failed > 0 && outcomes[0].error.rfind("INVALID_ARGUMENT", 0) == 0)
+  if (!flags.all && failed > 0 &&
+      outcomes[0].error.rfind("INVALID_ARGUMENT", 0) == 0) {
     return kExitUsage;
+  }
   return failed > 0 ? kExitRuntime : kExitOk;
 }
 
