@@ -985,6 +985,52 @@ TEST_F(CliTest, CmuAsfAmcSetEndToEnd) {
   EXPECT_EQ(StopServer(), 0);
 }
 
+// inspect --json on a recording with gaps: missing_samples counts point
+// samples (a point at a frame) without data, missing_coordinates their
+// empty x/y/z cells; both agree with the file converted to CSV.
+TEST_F(CliTest, InspectCountsMissingPointSamplesAndCoordinates) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string c3d = testing_util::DataPath("ezc3d_testfiles/Vicon.c3d");
+  RunResult r = Run({"inspect", c3d, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const JsonValue v = Json(r);
+  ASSERT_TRUE(Find(v, "missing_samples") != nullptr &&
+              Find(v, "missing_samples")->is_number_integer())
+      << r.out;
+  ASSERT_TRUE(Find(v, "missing_coordinates") != nullptr &&
+              Find(v, "missing_coordinates")->is_number_integer())
+      << r.out;
+  EXPECT_EQ(Num(v, "missing_samples"), 305) << r.out;
+  EXPECT_EQ(Num(v, "missing_coordinates"), 915) << r.out;
+
+  const std::string csv = tmp_ + "/vicon.csv";
+  r = Run({"convert", c3d, "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> points;
+  const Eigen::MatrixXd x = ReadPositionCsv(csv, &points);
+  int samples = 0, coordinates = 0;
+  for (Eigen::Index f = 0; f < x.rows(); ++f) {
+    for (Eigen::Index c = 0; c + 2 < x.cols(); c += 3) {
+      int empty = 0;
+      for (int k = 0; k < 3; ++k) empty += std::isnan(x(f, c + k)) ? 1 : 0;
+      coordinates += empty;
+      samples += empty > 0 ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(Num(v, "missing_samples"), samples);
+  EXPECT_EQ(Num(v, "missing_coordinates"), coordinates);
+  r = Run({"inspect", c3d});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(", 305 missing samples"), std::string::npos) << r.out;
+
+  // A recording without gaps has neither.
+  r = Run({"inspect", testing_util::DataPath("cmu_bvh_bvh11_131/131_01.bvh"),
+           "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "missing_samples"), 0) << r.out;
+  EXPECT_EQ(Num(Json(r), "missing_coordinates"), 0) << r.out;
+}
+
 // An .amc without a skeleton beside it fails on its own (before any RPC),
 // naming the file and the folder searched; --asf supplies one.
 TEST_F(CliTest, IngestAmcWithoutSkeletonFailsThatFile) {

@@ -34,8 +34,10 @@ void AddInspectFlags(CLI::App* app, InspectFlags* flags) {
 struct InspectReport {
   std::vector<std::vector<std::string>> by_part;
   std::vector<std::string> unassigned;
-  // Empty coordinates (one per missing x, y or z).
+  // Point samples (a point at a frame) with no position, and empty
+  // coordinates (one per missing x, y or z).
   int missing_samples = 0;
+  int missing_coordinates = 0;
 };
 
 void Inspect(const Motion& motion, InspectReport* report) {
@@ -50,8 +52,11 @@ void Inspect(const Motion& motion, InspectReport* report) {
   }
   const Eigen::MatrixXd& x = motion.positions;
   for (Eigen::Index r = 0; r < x.rows(); ++r) {
-    for (Eigen::Index c = 0; c < x.cols(); ++c) {
-      if (std::isnan(x(r, c))) ++report->missing_samples;
+    for (Eigen::Index c = 0; c + 2 < x.cols(); c += 3) {
+      int empty = 0;
+      for (int k = 0; k < 3; ++k) empty += std::isnan(x(r, c + k)) ? 1 : 0;
+      report->missing_coordinates += empty;
+      if (empty > 0) ++report->missing_samples;
     }
   }
 }
@@ -73,6 +78,7 @@ void PrintInspectJson(const Motion& motion, const InspectReport& report) {
   out["points"] = motion.points();
   out["unassigned"] = report.unassigned;
   out["missing_samples"] = report.missing_samples;
+  out["missing_coordinates"] = report.missing_coordinates;
   PrintJson(out);
 }
 
