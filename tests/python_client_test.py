@@ -24,7 +24,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(HERE)
 import motiondb  # noqa: E402  (the package pip installed; see CMakeLists.txt)
 
-if os.path.realpath(motiondb.__file__).startswith(os.path.realpath(SOURCE) + os.sep):
+if os.path.realpath(motiondb.__file__).startswith(
+        os.path.realpath(os.path.join(SOURCE, "clients")) + os.sep):
     sys.exit("python_client_test: motiondb came from the source tree, not the "
              "installed package: %s" % motiondb.__file__)
 
