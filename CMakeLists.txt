@@ -56,8 +56,14 @@ find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(OpenSSL REQUIRED)
 
-# Warnings are errors on our own code only (not on generated protobuf code).
-set(MOTIONDB_WARNINGS -Wall -Wextra -Werror)
+# Warnings on our own code only (not on generated protobuf code). They are
+# errors in dev and CI builds (scripts/build.sh turns this on), not in a
+# user's plain build, where a newer compiler may warn about new things.
+option(MOTIONDB_WERROR "Treat compiler warnings as errors" OFF)
+set(MOTIONDB_WARNINGS -Wall -Wextra)
+if(MOTIONDB_WERROR)
+  list(APPEND MOTIONDB_WARNINGS -Werror)
+endif()
 
 # Sources of a layer: every .cc in the folder except tests, fuzzers, mains.
 function(motiondb_sources out dir)

@@ -66,7 +66,9 @@ inline StoredMotion MakeMotion(const std::string& name, const std::string& hash,
     SegmentModel seg;
     seg.start = 50 * s;
     seg.end = 50 * (s + 1);
-    seg.frequencies_hz = {0.5 + s, 1.0 / 3.0};
+    // A new vector moved in, not assign(): GCC 12 at -O3 warns
+    // (-Wnonnull, a false positive) on assigning a list to an empty vector.
+    seg.frequencies_hz = std::vector<double>{0.5 + s, 1.0 / 3.0};
     seg.basis.kind = static_cast<BasisKind>(s % 4);
     seg.basis.oscillators = 2;
     seg.basis.per_axis = 10 + s;
