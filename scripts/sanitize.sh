@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs the tests under sanitizers (scripts/test.sh calls this after the
-# normal suite; CI therefore runs it too):
+# Runs the tests under sanitizers (.ci/run calls this after scripts/test.sh;
+# slow, so not part of test.sh). Both builds go through scripts/build.sh:
 #   asan: the whole ctest suite built with -DMOTIONDB_SANITIZE=ON
 #         (AddressSanitizer + LeakSanitizer + UBSan, no benchmarks) in
 #         $MOTIONDB_ASAN_BUILD_DIR (default build-asan/);
@@ -25,25 +25,17 @@ TIMEOUT=${MOTIONDB_TEST_TIMEOUT:-600}
 which=("$@")
 [ ${#which[@]} -eq 0 ] && which=(asan tsan)
 
-launcher=()
-if command -v ccache >/dev/null 2>&1; then
-  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  export CCACHE_BASEDIR="$PWD"
-  # -g puts the build dir in the hash unless told otherwise; clones share.
-  export CCACHE_NOHASHDIR=true
-fi
-
-configure() {  # DIR OPTION...
-  local dir=$1
-  shift
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    "${launcher[@]}" -DMOTIONDB_BUILD_BENCH=OFF "$@" >/dev/null
+# build.sh: ccache, -Werror, and the folder's own generator when it exists.
+build() {  # DIR TARGETS OPTION...
+  local dir=$1 targets=$2
+  shift 2
+  MOTIONDB_BUILD_DIR="$dir" MOTIONDB_TARGETS="$targets" MOTIONDB_JOBS="$JOBS" \
+    scripts/build.sh -DMOTIONDB_BUILD_BENCH=OFF "$@"
 }
 
 run_asan() {
   local t0=$SECONDS
-  configure "$ASAN_DIR" -DMOTIONDB_SANITIZE=ON -DMOTIONDB_TSAN=OFF
-  cmake --build "$ASAN_DIR" -j "$JOBS"
+  build "$ASAN_DIR" "" -DMOTIONDB_SANITIZE=ON -DMOTIONDB_TSAN=OFF
   local t1=$SECONDS
   # Exported so the servers and CLIs the integration tests start inherit it.
   export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:strict_init_order=1:check_initialization_order=1:detect_stack_use_after_return=0"
@@ -54,8 +46,7 @@ run_asan() {
 
 run_tsan() {
   local t0=$SECONDS
-  configure "$TSAN_DIR" -DMOTIONDB_TSAN=ON -DMOTIONDB_SANITIZE=OFF
-  cmake --build "$TSAN_DIR" -j "$JOBS" --target server_tests
+  build "$TSAN_DIR" server_tests -DMOTIONDB_TSAN=ON -DMOTIONDB_SANITIZE=OFF
   local t1=$SECONDS
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tsan.supp"
   # The binary itself, not ctest: the other test binaries are not built here.
@@ -67,7 +58,7 @@ for w in "${which[@]}"; do
   case "$w" in
     asan) run_asan ;;
     tsan) run_tsan ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "sanitize.sh: unknown sanitizer '$w' (asan or tsan)" >&2; exit 2 ;;
   esac
 done
