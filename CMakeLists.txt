@@ -14,15 +14,13 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-# Eigen's kernels are 2-3x faster with AVX2/FMA. Enabled when the build
-# machine has them (the binaries then need such a CPU: x86-64-v3, 2013+).
-option(MOTIONDB_AVX2 "Compile with -mavx2 -mfma when the CPU supports it" ON)
-if(MOTIONDB_AVX2 AND EXISTS /proc/cpuinfo)
-  file(READ /proc/cpuinfo MOTIONDB_CPUINFO)
-  if(MOTIONDB_CPUINFO MATCHES " avx2 " AND MOTIONDB_CPUINFO MATCHES " fma ")
-    add_compile_options(-mavx2 -mfma)
-    message(STATUS "motiondb: AVX2/FMA enabled")
-  endif()
+# Binaries run on any CPU of their architecture: no -march or -mavx2 here.
+# The hot index kernels carry an AVX2 copy that is chosen at run time
+# (core/base/simd.h; MOTIONDB_SIMD=portable in the environment forces the
+# baseline copy). OFF leaves the AVX2 copies out.
+option(MOTIONDB_AVX2 "Build run-time dispatched AVX2 kernels (x86-64)" ON)
+if(NOT MOTIONDB_AVX2)
+  add_compile_definitions(MOTIONDB_NO_AVX2)
 endif()
 
 option(MOTIONDB_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
@@ -206,6 +204,11 @@ if(MOTIONDB_BUILD_TESTS)
     motiondb_test_binary(core_${dir}_tests core/${dir} motiondb_core)
   endforeach()
   motiondb_test_binary(index_tests index motiondb_index)
+  # The index tests again with the baseline kernels forced (core/base/simd.h),
+  # so a run on an AVX2 machine checks both copies against brute force.
+  gtest_discover_tests(index_tests TEST_PREFIX "portable." DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT
+      "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};MOTIONDB_SIMD=portable")
   motiondb_test_binary(server_tests server motiondb_service)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
   # The Python client against the real server (tests/python_client_test.py;

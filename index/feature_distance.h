@@ -44,11 +44,11 @@ struct PreparedQuery {
 // sum_p w[p] * d_p over the parts with w[p] > 0, accumulated in the order
 // of pq.active, each d_p summed over its dimensions in order, in double.
 // Every index computes distances with this function, so the results are
-// bit-identical (with -mfma the compiler may fuse multiply-adds here; it
-// does so alike wherever this scalar loop is inlined, which the property
-// tests in feature_index_test.cc check under the project's flags). Stops early and returns a partial sum > `limit` once the
-// sum exceeds it (partial sums are non-decreasing, so the true distance is
-// > limit too).
+// bit-identical, also where it is inlined into the AVX2 copy of a kernel
+// (core/base/simd.h: that copy is compiled without FMA, so no multiply-add
+// is fused; feature_index_test.cc checks both copies against brute force).
+// Stops early and returns a partial sum > `limit` once the sum exceeds it
+// (partial sums are non-decreasing, so the true distance is > limit too).
 inline double WeightedDistance(
     const PreparedQuery& pq, const float* row,
     double limit = std::numeric_limits<double>::infinity()) {

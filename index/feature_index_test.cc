@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -16,6 +17,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "core/base/simd.h"
 
 namespace motiondb {
 namespace {
@@ -614,6 +617,19 @@ TEST_P(KdTreeProperty, DeferredMaintenanceStaysExact) {
   EXPECT_GE(plans, 1);
   EXPECT_EQ(f.kd->size(), f.brute->size());
   EXPECT_GE(f.Compare(&g, true, 60), 60);
+}
+
+// ctest runs this binary twice (the second time with MOTIONDB_SIMD=portable,
+// the "portable." tests): each run must be on the path it claims.
+TEST(SimdPath, FollowsEnvironmentAndCpu) {
+  const char* forced = std::getenv("MOTIONDB_SIMD");
+  const bool portable = forced != nullptr && std::string(forced) == "portable";
+  bool cpu_avx2 = false;
+#ifdef MOTIONDB_HAVE_AVX2
+  cpu_avx2 = __builtin_cpu_supports("avx2");
+#endif
+  EXPECT_EQ(UseAvx2(), cpu_avx2 && !portable);
+  EXPECT_STREQ(SimdPath(), UseAvx2() ? "avx2" : "portable");
 }
 
 INSTANTIATE_TEST_SUITE_P(Trees, KdTreeProperty,

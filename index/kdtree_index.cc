@@ -59,12 +59,11 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
-#ifdef __AVX2__
-#include <immintrin.h>
-#endif
 
+#include "core/base/simd.h"
 #include "index/feature_distance.h"
 #include "index/feature_index.h"
+#include "index/kdtree_codes.h"
 #include "index/levelled_index.h"
 
 namespace motiondb {
@@ -311,9 +310,9 @@ std::unique_ptr<Level> BuildLevel(std::vector<float> feats,
 constexpr double kFilterRelative = 1e-5;
 constexpr double kFilterAbsolute = 1e-35;
 
-typedef float V8 __attribute__((vector_size(32)));
-typedef int32_t V8i __attribute__((vector_size(32)));
-typedef uint8_t V8u8 __attribute__((vector_size(8)));
+using kdtree_internal::LoadCodes;
+using kdtree_internal::V8;
+using kdtree_internal::V8i;
 
 class LeafFilter {
  public:
@@ -369,8 +368,10 @@ class LeafFilter {
   // Bounds of the block of kBlock rows whose codes start at `codes` (column
   // stride `stride`) over the active parts in order, until every lane
   // exceeds `threshold`. Returns true if the whole block can be dropped;
-  // else *sums holds the bounds summed over all active parts.
-  bool DropBlock(const uint8_t* codes, uint32_t stride, float threshold, V8* sums) const {
+  // else *sums holds the bounds summed over all active parts. Always
+  // inlined, so that it takes the instruction set of its caller.
+  template <bool kAvx2>
+  MOTIONDB_ALWAYS_INLINE bool DropBlock(const uint8_t* codes, uint32_t stride, float threshold, V8* sums) const {
     const V8 zero = {0, 0, 0, 0, 0, 0, 0, 0};
     V8 acc = zero;
     const V8 thr = zero + threshold;
@@ -379,7 +380,9 @@ class LeafFilter {
       const int base = pq_.active[a] * kFeaturesPerPart;
       for (int j = 0; j < kFeaturesPerPart; ++j) {
         const int d = base + j;
-        const V8 xl = lo_[d] + LoadCodes(codes + static_cast<size_t>(d) * stride) * step_[d];
+        V8 c;
+        LoadCodes<kAvx2>(codes + static_cast<size_t>(d) * stride, &c);
+        const V8 xl = lo_[d] + c * step_[d];
         const V8 da = xl - qa_[d];
         const V8 db = qb_[d] - xl;
         V8 diff = da > db ? da : db;
@@ -394,22 +397,7 @@ class LeafFilter {
   }
 
  private:
-  // kBlock codes as floats.
-  static V8 LoadCodes(const uint8_t* p) {
-#ifdef __AVX2__
-    __m128i bytes = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
-    __m256 f = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
-    V8 out;
-    std::memcpy(&out, &f, sizeof(out));
-    return out;
-#else
-    V8u8 c8;
-    std::memcpy(&c8, p, sizeof(c8));
-    return __builtin_convertvector(c8, V8);
-#endif
-  }
-
-  static bool AllSet(V8i m) {
+  MOTIONDB_ALWAYS_INLINE static bool AllSet(const V8i& m) {
     int32_t all = -1;
     for (int i = 0; i < static_cast<int>(kBlock); ++i) all &= m[i];
     return all != 0;
@@ -428,7 +416,8 @@ class LevelSearch {
  public:
   LevelSearch(const feature_internal::PreparedQuery& pq, TopK* top,
               int64_t exclude_motion_id)
-      : pq_(pq), filter_(pq), top_(top), exclude_(exclude_motion_id) {}
+      : pq_(pq), filter_(pq), top_(top), exclude_(exclude_motion_id),
+        avx2_(UseAvx2()) {}
 
   void Run(const Level& level) {
     level_ = &level;
@@ -495,6 +484,29 @@ class LevelSearch {
       for (uint32_t r = node.begin; r < node.end; ++r) OfferRow(r);
       return;
     }
+#ifdef MOTIONDB_HAVE_AVX2
+    if (avx2_) {
+      ScanCodesAvx2(node, leaf);
+      return;
+    }
+#endif
+    ScanCodesPortable(node, leaf);
+  }
+
+  // The same code twice: the code filter is most of a search's time, and
+  // with AVX2 a search takes ~0.4x the CPU time of the SSE2 copy
+  // (bench/index_bench, query CPU p50 at 100k and 1M rows).
+#ifdef MOTIONDB_HAVE_AVX2
+  MOTIONDB_TARGET_AVX2 void ScanCodesAvx2(const Level::Node& node, const Level::Leaf& leaf) {
+    ScanCodes<true>(node, leaf);
+  }
+#endif
+  void ScanCodesPortable(const Level::Node& node, const Level::Leaf& leaf) {
+    ScanCodes<false>(node, leaf);
+  }
+
+  template <bool kAvx2>
+  MOTIONDB_ALWAYS_INLINE void ScanCodes(const Level::Node& node, const Level::Leaf& leaf) {
     filter_.PrepareLeaf(leaf);
     const uint8_t* codes = &level_->codes[leaf.codes];
     const uint32_t stride = Level::Stride(node);
@@ -502,7 +514,7 @@ class LevelSearch {
     float threshold = filter_.Threshold(top_->worst());
     for (uint32_t b = 0; b < n; b += kBlock) {
       V8 sums;
-      if (filter_.DropBlock(codes + b, stride, threshold, &sums)) continue;
+      if (filter_.DropBlock<kAvx2>(codes + b, stride, threshold, &sums)) continue;
       const uint32_t lanes = std::min(kBlock, n - b);
       for (uint32_t i = 0; i < lanes; ++i) {
         // inf sums (overflow) are never trusted to drop a row.
@@ -527,6 +539,7 @@ class LevelSearch {
   TopK* top_;
   int64_t exclude_;
   const Level* level_ = nullptr;
+  const bool avx2_;
 };
 
 class KdTreeIndex : public levelled_internal::LevelledIndex<Level, BuildLevel> {
