@@ -34,7 +34,7 @@ struct ServiceOptions {
   // hardware threads (at least 1). Ingest fits run on this many dedicated
   // threads at fit_priority, so that queries preempt them; a clip query
   // fits on its own (gRPC) thread. One core is left free because fits on
-  // every core delay queries even at idle priority (server/README).
+  // every core delay queries even at idle priority (docs/server.md).
   int fit_workers = 0;
   FitPriority fit_priority = FitPriority::kIdle;
   // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new

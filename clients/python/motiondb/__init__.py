@@ -1,4 +1,4 @@
-"""Python client for motiondb-server; see client.py and clients/README.md."""
+"""Python client for motiondb-server; see client.py and docs/clients.md."""
 from .client import (BODY_PARTS, MOTION_EXTENSIONS, Client, Hit, IngestResult,
                      MotionDbError, Reconstruction, ResegmentResult, content_hash,
                      find_asf)

@@ -1,5 +1,5 @@
 """The generated gRPC modules, built into motiondb/_pb/ when the package is
-installed (`pip install ./clients/python`; see clients/README.md)."""
+installed (`pip install ./clients/python`; see docs/clients.md)."""
 try:
     from ._pb import motiondb_pb2 as pb2
     from ._pb import motiondb_pb2_grpc as pb2_grpc
