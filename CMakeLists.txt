@@ -22,6 +22,13 @@ option(MOTIONDB_AVX2 "Build run-time dispatched AVX2 kernels (x86-64)" ON)
 if(NOT MOTIONDB_AVX2)
   add_compile_definitions(MOTIONDB_NO_AVX2)
 endif()
+# Opt-in for a build that only runs where it was built: Eigen's fit kernels
+# then use the build host's vector units too (about 1.5x faster fits with
+# AVX2 + FMA, bench/README.md). Never the default: packages must be portable.
+option(MOTIONDB_NATIVE "Compile for the build host's CPU (-march=native)" OFF)
+if(MOTIONDB_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 option(MOTIONDB_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(MOTIONDB_TSAN "Build with ThreadSanitizer" OFF)
