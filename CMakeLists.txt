@@ -25,6 +25,8 @@ endif()
 # Opt-in for a build that only runs where it was built: Eigen's fit kernels
 # then use the build host's vector units too (about 1.5x faster fits with
 # AVX2 + FMA, bench/README.md). Never the default: packages must be portable.
+# On AVX-512 hosts GCC 12's own intrinsic headers warn (-Wmaybe-uninitialized)
+# inside Eigen, so this is for plain builds, not with MOTIONDB_WERROR.
 option(MOTIONDB_NATIVE "Compile for the build host's CPU (-march=native)" OFF)
 if(MOTIONDB_NATIVE)
   add_compile_options(-march=native)
