@@ -388,17 +388,6 @@ class Parser {
   bool has_pending_ = false;
 };
 
-double RateFromTimes(const std::vector<double>& times) {
-  size_t first = 0;
-  while (first < times.size() && !std::isfinite(times[first])) ++first;
-  size_t last = times.size();
-  while (last > first && !std::isfinite(times[last - 1])) --last;
-  if (last - first < 2) return 0.0;
-  const double span = times[last - 1] - times[first];
-  if (!(span > 0.0)) return 0.0;
-  return static_cast<double>(last - 1 - first) / span;
-}
-
 }  // namespace
 
 Status ParseCsv(std::string_view text, std::string_view source_name,
@@ -420,7 +409,7 @@ Status ReadCsv(std::string_view text, std::string_view source_name,
   MOTIONDB_RETURN_IF_ERROR(ParseCsv(text, source_name, &csv));
   double fps = options.fps;
   if (!(fps > 0.0)) fps = csv.stated_rate;
-  if (!(fps > 0.0)) fps = RateFromTimes(csv.times);
+  if (!(fps > 0.0)) fps = reader_util::RateFromTimes(csv.times);
   if (!(fps > 0.0)) fps = csv.comment_rate;
   if (!(fps > 0.0) || !std::isfinite(fps)) {
     return Status::InvalidArgument(

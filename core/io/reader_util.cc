@@ -186,6 +186,17 @@ double SnapRate(double fps) {
   return std::fabs(fps - rounded) < 0.01 ? rounded : fps;
 }
 
+double RateFromTimes(const std::vector<double>& times) {
+  size_t first = 0;
+  while (first < times.size() && !std::isfinite(times[first])) ++first;
+  size_t last = times.size();
+  while (last > first && !std::isfinite(times[last - 1])) --last;
+  if (last - first < 2) return 0.0;
+  const double span = times[last - 1] - times[first];
+  if (!(span > 0.0)) return 0.0;
+  return static_cast<double>(last - 1 - first) / span;
+}
+
 Status FinishMarkerTable(std::string_view source_name, const char* format,
                          double unit_scale_mm, std::string_view units,
                          double fps, std::vector<std::string> names,

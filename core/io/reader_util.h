@@ -79,6 +79,10 @@ double InferMarkerUnitMm(const double* values, size_t count);
 // Rounds rates within 0.01 of an integer ("59.9999" -> 60).
 double SnapRate(double fps);
 
+// Rate of a time column, (n - 1) / (t_last - t_first) over its finite
+// times; 0 when fewer than two are finite or they do not increase.
+double RateFromTimes(const std::vector<double>& times);
+
 // Finishes a marker-table motion (TRC, CSV/TSV): scales `positions` to mm
 // (`unit_scale_mm` if > 0, else the stated `units`, else inferred from the
 // values), snaps `fps`, moves names and positions into `motion` with

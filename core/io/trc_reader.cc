@@ -257,22 +257,6 @@ Status ParseTrc(std::string_view text, std::string_view source_name,
   return Status::OK();
 }
 
-namespace {
-
-// Rate from a time column: (n - 1) / (t_last - t_first) over finite times.
-double RateFromTimes(const std::vector<double>& times) {
-  size_t first = 0;
-  while (first < times.size() && !std::isfinite(times[first])) ++first;
-  size_t last = times.size();
-  while (last > first && !std::isfinite(times[last - 1])) --last;
-  if (last - first < 2) return 0.0;
-  const double span = times[last - 1] - times[first];
-  if (!(span > 0.0)) return 0.0;
-  return static_cast<double>(last - 1 - first) / span;
-}
-
-}  // namespace
-
 Status ReadTrc(std::string_view text, std::string_view source_name,
                const ReadOptions& options, Motion* motion) {
   if (!std::isfinite(options.unit_scale_mm)) {
@@ -282,7 +266,7 @@ Status ReadTrc(std::string_view text, std::string_view source_name,
   TrcData trc;
   MOTIONDB_RETURN_IF_ERROR(ParseTrc(text, source_name, &trc));
   double fps = trc.data_rate > 0.0 ? trc.data_rate : trc.camera_rate;
-  if (!(fps > 0.0)) fps = RateFromTimes(trc.times);
+  if (!(fps > 0.0)) fps = reader_util::RateFromTimes(trc.times);
   if (options.fps > 0.0) fps = options.fps;
   if (!(fps > 0.0) || !std::isfinite(fps)) {
     return Status::InvalidArgument(
