@@ -196,6 +196,23 @@ Status FindAsfFor(const std::string& amc_path, std::string* asf_path) {
   return Status::OK();
 }
 
+// The writers' shared precondition: x, y, z columns for every name and a
+// finite rate above 0.
+Status CheckPositionsToWrite(const std::string& path,
+                             const std::vector<std::string>& point_names,
+                             double fps, const Eigen::MatrixXd& positions) {
+  const Eigen::Index points = static_cast<Eigen::Index>(point_names.size());
+  if (positions.cols() != 3 * points) {
+    return Status::InvalidArgument(
+        path + ": positions have " + std::to_string(positions.cols()) +
+        " columns, expected 3 x " + std::to_string(points) + " points");
+  }
+  if (!(fps > 0.0) || !std::isfinite(fps)) {
+    return Status::InvalidArgument(path + ": fps must be > 0");
+  }
+  return Status::OK();
+}
+
 }  // namespace
 
 Status ReadMotionFile(const std::string& path, const ReadOptions& options,
@@ -242,15 +259,8 @@ Status ParseMotion(const std::string& bytes, const std::string& source_name,
 Status WritePositionsCsv(const std::string& path,
                          const std::vector<std::string>& point_names,
                          double fps, const Eigen::MatrixXd& positions) {
-  const Eigen::Index points = static_cast<Eigen::Index>(point_names.size());
-  if (positions.cols() != 3 * points) {
-    return Status::InvalidArgument(
-        path + ": positions have " + std::to_string(positions.cols()) +
-        " columns, expected 3 x " + std::to_string(points) + " points");
-  }
-  if (!(fps > 0.0) || !std::isfinite(fps)) {
-    return Status::InvalidArgument(path + ": fps must be > 0");
-  }
+  MOTIONDB_RETURN_IF_ERROR(
+      CheckPositionsToWrite(path, point_names, fps, positions));
   File file(std::fopen(path.c_str(), "wb"));
   if (file.get() == nullptr) return ErrnoError(path, "cannot create", errno);
 
@@ -297,15 +307,8 @@ Status WritePositionsCsv(const std::string& path,
 Status WritePositionsTrc(const std::string& path,
                          const std::vector<std::string>& point_names,
                          double fps, const Eigen::MatrixXd& positions) {
-  const Eigen::Index points = static_cast<Eigen::Index>(point_names.size());
-  if (positions.cols() != 3 * points) {
-    return Status::InvalidArgument(
-        path + ": positions have " + std::to_string(positions.cols()) +
-        " columns, expected 3 x " + std::to_string(points) + " points");
-  }
-  if (!(fps > 0.0) || !std::isfinite(fps)) {
-    return Status::InvalidArgument(path + ": fps must be > 0");
-  }
+  MOTIONDB_RETURN_IF_ERROR(
+      CheckPositionsToWrite(path, point_names, fps, positions));
   const std::string text =
       trc::FormatTrc(BaseName(path), point_names, fps, positions);
   File file(std::fopen(path.c_str(), "wb"));
