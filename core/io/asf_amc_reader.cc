@@ -23,8 +23,7 @@ using reader_util::ParseInt64;
 using reader_util::Quote;
 using reader_util::SplitWhitespace;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
+using reader_util::kDegToRad;
 constexpr double kCmuRate = 120.0;  // CMU AMC files: 120 Hz, not stated
 // Upper bound on AMC frames kept in memory (about 30 minutes at 120 Hz
 // times ten): protects the server from a tiny file of frame numbers.

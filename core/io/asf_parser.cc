@@ -23,8 +23,7 @@ using reader_util::ParseInt64;
 using reader_util::Quote;
 using reader_util::SplitWhitespace;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
+using reader_util::kDegToRad;
 
 bool ParseDof(std::string_view token, Dof* dof) {
   static constexpr std::pair<const char*, Dof> kNames[] = {

@@ -9,13 +9,14 @@
 #include <vector>
 
 #include "core/io/bvh_reader.h"
+#include "core/io/reader_util.h"
 
 namespace motiondb {
 namespace bvh {
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+using reader_util::kDegToRad;
 // CMU mocap length unit: 1/0.45 inch (http://mocap.cs.cmu.edu/faqs.php).
 constexpr double kCmuUnitMm = 25.4 / 0.45;
 

@@ -19,10 +19,6 @@ namespace bvh {
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-// CMU mocap length unit: 1/0.45 inch (http://mocap.cs.cmu.edu/faqs.php).
-constexpr double kCmuUnitMm = 25.4 / 0.45;
-
 // Whitespace-separated tokens with their 1-based line; '{' and '}' are
 // tokens of their own even when glued to a word.
 class Lexer {

@@ -76,6 +76,9 @@ double LengthUnitToMm(std::string_view units);
 // or a room in metres), else millimetres. Returns 1000 or 1.
 double InferMarkerUnitMm(const double* values, size_t count);
 
+// Degrees to radians, for the angle channels of BVH and ASF/AMC.
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
 // Rounds rates within 0.01 of an integer ("59.9999" -> 60).
 double SnapRate(double fps);
 
