@@ -37,6 +37,7 @@
 //   build/load_bench --db /tmp/load.sqlite                # 100k, 8+32, 60 s
 //   build/load_bench --db /tmp/load.sqlite --ingest-streams 0 --seconds 20
 //   build/load_bench --db /tmp/load.sqlite --rate 0       # closed loop
+//   build/load_bench --db /tmp/load.sqlite --batch 32     # QueryBatch calls
 // Exit status: 0 when no request failed and none was dropped, 1 otherwise,
 // 2 on bad flags.
 #include <signal.h>
@@ -104,6 +105,9 @@ int ParseLoadFlags(int argc, char** argv, Flags* f) {
   app.add_option("--connections", f->connections,
                  "connections the query clients share (0: one per client)")
       ->check(motiondb::bench::AtLeast(0));
+  app.add_option("--batch", f->batch,
+                 "queries per call: 1 = unary Query, more = QueryBatch")
+      ->check(CLI::Range(1, 1024));
   return motiondb::bench::ParseBenchFlags(&app, argc, argv);
 }
 
@@ -117,17 +121,21 @@ double Percentile(const std::vector<double>& sorted, double p) {
 // Every stored motion with its segment count, and the stored segments.
 bool ListTargets(int port, std::vector<Target>* targets, int64_t* stored_segments) {
   auto stub = v1::MotionDb::NewStub(NewChannel(port));
-  grpc::ClientContext ctx;
-  v1::ListMotionsReply list;
-  const grpc::Status ls = stub->ListMotions(&ctx, v1::ListMotionsRequest(), &list);
-  if (!ls.ok()) {
-    std::fprintf(stderr, "load_bench: ListMotions: %s\n", ls.error_message().c_str());
-    return false;
-  }
-  for (const v1::MotionInfo& m : list.motions()) {
-    if (m.segment_count() > 0) targets->push_back({m.name(), m.segment_count(), {}});
-    *stored_segments += m.segment_count();
-  }
+  v1::ListMotionsRequest req;
+  do {
+    grpc::ClientContext ctx;
+    v1::ListMotionsReply list;
+    const grpc::Status ls = stub->ListMotions(&ctx, req, &list);
+    if (!ls.ok()) {
+      std::fprintf(stderr, "load_bench: ListMotions: %s\n", ls.error_message().c_str());
+      return false;
+    }
+    for (const v1::MotionInfo& m : list.motions()) {
+      if (m.segment_count() > 0) targets->push_back({m.name(), m.segment_count(), {}});
+      *stored_segments += m.segment_count();
+    }
+    req.set_page_token(list.next_page_token());
+  } while (!req.page_token().empty());
   if (targets->empty()) {
     std::fprintf(stderr, "load_bench: the database holds no motions to query\n");
     return false;
@@ -165,6 +173,10 @@ void PrintSetup(const Flags& flags, const std::vector<Target>& targets, int64_t 
               flags.query_clients, flags.k, flags.query_by.c_str(), flags.seconds,
               flags.warmup, std::thread::hardware_concurrency(),
               flags.connections > 0 ? flags.connections : flags.query_clients);
+  if (flags.batch > 1) {
+    std::printf("calls: QueryBatch of %d queries each (rates and QPS count queries, "
+                "latency is per call)\n", flags.batch);
+  }
   std::fflush(stdout);
   if (flags.rate > 0) {
     std::printf("mode: open loop, target %.0f queries/s over %d clients (%.1f/s each, "
@@ -279,7 +291,8 @@ void PrintQueryReport(const Flags& flags, const Window& window, const QueryTotal
     std::printf("%-28s %12lld\n", "  sent", static_cast<long long>(q.sent));
     std::printf("%-28s %12lld\n", "  dropped (too many queued)", static_cast<long long>(q.dropped));
   }
-  std::printf("%-28s %12lld\n", "  ok replies", static_cast<long long>(all.size()));
+  std::printf("%-28s %12lld\n", flags.batch > 1 ? "  ok calls" : "  ok replies",
+              static_cast<long long>(all.size()));
   std::printf("%-28s %12lld\n", "  errors", static_cast<long long>(q.errors));
   std::printf("%-28s %12.0f\n", "  achieved QPS",
               static_cast<double>(q.ok_in_window) / window_seconds);
@@ -292,6 +305,12 @@ void PrintQueryReport(const Flags& flags, const Window& window, const QueryTotal
   std::printf("%-28s %12.3f\n", "  p99 latency (ms)", Percentile(all, 99) / 1000);
   std::printf("%-28s %12.3f\n", "  p99.9 latency (ms)", Percentile(all, 99.9) / 1000);
   std::printf("%-28s %12.3f\n", "  max latency (ms)", all.empty() ? 0.0 : all.back() / 1000);
+  if (flags.batch > 1) {
+    // Every query of a batch is answered when its call is; per query, the
+    // call's latency spread over the batch.
+    std::printf("%-28s %12.4f\n", "  p50 per query (ms)", Percentile(all, 50) / 1000 / flags.batch);
+    std::printf("%-28s %12.4f\n", "  p99 per query (ms)", Percentile(all, 99) / 1000 / flags.batch);
+  }
   std::printf("%-28s %12lld\n", "  replies with < k hits", static_cast<long long>(q.shorts));
 }
 

@@ -272,6 +272,11 @@ Status Catalog::AdoptContentHash(const std::string& legacy_hash,
 }
 
 Status Catalog::ListMotions(std::vector<MotionSummary>* out) {
+  return ListMotions(MotionListPage(), out);
+}
+
+Status Catalog::ListMotions(const MotionListPage& page,
+                            std::vector<MotionSummary>* out) {
   std::lock_guard<std::mutex> lock(mu_);
   out->clear();
   Stmt st(db_);
@@ -279,8 +284,12 @@ Status Catalog::ListMotions(std::vector<MotionSummary>* out) {
       "SELECT m.id, m.name, m.label, m.source_file, m.fps, m.frames, m.points, "
       "(SELECT COUNT(*) FROM segments s WHERE s.motion_id = m.id), "
       "m.relative_error, m.mpjpe_mm, m.created, m.segmentation, "
-      "m.source IS NOT NULL FROM motions m ORDER BY m.name",
+      "m.source IS NOT NULL FROM motions m "
+      "WHERE m.name > ?1 AND (?2 = '' OR m.label = ?2) ORDER BY m.name LIMIT ?3",
       "listing motions in " + path_));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(1, page.after_name));
+  MOTIONDB_RETURN_IF_ERROR(st.BindText(2, page.label));
+  MOTIONDB_RETURN_IF_ERROR(st.BindInt(3, page.limit > 0 ? page.limit : -1));
   for (;;) {
     bool row = false;
     MOTIONDB_RETURN_IF_ERROR(st.Step(&row));

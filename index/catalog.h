@@ -73,6 +73,13 @@ struct MotionIndexEntry {
 };
 
 // What List returns: no weights, no features.
+// Which part of the catalog Catalog::ListMotions returns.
+struct MotionListPage {
+  std::string after_name;  // "" = from the first name
+  std::string label;       // "" = any label
+  int limit = 0;           // 0 = all
+};
+
 struct MotionSummary {
   int64_t id = 0;
   std::string name;
@@ -135,7 +142,12 @@ class Catalog {
   // OK and unchanged when no such motion lacks one.
   Status AdoptContentHash(const std::string& legacy_hash,
                           const std::string& content_hash);
+  // Every motion, in name order.
   Status ListMotions(std::vector<MotionSummary>* out);
+  // Motions named after `page.after_name` (byte order), with label
+  // `page.label` when it is non-empty, in name order, at most `page.limit`
+  // of them (0 = no limit).
+  Status ListMotions(const MotionListPage& page, std::vector<MotionSummary>* out);
   // Deletes the motion and everything stored with it; NotFound if absent.
   // Sets *id.
   Status DeleteMotion(const std::string& name, int64_t* id);

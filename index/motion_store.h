@@ -138,6 +138,9 @@ class MotionStore {
 
   Status GetMotion(const std::string& name, StoredMotion* motion);
   Status ListMotions(std::vector<MotionSummary>* out);
+  Status ListMotions(const MotionListPage& page, std::vector<MotionSummary>* out) {
+    return catalog_->ListMotions(page, out);
+  }
   Status DeleteMotion(const std::string& name);
   Status Stats(StoreStats* stats);
   // Sets *name to the motion holding `hash` (SHA-256 or legacy), or

@@ -378,4 +378,38 @@ Status FramesUpload::Finish(const std::string& name, Motion* motion,
   return Status::OK();
 }
 
+namespace {
+constexpr char kPageTokenPrefix[] = "p1.";
+}  // namespace
+
+std::string EncodePageToken(const std::string& last_name) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string token = kPageTokenPrefix;
+  for (unsigned char c : last_name) {
+    token += kHex[c >> 4];
+    token += kHex[c & 15];
+  }
+  return token;
+}
+
+bool DecodePageToken(const std::string& token, std::string* last_name) {
+  last_name->clear();
+  if (token.empty()) return true;
+  const std::string prefix = kPageTokenPrefix;
+  if (token.compare(0, prefix.size(), prefix) != 0) return false;
+  const size_t digits = token.size() - prefix.size();
+  if (digits == 0 || digits % 2 != 0) return false;
+  auto nibble = [](char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    return -1;
+  };
+  for (size_t i = prefix.size(); i < token.size(); i += 2) {
+    const int hi = nibble(token[i]), lo = nibble(token[i + 1]);
+    if (hi < 0 || lo < 0) return false;
+    *last_name += static_cast<char>(hi * 16 + lo);
+  }
+  return true;
+}
+
 }  // namespace motiondb

@@ -41,6 +41,11 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out);
 void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out);
 void HitToProto(const QueryHit& hit, v1::QueryHit* out);
 
+// ListMotions page tokens: opaque to clients, they carry the last name of a
+// page. Decode accepts "" (the first page) and whatever Encode made.
+std::string EncodePageToken(const std::string& last_name);
+bool DecodePageToken(const std::string& token, std::string* last_name);
+
 // What identifies an upload's content (core/io/content_hash.h): its SHA-256
 // and the legacy FNV-1a 64 hash catalogs before schema version 5 stored.
 struct UploadHashes {

@@ -110,15 +110,28 @@ grpc::Status MotionDbService::ListMotions(grpc::ServerContext* ctx,
   return Guarded([&] {
     grpc::Status auth = CheckAuth(ctx);
     if (!auth.ok()) return auth;
+    const int page_size = request->page_size();
+    if (page_size < 0 || page_size > kMaxListPageSize) {
+      return Invalid("page_size: must be in 0.." + std::to_string(kMaxListPageSize) +
+                     " (got " + std::to_string(page_size) + ")");
+    }
+    MotionListPage page;
+    if (!DecodePageToken(request->page_token(), &page.after_name)) {
+      return Invalid("page_token: not a token ListMotions returned");
+    }
+    page.label = request->label_filter();
+    // One more than the page holds tells whether another page follows.
+    const int size = page_size == 0 ? kMaxListPageSize : page_size;
+    page.limit = size + 1;
     std::vector<MotionSummary> summaries;
-    Status st = store_->ListMotions(&summaries);
+    Status st = store_->ListMotions(page, &summaries);
     if (!st.ok()) return ToGrpcStatus(st);
+    const bool more = static_cast<int>(summaries.size()) > size;
+    if (more) summaries.resize(size);
     for (const MotionSummary& summary : summaries) {
-      if (!request->label_filter().empty() && summary.label != request->label_filter()) {
-        continue;
-      }
       SummaryToProto(summary, reply->add_motions());
     }
+    if (more) reply->set_next_page_token(EncodePageToken(summaries.back().name));
     return grpc::Status::OK;
   });
 }

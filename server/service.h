@@ -7,6 +7,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -49,6 +50,8 @@ struct ServiceOptions {
 constexpr int kDefaultK = 10;
 constexpr int kMaxK = 10000;
 constexpr int kMaxFindContentHashes = 10000;
+constexpr int kMaxBatchQueries = 1024;
+constexpr int kMaxListPageSize = 1000;  // also ListMotions' default
 constexpr int kDefaultFramesPerChunk = 256;
 constexpr int kMaxFramesPerChunk = 4096;
 // Reconstruct chunks are also kept under this many bytes of positions so a
@@ -59,7 +62,8 @@ constexpr int64_t kMaxChunkPayloadBytes = int64_t{3} << 20;
 grpc::Status ToGrpcStatus(const Status& status);
 
 class MotionDbService final
-    : public v1::MotionDb::WithCallbackMethod_Query<v1::MotionDb::Service> {
+    : public v1::MotionDb::WithCallbackMethod_QueryBatch<
+          v1::MotionDb::WithCallbackMethod_Query<v1::MotionDb::Service>> {
  public:
   // `store` must outlive the service.
   MotionDbService(MotionStore* store, ServiceOptions options);
@@ -73,6 +77,9 @@ class MotionDbService final
   grpc::ServerUnaryReactor* Query(grpc::CallbackServerContext* ctx,
                                   const v1::QueryRequest* request,
                                   v1::QueryReply* reply) override;
+  grpc::ServerUnaryReactor* QueryBatch(grpc::CallbackServerContext* ctx,
+                                       const v1::QueryBatchRequest* request,
+                                       v1::QueryBatchReply* reply) override;
   grpc::Status Reconstruct(grpc::ServerContext* ctx,
                            const v1::ReconstructRequest* request,
                            grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
@@ -109,6 +116,17 @@ class MotionDbService final
                           v1::IngestReply* reply);
   grpc::Status QueryImpl(grpc::ServerContextBase* ctx,
                          const v1::QueryRequest* request, v1::QueryReply* reply);
+  grpc::Status QueryBatchImpl(grpc::ServerContextBase* ctx,
+                              const v1::QueryBatchRequest* request,
+                              v1::QueryBatchReply* reply);
+  // One query, auth already checked (Query and every QueryBatch entry).
+  grpc::Status RunQuery(grpc::ServerContextBase* ctx, const v1::QueryRequest& query,
+                        v1::QueryReply* reply);
+  // Finishes a Query/QueryBatch call with run(): on the gRPC thread, or on a
+  // thread of its own when it `fits` a clip (CPU-heavy).
+  void FinishQueryCall(grpc::CallbackServerContext* ctx,
+                       grpc::ServerUnaryReactor* reactor, bool fits,
+                       std::function<grpc::Status()> run);
   grpc::Status ResegmentImpl(grpc::ServerContext* ctx,
                              const v1::ResegmentRequest* request,
                              v1::ResegmentReply* reply);

@@ -1,6 +1,7 @@
 // MotionDbService::Query: by stored motion, by feature vector or by an
 // uploaded clip.
 #include <exception>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -23,14 +24,36 @@ grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ct
                                                  const v1::QueryRequest* request,
                                                  v1::QueryReply* reply) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-  if (request->target_case() == v1::QueryRequest::kClip) {
+  FinishQueryCall(ctx, reactor, request->target_case() == v1::QueryRequest::kClip,
+                  [this, ctx, request, reply] { return QueryImpl(ctx, request, reply); });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* MotionDbService::QueryBatch(grpc::CallbackServerContext* ctx,
+                                                      const v1::QueryBatchRequest* request,
+                                                      v1::QueryBatchReply* reply) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  bool has_clip = false;
+  for (const v1::QueryRequest& q : request->queries()) {
+    has_clip = has_clip || q.target_case() == v1::QueryRequest::kClip;
+  }
+  FinishQueryCall(ctx, reactor, has_clip, [this, ctx, request, reply] {
+    return QueryBatchImpl(ctx, request, reply);
+  });
+  return reactor;
+}
+
+void MotionDbService::FinishQueryCall(grpc::CallbackServerContext* ctx,
+                                      grpc::ServerUnaryReactor* reactor, bool fits,
+                                      std::function<grpc::Status()> run) {
+  if (fits) {
     {
       std::lock_guard<std::mutex> lock(clip_mu_);
       ++clip_threads_;
     }
     try {
-      std::thread([this, ctx, request, reply, reactor] {
-        reactor->Finish(Guarded([&] { return QueryImpl(ctx, request, reply); }));
+      std::thread([this, reactor, run] {
+        reactor->Finish(Guarded(run));
         EndClipThread();  // last: the service may be destroyed after it
       }).detach();
     } catch (const std::exception&) {
@@ -38,14 +61,13 @@ grpc::ServerUnaryReactor* MotionDbService::Query(grpc::CallbackServerContext* ct
       reactor->Finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                                    "cannot start a thread for the clip fit"));
     }
-    return reactor;
+    return;
   }
   reactor->Finish(Guarded([&] {
     // A query that waited past its deadline is not worth answering.
     if (CallEnded(ctx)) return EndedStatus(ctx);
-    return QueryImpl(ctx, request, reply);
+    return run();
   }));
-  return reactor;
 }
 
 void MotionDbService::EndClipThread() {
@@ -58,6 +80,38 @@ grpc::Status MotionDbService::QueryImpl(grpc::ServerContextBase* ctx,
                                         v1::QueryReply* reply) {
   grpc::Status auth = CheckAuth(ctx);
   if (!auth.ok()) return auth;
+  return RunQuery(ctx, *request, reply);
+}
+
+grpc::Status MotionDbService::QueryBatchImpl(grpc::ServerContextBase* ctx,
+                                             const v1::QueryBatchRequest* request,
+                                             v1::QueryBatchReply* reply) {
+  grpc::Status auth = CheckAuth(ctx);
+  if (!auth.ok()) return auth;
+  const int count = request->queries_size();
+  if (count > kMaxBatchQueries) {
+    return Invalid("queries: at most " + std::to_string(kMaxBatchQueries) +
+                   " per batch (got " + std::to_string(count) + ")");
+  }
+  for (int i = 0; i < count; ++i) {
+    if (CallEnded(ctx)) return EndedStatus(ctx);
+    v1::QueryReply one;
+    const grpc::Status st = Guarded([&] { return RunQuery(ctx, request->queries(i), &one); });
+    v1::QueryBatchResult* result = reply->add_results();
+    result->set_code(static_cast<int>(st.error_code()));
+    if (st.ok()) {
+      result->mutable_hits()->Swap(one.mutable_hits());
+    } else {
+      result->set_message("queries[" + std::to_string(i) + "]: " + st.error_message());
+    }
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status MotionDbService::RunQuery(grpc::ServerContextBase* ctx,
+                                       const v1::QueryRequest& query,
+                                       v1::QueryReply* reply) {
+  const v1::QueryRequest* request = &query;
   QueryOptions options;
   Status st = QueryOptionsFromProto(*request, kMaxK, &options);
   if (!st.ok()) return ToGrpcStatus(st);

@@ -488,6 +488,120 @@ TEST_F(ServiceCorpusTest, GetListAndStats) {
   }
 }
 
+// Pages follow name order; the token carries on where the last page ended,
+// with the label filter applied on every page.
+TEST_F(ServiceCorpusTest, ListMotionsPages) {
+  auto list = [&](const std::string& label, int size, const std::string& token,
+                  v1::ListMotionsReply* reply) {
+    auto ctx = Context();
+    v1::ListMotionsRequest req;
+    req.set_label_filter(label);
+    req.set_page_size(size);
+    req.set_page_token(token);
+    reply->Clear();
+    return stub_->ListMotions(ctx.get(), req, reply);
+  };
+  v1::ListMotionsReply page;
+  ASSERT_TRUE(list("", 2, "", &page).ok());
+  ASSERT_EQ(page.motions_size(), 2);
+  EXPECT_EQ(page.motions(0).name(), "run_c");
+  EXPECT_EQ(page.motions(1).name(), "walk_a");
+  ASSERT_FALSE(page.next_page_token().empty());
+  ASSERT_TRUE(list("", 2, page.next_page_token(), &page).ok());
+  ASSERT_EQ(page.motions_size(), 1);
+  EXPECT_EQ(page.motions(0).name(), "walk_b");
+  EXPECT_TRUE(page.next_page_token().empty());
+
+  ASSERT_TRUE(list("walk", 1, "", &page).ok());
+  ASSERT_EQ(page.motions_size(), 1);
+  EXPECT_EQ(page.motions(0).name(), "walk_a");
+  ASSERT_TRUE(list("walk", 1, page.next_page_token(), &page).ok());
+  ASSERT_EQ(page.motions_size(), 1);
+  EXPECT_EQ(page.motions(0).name(), "walk_b");
+  EXPECT_TRUE(page.next_page_token().empty());
+  // A page exactly as long as what is left says there is no more.
+  ASSERT_TRUE(list("", 3, "", &page).ok());
+  EXPECT_EQ(page.motions_size(), 3);
+  EXPECT_TRUE(page.next_page_token().empty());
+
+  for (int bad : {-1, 1001}) {
+    grpc::Status st = list("", bad, "", &page);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
+    EXPECT_CONTAINS(st.error_message(), "page_size");
+  }
+  for (const char* bad : {"walk_a", "p1.", "p1.zz", "p1.abc"}) {
+    grpc::Status st = list("", 0, bad, &page);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
+    EXPECT_CONTAINS(st.error_message(), "page_token");
+  }
+}
+
+// Every entry of a batch gets exactly the reply its own Query would, a bad
+// entry its own status, and the others still run.
+TEST_F(ServiceCorpusTest, QueryBatchAnswersEachEntryInOrder) {
+  v1::QueryBatchRequest batch;
+  v1::QueryRequest weighted;
+  weighted.set_motion("walk_a");
+  weighted.set_segment(-1);
+  (*weighted.mutable_weights())["left_leg"] = 2.0;
+  *batch.add_queries() = weighted;
+  v1::QueryRequest unknown;
+  unknown.set_motion("no_such_motion");
+  *batch.add_queries() = unknown;
+  v1::QueryRequest paged = weighted;
+  paged.set_k(1);
+  paged.set_offset(1);
+  paged.set_label_filter("run");
+  *batch.add_queries() = paged;
+  v1::QueryRequest bad_weights = weighted;
+  (*bad_weights.mutable_weights())["elbow"] = 1.0;
+  *batch.add_queries() = bad_weights;
+  v1::QueryRequest by_features;
+  for (float v : info_a_.segments(0).features()) by_features.mutable_features()->add_values(v);
+  *batch.add_queries() = by_features;
+
+  auto ctx = Context();
+  v1::QueryBatchReply reply;
+  grpc::Status st = stub_->QueryBatch(ctx.get(), batch, &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(reply.results_size(), 5);
+  const grpc::StatusCode want[] = {grpc::StatusCode::OK, grpc::StatusCode::NOT_FOUND,
+                                   grpc::StatusCode::OK, grpc::StatusCode::INVALID_ARGUMENT,
+                                   grpc::StatusCode::OK};
+  for (int i = 0; i < 5; ++i) {
+    const v1::QueryBatchResult& r = reply.results(i);
+    EXPECT_EQ(r.code(), static_cast<int>(want[i])) << i << ": " << r.message();
+    if (r.code() != 0) {
+      EXPECT_CONTAINS(r.message(), "queries[" + std::to_string(i) + "]");
+      EXPECT_EQ(r.hits_size(), 0);
+      continue;
+    }
+    v1::QueryReply alone;
+    ASSERT_TRUE(Query(batch.queries(i), &alone).ok());
+    ASSERT_EQ(r.hits_size(), alone.hits_size()) << i;
+    for (int h = 0; h < alone.hits_size(); ++h) {
+      EXPECT_EQ(r.hits(h).motion(), alone.hits(h).motion());
+      EXPECT_EQ(r.hits(h).distance(), alone.hits(h).distance());
+      EXPECT_EQ(r.hits(h).start(), alone.hits(h).start());
+    }
+  }
+  EXPECT_CONTAINS(reply.results(1).message(), "no_such_motion");
+  EXPECT_CONTAINS(reply.results(3).message(), "elbow");
+  EXPECT_EQ(reply.results(2).hits_size(), 0);  // one run hit, skipped by offset
+
+  v1::QueryBatchRequest empty;
+  auto ctx2 = Context();
+  ASSERT_TRUE(stub_->QueryBatch(ctx2.get(), empty, &reply).ok());
+  EXPECT_EQ(reply.results_size(), 0);
+
+  v1::QueryBatchRequest too_long;
+  for (int i = 0; i <= kMaxBatchQueries; ++i) *too_long.add_queries() = weighted;
+  auto ctx3 = Context();
+  st = stub_->QueryBatch(ctx3.get(), too_long, &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_CONTAINS(st.error_message(), "1024");
+}
+
 TEST_F(ServiceCorpusTest, QueryByMotionWithWeightsReturnsTheOthers) {
   v1::QueryRequest req;
   req.set_motion("walk_a");
@@ -1281,6 +1395,17 @@ TEST_F(ServiceTest, TokenIsRequiredExceptForHealthChecks) {
     v1::QueryReply qr;
     EXPECT_EQ(Query(q, &qr).error_code(), grpc::StatusCode::UNAUTHENTICATED);
     EXPECT_TRUE(Query(q, &qr, "s3cret").ok());
+    v1::QueryBatchRequest batch;
+    *batch.add_queries() = q;
+    v1::QueryBatchReply br;
+    auto ctx = Context();
+    EXPECT_EQ(stub_->QueryBatch(ctx.get(), batch, &br).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(br.results_size(), 0);
+    auto good = Context("s3cret");
+    ASSERT_TRUE(stub_->QueryBatch(good.get(), batch, &br).ok());
+    ASSERT_EQ(br.results_size(), 1);
+    EXPECT_EQ(br.results(0).code(), 0);
   }
   {
     v1::ReconstructRequest r;

@@ -447,6 +447,52 @@ TEST_F(CliTest, ServerRoundTrip) {
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << r.err;
 
+  // query --batch: one JSON line per query line, each exactly what the
+  // single query prints; a failed entry is an error line and exit 1.
+  r = RunClient({"query", "--motion", q, "-k", "3", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string single = r.out;
+  const std::string batch = tmp_ + "/batch.jsonl";
+  {
+    std::ofstream out(batch);
+    out << "{\"motion\": \"" << q << "\", \"k\": 3}\n\n"
+        << "{\"motion\": \"no_such_motion\"}\n"
+        << "{\"motion\": \"" << q << "\", \"k\": 1000, \"weights\": "
+        << "{\"left_arm\": 3, \"right_arm\": 3, \"head\": 0}}\n";
+  }
+  r = RunClient({"query", "--batch", batch, "--json"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  std::vector<std::string> replies;
+  for (size_t at = 0, nl; (nl = r.out.find('\n', at)) != std::string::npos; at = nl + 1) {
+    replies.push_back(r.out.substr(at, nl - at));
+  }
+  ASSERT_EQ(replies.size(), 3u) << r.out;
+  EXPECT_EQ(replies[0] + "\n", single);
+  EXPECT_EQ(replies[1].rfind("{\"error\":{\"code\":\"NOT_FOUND\"", 0), 0u) << replies[1];
+  EXPECT_NE(replies[1].find("no_such_motion"), std::string::npos) << replies[1];
+  r.out = replies[2];
+  EXPECT_EQ(CheckHits(Json(r), q, 1000, weights).size(), weighted.size());
+  {
+    std::ofstream out(batch);
+    out << "{\"motion\": \"" << q << "\", \"k\": 2}\n";
+  }
+  r = RunClient({"query", "--batch", batch});
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* bad : {"{\"motion\": 3}", "{\"motion\": \"a\", \"kk\": 1}", "[1]",
+                          "{\"motion\": \"a\", \"k\": 0}", "{\"motion\": \"a\""}) {
+    {
+      std::ofstream out(batch);
+      out << "{\"motion\": \"" << q << "\"}\n" << bad << "\n";
+    }
+    r = RunClient({"query", "--batch", batch});
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find(batch + ":2: "), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "") << bad;
+  }
+  r = RunClient({"query", "--batch", batch, "--motion", q});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--motion"), std::string::npos) << r.err;
+
   // reconstruct: one CSV row per frame, CONTRACT header.
   const std::string csv = tmp_ + "/walk.csv";
   r = RunClient({"reconstruct", "--motion", q, "--out", csv});

@@ -139,6 +139,10 @@ class PythonClientTest(unittest.TestCase):
         listed = db.list()
         self.assertEqual(len(listed), clips)
         self.assertEqual({m.label for m in listed}, {"cmu"})
+        # Small pages read the same motions in the same (name) order.
+        paged = db.list(page_size=7)
+        self.assertEqual([m.name for m in paged], [m.name for m in listed])
+        self.assertEqual([m.name for m in listed], sorted(m.name for m in listed))
         self.assertEqual(db.stats()["motions"], clips)
 
         # Queries with and without weights.
@@ -157,6 +161,15 @@ class PythonClientTest(unittest.TestCase):
                 self.assertAlmostEqual(weighted[key].part_distances[part], d, delta=1e-9 * max(1, d))
         top = db.query(motion=q, k=3)
         self.assertEqual(len(top), 3)
+        # A batch answers each entry as query() would; a bad entry gets its
+        # own error and the rest still run.
+        batch = db.query_batch([{"motion": q, "k": 3}, {"motion": "no_such"},
+                                {"motion": q, "k": 1000, "weights": weights}])
+        self.assertEqual(len(batch), 3)
+        self.assertEqual(batch[0], top)
+        self.assertIsInstance(batch[1], motiondb.MotionDbError)
+        self.assertEqual(batch[1].code.name, "NOT_FOUND")
+        self.assertEqual({(h.motion, h.start, h.end) for h in batch[2]}, set(weighted))
         with self.assertRaises(motiondb.MotionDbError) as err:
             db.query(motion=q, weights={"tail": 1})
         self.assertEqual(err.exception.code.name, "INVALID_ARGUMENT")

@@ -181,5 +181,22 @@ std::unique_ptr<Client> Connect(const std::string& command,
   return client;
 }
 
+grpc::Status Client::ListAllMotions(const std::string& label,
+                                    std::vector<v1::MotionInfo>* out) const {
+  out->clear();
+  v1::ListMotionsRequest req;
+  req.set_label_filter(label);
+  do {
+    grpc::ClientContext ctx;
+    Prepare(&ctx);
+    v1::ListMotionsReply reply;
+    grpc::Status st = stub_->ListMotions(&ctx, req, &reply);
+    if (!st.ok()) return st;
+    for (v1::MotionInfo& m : *reply.mutable_motions()) out->push_back(std::move(m));
+    req.set_page_token(reply.next_page_token());
+  } while (!req.page_token().empty());
+  return grpc::Status::OK;
+}
+
 }  // namespace cli
 }  // namespace motiondb

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
 
@@ -71,6 +72,11 @@ class Client {
   void Prepare(grpc::ClientContext* context) const;
   // Like Prepare, without a deadline (for long streams such as ingest).
   void PrepareNoDeadline(grpc::ClientContext* context) const;
+
+  // Every stored motion with `label` ("" = any), following ListMotions'
+  // pages (one RPC, with its own deadline, per page).
+  grpc::Status ListAllMotions(const std::string& label,
+                              std::vector<v1::MotionInfo>* out) const;
 
   v1::MotionDb::Stub* stub() const { return stub_.get(); }
   const std::string& target() const { return target_; }

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "clients/cli/client.h"
 #include "clients/cli/command_util.h"
@@ -32,19 +33,19 @@ void AddListFlags(CLI::App* app, ListFlags* f) {
   AddClientFlags(app, &f->client);
 }
 
-void PrintListJson(const v1::ListMotionsReply& reply) {
-  Json motions = Json::array();
-  for (const v1::MotionInfo& m : reply.motions()) {
-    motions.push_back(MotionSummaryJson(m, /*detail=*/false));
+void PrintListJson(const std::vector<v1::MotionInfo>& motions) {
+  Json list = Json::array();
+  for (const v1::MotionInfo& m : motions) {
+    list.push_back(MotionSummaryJson(m, /*detail=*/false));
   }
   Json out;
-  out["motions"] = std::move(motions);
+  out["motions"] = std::move(list);
   PrintJson(out);
 }
 
-void PrintListTable(const v1::ListMotionsReply& reply) {
+void PrintListTable(const std::vector<v1::MotionInfo>& motions) {
   size_t name_w = 5, label_w = 5;
-  for (const v1::MotionInfo& m : reply.motions()) {
+  for (const v1::MotionInfo& m : motions) {
     name_w = std::max(name_w, m.name().size());
     label_w = std::max(label_w, m.label().size());
   }
@@ -53,7 +54,7 @@ void PrintListTable(const v1::ListMotionsReply& reply) {
   std::cout << Pad("name", name_w) << Pad("label", label_w) << Pad("frames", 8)
             << Pad("fps", 9) << Pad("points", 7) << Pad("segs", 5)
             << Pad("mpjpe_mm", 10) << "source\n";
-  for (const v1::MotionInfo& m : reply.motions()) {
+  for (const v1::MotionInfo& m : motions) {
     std::cout << Pad(m.name(), name_w)
               << Pad(m.label().empty() ? "-" : m.label(), label_w)
               << Pad(std::to_string(m.frames()), 8) << Pad(Fixed(m.fps(), 2), 9)
@@ -61,8 +62,7 @@ void PrintListTable(const v1::ListMotionsReply& reply) {
               << Pad(std::to_string(SegmentCount(m)), 5)
               << Pad(Fixed(m.mpjpe_mm(), 2), 10) << m.source_file() << "\n";
   }
-  std::cout << reply.motions_size()
-            << (reply.motions_size() == 1 ? " motion\n" : " motions\n");
+  std::cout << motions.size() << (motions.size() == 1 ? " motion\n" : " motions\n");
 }
 
 }  // namespace
@@ -75,17 +75,13 @@ int RunList(const Args& args) {
   if (rc >= 0) return rc;
   std::unique_ptr<Client> client = Connect("list", flags.client, &rc);
   if (client == nullptr) return rc;
-  grpc::ClientContext ctx;
-  client->Prepare(&ctx);
-  v1::ListMotionsRequest req;
-  req.set_label_filter(flags.label);
-  v1::ListMotionsReply reply;
-  grpc::Status status = client->stub()->ListMotions(&ctx, req, &reply);
+  std::vector<v1::MotionInfo> motions;
+  grpc::Status status = client->ListAllMotions(flags.label, &motions);
   if (!status.ok()) return ReportRpcError(status);
   if (flags.json) {
-    PrintListJson(reply);
+    PrintListJson(motions);
   } else {
-    PrintListTable(reply);
+    PrintListTable(motions);
   }
   return kExitOk;
 }

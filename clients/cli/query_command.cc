@@ -12,6 +12,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/json_output.h"
 #include "clients/cli/motion_summary.h"
+#include "clients/cli/query_common.h"
 #include "core/base/motion.h"
 #include "core/base/text.h"
 #include "core/io/motion_io.h"
@@ -34,7 +35,9 @@ struct QueryFlags {
   std::string label;
   int offset = 0;
   bool json = false;
+  std::string batch;
   ClientFlags client;
+  CLI::Option* batch_option = nullptr;
   CLI::Option* motion_option = nullptr;
   CLI::Option* segment_option = nullptr;
   CLI::Option* file_option = nullptr;
@@ -48,14 +51,22 @@ void AddQueryFlags(CLI::App* app, QueryFlags* f) {
       app, "query",
       "query (--motion NAME [--segment I] | --file FILE) [-k N]\n"
       "           [--weights part=w,...] [--label L] [--json] "
-      "[--server HOST:PORT] [--token TOKEN]",
+      "[--server HOST:PORT] [--token TOKEN]\n"
+      "       motiondb query --batch FILE.jsonl [--json] [--server HOST:PORT]",
       "Finds the moments of stored motions most like a stored motion (or one "
       "segment\nof it) or a motion file, and where they are: every hit has "
       "the matched span\n(start, end frames; start_s, end_s seconds) in its "
       "motion, and overlapping\nmatches in one motion are one hit. Queries "
       "must be at least 1 s long.\ndistance = sum over parts of weight x part "
       "distance; parts: head, trunk,\nleft_arm, right_arm, left_leg, right_leg "
-      "(weight 1 unless given, 0 ignores\nthe part).");
+      "(weight 1 unless given, 0 ignores\nthe part). --batch: one query object "
+      "per line ({\"motion\": NAME, \"segment\": I,\n\"k\": N, \"weights\": "
+      "{...}, \"label\": L, \"offset\": N} or {\"file\": PATH, ...}), one JSON\n"
+      "line per query: the --json object or {\"error\": {\"code\", \"message\"}}; "
+      "exit 1 if any\nquery failed.");
+  f->batch_option =
+      app->add_option("--batch", f->batch, "run the queries of a JSON-lines file")
+          ->type_name("FILE.jsonl");
   f->motion_option =
       app->add_option("--motion", f->motion, "query with a stored motion")
           ->type_name("NAME");
@@ -133,37 +144,6 @@ bool ParseWeights(const std::string& text, v1::QueryRequest* req,
   return true;
 }
 
-// --file (and an .amc's skeleton) into req->clip; false with a message
-// naming the flag when a file cannot be read.
-bool ReadClip(const QueryFlags& f, v1::QueryRequest* req, std::string* error) {
-  const std::string& path = f.file;
-  v1::ClipUpload* clip = req->mutable_clip();
-  Status st = ReadFileBytes(path, clip->mutable_data());
-  if (!st.ok()) {
-    *error = "--file: " + st.message();
-    return false;
-  }
-  clip->set_file_name(fs::path(path).filename().string());
-  clip->set_format(f.format);
-  const std::string format =
-      clip->format() == "auto" ? LowerExtension(path) : clip->format();
-  if (format != "amc") return true;
-  std::string asf_path = f.asf;
-  if (asf_path.empty()) {
-    st = FindAsfForAmc(path, &asf_path);
-    if (!st.ok()) {
-      *error = "--file: " + st.message();
-      return false;
-    }
-  }
-  st = ReadFileBytes(asf_path, clip->mutable_asf());
-  if (!st.ok()) {
-    *error = "--asf: " + st.message();
-    return false;
-  }
-  return true;
-}
-
 // The request from the parsed flags; false with a one-line usage message.
 bool BuildQueryRequest(const QueryFlags& f, v1::QueryRequest* req,
                        std::string* error) {
@@ -184,7 +164,9 @@ bool BuildQueryRequest(const QueryFlags& f, v1::QueryRequest* req,
     return false;
   }
   req->set_label_filter(f.label);
-  if (!by_motion) return ReadClip(f, req, error);
+  if (!by_motion) {
+    return ReadClipUpload("--file", f.file, f.format, f.asf, req->mutable_clip(), error);
+  }
   req->set_motion(f.motion);
   if (f.segment_option->count() > 0) {
     req->set_segment(f.segment);
@@ -213,7 +195,40 @@ std::vector<std::string> PartOrder(
   return order;
 }
 
-void PrintQueryJson(const v1::QueryReply& reply) {
+}  // namespace
+
+// A motion file (and an .amc's skeleton: `asf`, else the subject's .asf
+// beside it) as a clip upload; false with a message naming `flag` (the
+// file) or "--asf" when a file cannot be read.
+bool ReadClipUpload(const std::string& flag, const std::string& path,
+                    const std::string& format, const std::string& asf,
+                    v1::ClipUpload* clip, std::string* error) {
+  Status st = ReadFileBytes(path, clip->mutable_data());
+  if (!st.ok()) {
+    *error = flag + ": " + st.message();
+    return false;
+  }
+  clip->set_file_name(fs::path(path).filename().string());
+  clip->set_format(format);
+  const std::string lower = format == "auto" ? LowerExtension(path) : format;
+  if (lower != "amc") return true;
+  std::string asf_path = asf;
+  if (asf_path.empty()) {
+    st = FindAsfForAmc(path, &asf_path);
+    if (!st.ok()) {
+      *error = flag + ": " + st.message();
+      return false;
+    }
+  }
+  st = ReadFileBytes(asf_path, clip->mutable_asf());
+  if (!st.ok()) {
+    *error = "--asf: " + st.message();
+    return false;
+  }
+  return true;
+}
+
+Json QueryHitsJson(const v1::QueryReply& reply) {
   Json hits = Json::array();
   for (const v1::QueryHit& hit : reply.hits()) {
     Json parts = Json::object();
@@ -234,8 +249,10 @@ void PrintQueryJson(const v1::QueryReply& reply) {
   }
   Json out;
   out["hits"] = std::move(hits);
-  PrintJson(out);
+  return out;
 }
+
+namespace {
 
 void PrintQueryTable(const v1::QueryRequest& req, const v1::QueryReply& reply) {
   if (reply.hits_size() == 0) {
@@ -282,6 +299,19 @@ int RunQuery(const Args& args) {
   AddQueryFlags(&app, &flags);
   int rc = ParseCommand(&app, args);
   if (rc >= 0) return rc;
+  if (flags.batch_option->count() > 0) {
+    for (const CLI::Option* o : {flags.motion_option, flags.segment_option, flags.file_option,
+                                 flags.k_option, flags.weights_option, flags.offset_option}) {
+      if (o->count() > 0) {
+        return UsageError("query", "--batch takes every query's options from its line, not " +
+                                       o->get_name());
+      }
+    }
+    if (!flags.label.empty()) {
+      return UsageError("query", "--batch takes every query's options from its line, not --label");
+    }
+    return RunQueryBatch(flags.batch, flags.client);
+  }
   v1::QueryRequest req;
   std::string error;
   if (!BuildQueryRequest(flags, &req, &error)) {
@@ -295,7 +325,7 @@ int RunQuery(const Args& args) {
   grpc::Status status = client->stub()->Query(&ctx, req, &reply);
   if (!status.ok()) return ReportRpcError(status);
   if (flags.json) {
-    PrintQueryJson(reply);
+    PrintJson(QueryHitsJson(reply));
   } else {
     PrintQueryTable(req, reply);
   }

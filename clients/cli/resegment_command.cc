@@ -23,12 +23,10 @@ struct Outcome {
 
 // Every stored motion's name and segment count, by name.
 grpc::Status ListAll(const Client& client, std::vector<Outcome>* out) {
-  grpc::ClientContext ctx;
-  client.Prepare(&ctx);
-  v1::ListMotionsReply list;
-  grpc::Status st = client.stub()->ListMotions(&ctx, v1::ListMotionsRequest(), &list);
+  std::vector<v1::MotionInfo> motions;
+  grpc::Status st = client.ListAllMotions("", &motions);
   if (!st.ok()) return st;
-  for (const v1::MotionInfo& m : list.motions()) {
+  for (const v1::MotionInfo& m : motions) {
     Outcome o;
     o.name = m.name();
     o.segments_before = m.segment_count();

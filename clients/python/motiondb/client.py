@@ -24,6 +24,9 @@ from ._stubs import pb2, pb2_grpc
 BODY_PARTS = ("head", "trunk", "left_arm", "right_arm", "left_leg", "right_leg")
 # What ingest_dir picks up (like `motiondb ingest`; .csv tables are left out).
 MOTION_EXTENSIONS = (".bvh", ".amc", ".c3d", ".trc")
+MAX_BATCH_QUERIES = 1024    # per QueryBatch call (the server's limit)
+# grpc.StatusCode by the number a QueryBatchResult carries.
+_STATUS_BY_NUMBER = {c.value[0]: c for c in grpc.StatusCode}
 _CHUNK_BYTES = 64 * 1024
 _FRAMES_PER_CHUNK = 256
 
@@ -152,6 +155,34 @@ def _fit_settings(fit: Optional[dict]):
                            satellites=fit.get("satellites", 0),
                            basis=fit.get("basis", ""), cuts=fit.get("cuts", []),
                            segments=segments)
+
+
+def _query_request(motion, segment, features, file, k, weights, label, offset, asf):
+    if sum(x is not None for x in (motion, features, file)) != 1:
+        raise ValueError("query needs exactly one of motion, features or file")
+    req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset)
+    if k is not None:
+        req.k = k
+    if motion is not None:
+        req.motion = motion
+        req.segment = -1 if segment is None else segment
+        req.has_segment = segment is not None
+    elif features is not None:
+        req.features.values.extend(features)
+    else:
+        with open(file, "rb") as f:
+            req.clip.data = f.read()
+        req.clip.file_name = os.path.basename(file)
+        if file.lower().endswith(".amc"):
+            with open(asf or find_asf(file), "rb") as f:
+                req.clip.asf = f.read()
+    return req
+
+
+def _hits(hits) -> List[Hit]:
+    return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances),
+                h.start, h.end, h.start_s, h.end_s)
+            for h in hits]
 
 
 def _result(path: str, reply) -> IngestResult:
@@ -283,28 +314,36 @@ class Client:
         one motion are one hit. weights: part -> w >= 0 (missing parts weigh
         1). Sorted by distance, the query motion excluded. Queries must be at
         least 1 s long (INVALID_ARGUMENT otherwise)."""
-        if sum(x is not None for x in (motion, features, file)) != 1:
-            raise ValueError("query needs exactly one of motion, features or file")
-        req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset)
-        if k is not None:
-            req.k = k
-        if motion is not None:
-            req.motion = motion
-            req.segment = -1 if segment is None else segment
-            req.has_segment = segment is not None
-        elif features is not None:
-            req.features.values.extend(features)
-        else:
-            with open(file, "rb") as f:
-                req.clip.data = f.read()
-            req.clip.file_name = os.path.basename(file)
-            if file.lower().endswith(".amc"):
-                with open(asf or find_asf(file), "rb") as f:
-                    req.clip.asf = f.read()
-        reply = self._call(self._stub.Query, req)
-        return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances),
-                    h.start, h.end, h.start_s, h.end_s)
-                for h in reply.hits]
+        reply = self._call(self._stub.Query, _query_request(
+            motion, segment, features, file, k, weights, label, offset, asf))
+        return _hits(reply.hits)
+
+    def query_batch(self, queries: Sequence[dict]) -> List[object]:
+        """Many queries in QueryBatch calls of up to 1024. Each dict takes the
+        keyword arguments of query() (motion/segment, features or file; k,
+        weights, label, offset, asf). Returns one entry per query, in order:
+        its list of Hit, or the MotionDbError that entry alone got."""
+        requests = []
+        for i, q in enumerate(queries):
+            unknown = set(q) - {"motion", "segment", "features", "file", "k", "weights",
+                                "label", "offset", "asf"}
+            if unknown:
+                raise ValueError("queries[%d]: unknown keys %s" % (i, sorted(unknown)))
+            requests.append(_query_request(
+                q.get("motion"), q.get("segment"), q.get("features"), q.get("file"),
+                q.get("k"), q.get("weights"), q.get("label", ""), q.get("offset", 0),
+                q.get("asf")))
+        out: List[object] = []
+        for first in range(0, len(requests), MAX_BATCH_QUERIES):
+            reply = self._call(self._stub.QueryBatch, pb2.QueryBatchRequest(
+                queries=requests[first:first + MAX_BATCH_QUERIES]))
+            for r in reply.results:
+                if r.code == 0:
+                    out.append(_hits(r.hits))
+                else:
+                    out.append(MotionDbError(
+                        _STATUS_BY_NUMBER.get(r.code, grpc.StatusCode.UNKNOWN), r.message))
+        return out
 
     def resegment(self, motion: Optional[str] = None, fit: Optional[dict] = None,
                   all: bool = False) -> List[ResegmentResult]:
@@ -363,10 +402,17 @@ class Client:
         """The stored motion (a motiondb_pb2.MotionInfo with segments and points)."""
         return self._call(self._stub.GetMotion, pb2.GetMotionRequest(motion=motion))
 
-    def list(self, label: str = ""):
-        """Summaries (MotionInfo without segments/points) of every stored motion."""
-        return list(self._call(self._stub.ListMotions,
-                               pb2.ListMotionsRequest(label_filter=label)).motions)
+    def list(self, label: str = "", page_size: int = 0):
+        """Summaries (MotionInfo without segments/points) of every stored motion
+        in name order, read page by page (page_size 0 = the server's 1000)."""
+        out, token = [], ""
+        while True:
+            reply = self._call(self._stub.ListMotions, pb2.ListMotionsRequest(
+                label_filter=label, page_size=page_size, page_token=token))
+            out.extend(reply.motions)
+            token = reply.next_page_token
+            if not token:
+                return out
 
     def delete(self, motion: str) -> bool:
         return self._call(self._stub.DeleteMotion,
