@@ -1,6 +1,7 @@
 #include "bench/load_clients.h"
 
 #include <chrono>
+#include <algorithm>
 #include <condition_variable>
 #include <random>
 #include <thread>
@@ -84,6 +85,70 @@ std::string QueryError(const std::string& motion, const grpc::Status& st) {
   return "query " + motion + ": " + std::to_string(st.error_code()) + " " + st.error_message();
 }
 
+// One call's request and reply: a unary Query, or a QueryBatch of
+// flags.batch queries.
+struct QueryCall {
+  v1::QueryRequest request;
+  v1::QueryReply reply;
+  v1::QueryBatchRequest batch_request;
+  v1::QueryBatchReply batch_reply;
+  std::string motion;  // the first query's, for error messages
+
+  void Make(const Flags& flags, QueryMaker* maker) {
+    if (flags.batch <= 1) {
+      motion = maker->Next(&request);
+      return;
+    }
+    for (int i = 0; i < flags.batch; ++i) {
+      const std::string& m = maker->Next(batch_request.add_queries());
+      if (i == 0) motion = m;
+    }
+  }
+};
+
+// What a finished call answered: queries answered as asked, failed ones
+// (the first failure's message in *error), and answered ones short of hits.
+struct CallOutcome {
+  int64_t answered = 0, failed = 0, shorts = 0;
+  std::string error;
+};
+
+CallOutcome Judge(const Flags& flags, const QueryCall& call, const grpc::Status& st) {
+  CallOutcome o;
+  if (flags.batch <= 1) {
+    const bool ok = Answered(flags, st);
+    o.answered = ok ? 1 : 0;
+    o.failed = ok ? 0 : 1;
+    o.shorts = ok && call.reply.hits_size() != ExpectedHits(flags) ? 1 : 0;
+    if (!ok) o.error = QueryError(call.motion, st);
+    return o;
+  }
+  if (!st.ok() || call.batch_reply.results_size() != flags.batch) {
+    o.failed = flags.batch;
+    o.error = "batch from " + call.motion + ": " + std::to_string(st.error_code()) + " " +
+              st.error_message() + " (" + std::to_string(call.batch_reply.results_size()) +
+              " results)";
+    return o;
+  }
+  for (const v1::QueryBatchResult& r : call.batch_reply.results()) {
+    const grpc::Status one(static_cast<grpc::StatusCode>(r.code()), r.message());
+    if (!Answered(flags, one)) {
+      ++o.failed;
+      if (o.error.empty()) o.error = "batch entry: " + QueryError(call.motion, one);
+      continue;
+    }
+    ++o.answered;
+    if (r.hits_size() != ExpectedHits(flags)) ++o.shorts;
+  }
+  return o;
+}
+
+grpc::Status CallBlocking(v1::MotionDb::Stub* stub, const Flags& flags, grpc::ClientContext* ctx,
+                          QueryCall* call) {
+  if (flags.batch <= 1) return stub->Query(ctx, call->request, &call->reply);
+  return stub->QueryBatch(ctx, call->batch_request, &call->batch_reply);
+}
+
 }  // namespace
 
 void ClosedLoopClient(int id, std::shared_ptr<grpc::Channel> channel, const Flags& flags,
@@ -92,24 +157,23 @@ void ClosedLoopClient(int id, std::shared_ptr<grpc::Channel> channel, const Flag
   QueryMaker maker(id, flags, targets);
   stats->latencies_us.reserve(1 << 20);
   while (!shared->stop.load(std::memory_order_relaxed)) {
-    v1::QueryRequest request;
-    const std::string& motion = maker.Next(&request);
-    v1::QueryReply reply;
+    QueryCall call;
+    call.Make(flags, &maker);
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
     const auto t0 = Clock::now();
-    const grpc::Status st = stub->Query(&ctx, request, &reply);
+    const grpc::Status st = CallBlocking(stub.get(), flags, &ctx, &call);
     const auto done = Clock::now();
     if (!shared->window.Contains(done)) continue;
-    if (!Answered(flags, st)) {
-      ++stats->errors;
-      shared->errors.Add(QueryError(motion, st));
-      continue;
+    const CallOutcome o = Judge(flags, call, st);
+    stats->errors += o.failed;
+    if (o.failed > 0) shared->errors.Add(o.error);
+    stats->short_replies += o.shorts;
+    if (o.failed == 0) {
+      stats->latencies_us.push_back(std::chrono::duration<double, std::micro>(done - t0).count());
     }
-    if (reply.hits_size() != ExpectedHits(flags)) ++stats->short_replies;
-    stats->latencies_us.push_back(std::chrono::duration<double, std::micro>(done - t0).count());
-    ++stats->ok_in_window;
-    shared->window.CountOk(done);
+    stats->ok_in_window += o.answered;
+    shared->window.CountOk(done, o.answered);
   }
 }
 
@@ -128,10 +192,8 @@ struct InFlight {
 
 struct PendingQuery {
   grpc::ClientContext ctx;
-  v1::QueryRequest request;
-  v1::QueryReply reply;
+  QueryCall call;
   Clock::time_point scheduled;
-  std::string motion;
   size_t client = 0;
   QueryStats* stats = nullptr;
 };
@@ -151,24 +213,24 @@ struct ScheduledClient {
 void FinishQuery(PendingQuery* call, const grpc::Status& st, const Flags& flags, Shared* shared,
                  InFlight* in_flight) {
   const auto done = Clock::now();
-  const bool ok = Answered(flags, st);
+  const CallOutcome o = Judge(flags, call->call, st);
   const bool measured = shared->window.Contains(call->scheduled);
-  if (ok && shared->window.Contains(done)) shared->window.CountOk(done);
+  const bool counted = shared->window.Contains(done);
+  if (counted) shared->window.CountOk(done, o.answered);
   {
     QueryStats* stats = call->stats;
     std::lock_guard<std::mutex> lock(stats->mu);
-    if (ok && shared->window.Contains(done)) ++stats->ok_in_window;
+    if (counted) stats->ok_in_window += o.answered;
     if (measured) {
-      if (!ok) {
-        ++stats->errors;
-      } else {
-        if (call->reply.hits_size() != ExpectedHits(flags)) ++stats->short_replies;
+      stats->errors += o.failed;
+      stats->short_replies += o.shorts;
+      if (o.failed == 0) {
         stats->latencies_us.push_back(
             std::chrono::duration<double, std::micro>(done - call->scheduled).count());
       }
     }
   }
-  if (!ok && measured) shared->errors.Add(QueryError(call->motion, st));
+  if (o.failed > 0 && measured) shared->errors.Add(o.error);
   const size_t client = call->client;
   delete call;
   std::lock_guard<std::mutex> lock(in_flight->mu);
@@ -188,7 +250,7 @@ void SendScheduled(ScheduledClient* c, size_t client, Clock::time_point schedule
     if (in_flight->per_client[client] >= flags.max_outstanding) {
       if (measured) {
         std::lock_guard<std::mutex> stats_lock(stats->mu);
-        ++stats->dropped;
+        stats->dropped += std::max(1, flags.batch);
       }
       return;
     }
@@ -197,18 +259,23 @@ void SendScheduled(ScheduledClient* c, size_t client, Clock::time_point schedule
   }
   if (measured) {
     std::lock_guard<std::mutex> stats_lock(stats->mu);
-    ++stats->sent;
+    stats->sent += std::max(1, flags.batch);
   }
   auto* call = new PendingQuery;
   call->scheduled = scheduled;
-  call->motion = c->maker->Next(&call->request);
+  call->call.Make(flags, c->maker.get());
   call->client = client;
   call->stats = stats;
   call->ctx.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
-  c->stub->async()->Query(&call->ctx, &call->request, &call->reply,
-                          [call, in_flight, shared, &flags](grpc::Status st) {
-                            FinishQuery(call, st, flags, shared, in_flight.get());
-                          });
+  auto done = [call, in_flight, shared, &flags](grpc::Status st) {
+    FinishQuery(call, st, flags, shared, in_flight.get());
+  };
+  if (flags.batch <= 1) {
+    c->stub->async()->Query(&call->ctx, &call->call.request, &call->call.reply, done);
+  } else {
+    c->stub->async()->QueryBatch(&call->ctx, &call->call.batch_request,
+                                 &call->call.batch_reply, done);
+  }
 }
 
 // The dispatcher wakes every kDispatchTick and sends each query whose time
@@ -224,7 +291,8 @@ void OpenLoopDispatcher(const std::vector<std::shared_ptr<grpc::Channel>>& chann
                         const Flags& flags, const std::vector<Target>& targets,
                         Clock::time_point schedule_start, Shared* shared,
                         std::vector<QueryStats>* all_stats) {
-  const double interval_s = flags.query_clients / flags.rate;
+  // Calls, not queries, are scheduled: a batch call carries flags.batch.
+  const double interval_s = flags.query_clients * std::max(1, flags.batch) / flags.rate;
   const Window& window = shared->window;
   auto in_flight = std::make_shared<InFlight>(flags.query_clients);
   std::vector<ScheduledClient> clients(static_cast<size_t>(flags.query_clients));

@@ -56,9 +56,9 @@ struct Window {
     for (int i = 0; i <= full_seconds; ++i) per_second[i].store(0);
   }
   bool Contains(Clock::time_point t) const { return t >= start && t < end; }
-  void CountOk(Clock::time_point done) {
+  void CountOk(Clock::time_point done, int64_t queries = 1) {
     const auto second = std::chrono::duration_cast<std::chrono::seconds>(done - start).count();
-    if (second >= 0 && second < full_seconds) per_second[second].fetch_add(1);
+    if (second >= 0 && second < full_seconds) per_second[second].fetch_add(queries);
   }
 };
 
@@ -71,10 +71,12 @@ struct Shared {
 
 // What one query client measured. Open-loop completion callbacks of one
 // client run on several gRPC threads, hence the mutex.
+// Counts are of queries (a batch call carries --batch of them); latencies
+// are of calls.
 struct QueryStats {
   std::mutex mu;
-  std::vector<double> latencies_us;  // OK replies
-  int64_t ok_in_window = 0;          // OK replies completed inside the window
+  std::vector<double> latencies_us;  // calls whose every query was answered
+  int64_t ok_in_window = 0;          // OK queries completed inside the window
   int64_t sent = 0;                  // open loop: scheduled inside the window and sent
   int64_t dropped = 0;               // open loop: scheduled inside, not sent
   int64_t errors = 0;

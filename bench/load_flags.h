@@ -44,6 +44,9 @@ struct Flags {
   int max_outstanding = 16;
   // Connections the query clients share round-robin; 0 = one per client.
   int connections = 0;
+  // Queries per call: 1 = unary Query; more = one QueryBatch call carrying
+  // that many (rate, QPS and errors still count queries; latency is per call).
+  int batch = 1;
 };
 
 }  // namespace load
