@@ -302,6 +302,19 @@ Status MotionStore::GetMotion(const std::string& name, StoredMotion* motion) {
   return catalog_->GetMotion(name, motion);
 }
 
+Status MotionStore::GetRecording(const std::string& name, StoredMotion* stored,
+                                 Motion* recording) {
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotion(name, stored));
+  if (!stored->has_source)
+    return Status::FailedPrecondition(
+        "motion '" + name + "' has no kept recording (stored before schema version 4 "
+        "or without one); delete it and ingest its file again");
+  Eigen::MatrixXd positions;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetSource(stored->id, &positions));
+  *recording = AsMotion(*stored, std::move(positions));
+  return Status::OK();
+}
+
 Status MotionStore::ListMotions(std::vector<MotionSummary>* out) {
   return catalog_->ListMotions(out);
 }

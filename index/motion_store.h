@@ -137,6 +137,10 @@ class MotionStore {
                      std::vector<QueryHit>* hits);
 
   Status GetMotion(const std::string& name, StoredMotion* motion);
+  // The stored motion and its kept recording as a Motion (positions in mm,
+  // to 0.01 mm). NotFound for an unknown name; FailedPrecondition when no
+  // recording was kept.
+  Status GetRecording(const std::string& name, StoredMotion* stored, Motion* recording);
   Status ListMotions(std::vector<MotionSummary>* out);
   Status DeleteMotion(const std::string& name);
   Status Stats(StoreStats* stats);
