@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
 
@@ -23,6 +24,7 @@
 namespace motiondb {
 
 struct UploadHashes;  // server/convert.h
+struct GeneratorModel;  // core/model/generator.h
 
 struct ServiceOptions {
   // Largest accepted upload (Ingest file or Query clip), in bytes.
@@ -93,6 +95,8 @@ class MotionDbService final
   grpc::Status Resegment(grpc::ServerContext* ctx,
                          const v1::ResegmentRequest* request,
                          v1::ResegmentReply* reply) override;
+  grpc::Status Generate(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
+                        grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
 
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
@@ -115,6 +119,11 @@ class MotionDbService final
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  grpc::Status GenerateImpl(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
+                            grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  // Fits one generator per source on the fit pool, holding a fit permit.
+  grpc::Status FitGenerators(grpc::ServerContext* ctx, const std::vector<Motion>& sources,
+                             std::vector<GeneratorModel>* models);
   // Reads the rest of an Ingest stream (after the header) into *motion and
   // *hashes: file chunks parsed by ParseMotion, or frame chunks.
   grpc::Status ReceiveUpload(grpc::ServerContext* ctx,
