@@ -561,7 +561,7 @@ TEST_F(CliTest, UnreachableServerIsRuntimeError) {
 TEST_F(CliTest, EveryCommandHasHelp) {
   for (const char* cmd : {"inspect", "fit", "convert", "synth", "ingest",
                           "query", "reconstruct", "list", "info", "delete",
-                          "stats", "resegment"}) {
+                          "stats", "resegment", "generate"}) {
     RunResult r = Run({cmd, "--help"});
     EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
     EXPECT_EQ(r.out.rfind(std::string("usage: motiondb ") + cmd, 0), 0u)
@@ -1169,6 +1169,80 @@ TEST(CliFlagsTest, ParsesValuesBoolsAndPositionals) {
   EXPECT_TRUE(cli::ParseIntList("--segments", "10,20", &cuts, &err));
   EXPECT_EQ(cuts, (std::vector<int>{10, 20}));
   EXPECT_FALSE(cli::ParseIntList("--segments", "10,,20", &cuts, &err));
+}
+
+TEST_F(CliTest, GenerateWritesRetimedSequencesAndRejectsBadInput) {
+  const std::string corpus = Synth(2);
+  StartServer(tmp_ + "/motiondb.sqlite");
+  RunResult r = RunClient({"ingest", corpus});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> stems;
+  for (const auto& entry : fs::recursive_directory_iterator(corpus))
+    if (entry.path().extension() == ".bvh") stems.push_back(entry.path().stem().string());
+  std::sort(stems.begin(), stems.end());
+  ASSERT_EQ(stems.size(), 2u);
+  const std::string a = stems[0], b = stems[1];
+  const std::string csv = tmp_ + "/gen.csv";
+  std::vector<std::string> args = {"generate", "--motion", a, "--tempo", "1.5",
+                                   "--seconds", "6", "--out", csv};
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  std::vector<std::string> lines = ReadLines(csv);
+  ASSERT_EQ(lines.size(), 1u + 360u);  // 6 s at 60 fps
+  EXPECT_EQ(lines[0].rfind("frame,time_s,", 0), 0u) << lines[0];
+  EXPECT_NE(r.out.find("wrote " + csv + ": 360 frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("part " + a + ": frames 0..360"), std::string::npos) << r.out;
+
+  args = {"generate", "--motion", a, "--then", b, "--then", b + ":0", "--transition",
+          "0.5", "--seconds", "9", "--out", tmp_ + "/seq.trc"};
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  EXPECT_NE(r.out.find("540 frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("part " + b + ":0:"), std::string::npos) << r.out;
+
+  // Bad flags: exit 2 before any call, one line naming the flag.
+  const std::string out = tmp_ + "/bad.csv";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> usage = {
+      {{"--motion", a, "--tempo", "0", "--out", out}, "--tempo"},
+      {{"--motion", a, "--tempo", "-1", "--out", out}, "--tempo"},
+      {{"--motion", a, "--tempo", "4.5", "--out", out}, "--tempo"},
+      {{"--motion", a, "--seconds", "0", "--out", out}, "--seconds"},
+      {{"--motion", a, "--seconds", "601", "--out", out}, "--seconds"},
+      {{"--motion", a, "--transition", "0", "--out", out}, "--transition"},
+      {{"--motion", a, "--then", b + ":x", "--out", out}, "--then"},
+      {{"--motion", a, "--out", tmp_ + "/x.json"}, "--out"},
+      {{"--out", out}, "--motion"},
+      {{"--motion", a}, "--out"},
+  };
+  for (const auto& c : usage) {
+    args = {"generate"};
+    args.insert(args.end(), c.first.begin(), c.first.end());
+    r = RunClient(args);
+    EXPECT_EQ(r.code, 2) << Describe(args, r);
+    EXPECT_NE(r.err.find(c.second), std::string::npos) << Describe(args, r);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << Describe(args, r);
+  }
+  // Unknown motion or segment: NOT_FOUND from the server, exit 1.
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--motion", "nope"},
+        std::vector<std::string>{"--motion", a, "--segment", "99"},
+        std::vector<std::string>{"--motion", a, "--then", "nope:1"}}) {
+    args = {"generate"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    args.insert(args.end(), {"--out", out});
+    r = RunClient(args);
+    EXPECT_EQ(r.code, 1) << Describe(args, r);
+    EXPECT_EQ(r.err.rfind("motiondb: NOT_FOUND: ", 0), 0u) << Describe(args, r);
+  }
+  // A too-long transition is the server's INVALID_ARGUMENT: exit 2.
+  args = {"generate", "--motion", a, "--then", b, "--seconds", "2", "--transition", "5",
+          "--out", out};
+  r = RunClient(args);
+  EXPECT_EQ(r.code, 2) << Describe(args, r);
+  EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& entry : fs::directory_iterator(tmp_))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
 }  // namespace

@@ -27,6 +27,7 @@ int RunInfo(const Args& args);
 int RunDelete(const Args& args);
 int RunStats(const Args& args);
 int RunResegment(const Args& args);
+int RunGenerate(const Args& args);
 
 // Dispatches argv[1] to the subcommand (motiondb_main.cc calls this).
 int RunMain(int argc, char** argv);

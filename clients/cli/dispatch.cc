@@ -25,6 +25,7 @@ const Command kCommands[] = {
     {"ingest", RunIngest, "upload files/directories to the server"},
     {"query", RunQuery, "find the moments of stored motions like a motion, with spans"},
     {"reconstruct", RunReconstruct, "write a stored motion's reconstruction"},
+    {"generate", RunGenerate, "play stored motions' generators: retimed, looped, switched"},
     {"list", RunList, "list stored motions"},
     {"info", RunInfo, "show one stored motion"},
     {"delete", RunDelete, "delete a stored motion"},
