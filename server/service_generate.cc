@@ -164,7 +164,7 @@ grpc::Status MotionDbService::FitGenerators(grpc::ServerContext* ctx,
   for (size_t p = 0; p < sources.size(); ++p) {
     if (CallEnded(ctx)) return EndedStatus(ctx);
     Status st = fit_pool_->Run(
-        [&] { return FitGenerator(sources[p], FitOptions(), &(*models)[p]); });
+        [&] { return FitGenerator(sources[p], GenerateFitOptions(), &(*models)[p]); });
     if (!st.ok()) return ToGrpcStatus(st);
   }
   return grpc::Status::OK;
