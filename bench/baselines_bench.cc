@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "bench/bench_flags.h"
+#include "bench/rhythmic_dmp.h"
 #include "core/io/motion_io.h"
 #include "core/model/fit.h"
 
@@ -33,75 +33,13 @@ double Mpjpe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
   return sum / (x.rows() * points);
 }
 
-// Rhythmic DMP of one coordinate; returns the rollout.
+// Rhythmic DMP of one coordinate, the whole clip as one cycle; returns the
+// rollout from the clip's first sample.
 Eigen::VectorXd RhythmicDmp(const Eigen::VectorXd& y, double dt, int n_bfs,
                             bool least_squares) {
   const int n = static_cast<int>(y.size());
-  const double alpha = 25.0, beta = alpha / 4.0;
-  const double period = n * dt;
-  const double tau = period / (2 * M_PI);  // phase advances 1/tau rad/s
-  const double goal = 0.5 * (y.maxCoeff() + y.minCoeff());
-  Eigen::VectorXd yd(n), ydd(n);
-  for (int i = 0; i < n; ++i) {
-    const int a = std::max(i - 1, 0), b = std::min(i + 1, n - 1);
-    yd(i) = (y(b) - y(a)) / ((b - a) * dt);
-  }
-  for (int i = 0; i < n; ++i) {
-    const int a = std::max(i - 1, 0), b = std::min(i + 1, n - 1);
-    ydd(i) = (yd(b) - yd(a)) / ((b - a) * dt);
-  }
-  std::vector<double> centers(n_bfs);
-  for (int j = 0; j < n_bfs; ++j) centers[j] = 2 * M_PI * j / n_bfs;
-  const double h = n_bfs;
-  auto psi = [&](double phi, int j) { return std::exp(h * (std::cos(phi - centers[j]) - 1)); };
-  Eigen::VectorXd f_target(n);
-  Eigen::MatrixXd feat(n, n_bfs);
-  for (int i = 0; i < n; ++i) {
-    const double phi = i * dt / tau;
-    f_target(i) = tau * tau * ydd(i) - alpha * (beta * (goal - y(i)) - tau * yd(i));
-    double s = 0;
-    for (int j = 0; j < n_bfs; ++j) s += (feat(i, j) = psi(phi, j));
-    feat.row(i) /= s;
-  }
-  Eigen::VectorXd w(n_bfs);
-  if (least_squares) {
-    Eigen::MatrixXd g = feat.transpose() * feat;
-    g.diagonal().array() += 1e-8 * g.diagonal().mean();
-    w = g.llt().solve(feat.transpose() * f_target);
-  } else {
-    for (int j = 0; j < n_bfs; ++j) {
-      double num = 0, den = 0;
-      for (int i = 0; i < n; ++i) {
-        const double p = psi(i * dt / tau, j);
-        num += p * f_target(i);
-        den += p;
-      }
-      w(j) = den > 0 ? num / den : 0;
-    }
-  }
-  // Roll out with substeps (the transformation system is stiff at dt).
-  Eigen::VectorXd out(n);
-  double yy = y(0), z = tau * yd(0);
-  const int sub = 10;
-  const double h_dt = dt / sub;
-  for (int i = 0; i < n; ++i) {
-    out(i) = yy;
-    for (int s = 0; s < sub; ++s) {
-      const double phi = (i * dt + s * h_dt) / tau;
-      double num = 0, den = 0;
-      for (int j = 0; j < n_bfs; ++j) {
-        const double p = psi(phi, j);
-        num += p * w(j);
-        den += p;
-      }
-      const double f = num / den;
-      const double dz = (alpha * (beta * (goal - yy) - z) + f) / tau;
-      const double dy = z / tau;
-      z += dz * h_dt;
-      yy += dy * h_dt;
-    }
-  }
-  return out;
+  const bench::RhythmicDmp dmp = bench::FitRhythmicDmp(y, dt, n_bfs, least_squares, n * dt);
+  return bench::RollOutDmp(dmp, y(0), bench::Derivative(y, dt)(0), 0.0, dt, n);
 }
 
 Eigen::MatrixXd TruncatedDct(const Eigen::MatrixXd& x, int k) {
