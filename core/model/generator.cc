@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/model/basis.h"
@@ -15,6 +16,8 @@ namespace {
 // Every oscillator must make at least this many cycles over the source, so
 // the network learns a repeating cycle rather than a one-off clock.
 constexpr double kMinCycles = 2.0;
+// The end velocity is the slope over the last this many seconds of frames.
+constexpr double kVelocitySeconds = 0.05;
 
 // Mean over points of each axis per frame (NaN samples left out; NaN when
 // a frame has no data on an axis).
@@ -37,10 +40,14 @@ Eigen::MatrixXd Centroid(const Eigen::MatrixXd& x) {
   return c;
 }
 
-// Least-squares slope (per second) of each column of y over rows
-// [first, first + count), NaN rows left out; 0 with fewer than two rows.
-Eigen::RowVectorXd Slopes(const Eigen::MatrixXd& y, int first, int count, double fps) {
-  Eigen::RowVectorXd slope = Eigen::RowVectorXd::Zero(y.cols());
+// Least-squares line (value at t = 0 and slope per second) of each column
+// of y over rows [first, first + count), NaN rows left out; a flat line
+// through the mean with fewer than two rows.
+struct Lines {
+  Eigen::RowVectorXd at_zero, slope;
+};
+Lines FitLines(const Eigen::MatrixXd& y, int first, int count, double fps) {
+  Lines lines{Eigen::RowVectorXd::Zero(y.cols()), Eigen::RowVectorXd::Zero(y.cols())};
   for (int c = 0; c < y.cols(); ++c) {
     double st = 0, sy = 0, stt = 0, sty = 0;
     int n = 0;
@@ -54,69 +61,114 @@ Eigen::RowVectorXd Slopes(const Eigen::MatrixXd& y, int first, int count, double
       sty += t * v;
       ++n;
     }
+    if (n == 0) continue;
     const double den = n * stt - st * st;
-    if (n >= 2 && den > 0) slope(c) = (n * sty - st * sy) / den;
+    if (n >= 2 && den > 0) lines.slope(c) = (n * sty - st * sy) / den;
+    lines.at_zero(c) = (sy - lines.slope(c) * st) / n;
   }
-  return slope;
+  return lines;
 }
 
-// The centroid's velocity repeated for every point (a rigid translation).
-Eigen::RowVectorXd PerPoint(const Eigen::RowVectorXd& velocity3, int points) {
+// A 3-vector per point repeated for every point.
+Eigen::RowVectorXd PerPoint(const Eigen::RowVectorXd& v3, int points) {
   Eigen::RowVectorXd v(3 * points);
-  for (int k = 0; k < points; ++k) v.segment(3 * k, 3) = velocity3;
+  for (int k = 0; k < points; ++k) v.segment(3 * k, 3) = v3;
   return v;
 }
 
-Motion WithoutDrift(const Motion& source, const Eigen::RowVectorXd& drift) {
+Motion MinusPath(const Motion& source, const Eigen::MatrixXd& path) {
   Motion m = source;
-  for (int r = 0; r < m.frames(); ++r) m.positions.row(r) -= drift * (r / m.fps);
+  for (int r = 0; r < m.frames(); ++r) m.positions.row(r) -= PerPoint(path.row(r), m.points());
   return m;
 }
 
-// Drift over the longest whole number of cycles of `hz` ending at the last
-// frame, so the cycle itself does not tilt the line.
-Eigen::RowVectorXd DriftOverCycles(const Motion& source, const Eigen::MatrixXd& centroid,
-                                   double hz) {
-  const int n = source.frames();
-  int count = n;
-  if (hz > 0) {
-    const double cycles = std::floor(n / source.fps * hz);
-    if (cycles >= 1) count = std::clamp(static_cast<int>(std::lround(cycles * source.fps / hz)), 2, n);
+// Mean of each column over rows [first, first + count), NaN left out.
+Eigen::RowVectorXd MeanRows(const Eigen::MatrixXd& y, int first, int count) {
+  Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(y.cols());
+  for (int c = 0; c < y.cols(); ++c) {
+    int n = 0;
+    for (int r = first; r < first + count; ++r) {
+      if (std::isnan(y(r, c))) continue;
+      mean(c) += y(r, c);
+      ++n;
+    }
+    if (n > 0) mean(c) /= n;
   }
-  return PerPoint(Slopes(centroid, n - count, count, source.fps), source.points());
+  return mean;
 }
 
-// For every coordinate, recorded - model at the last frame (0 where the
-// last frame has no sample).
-Eigen::RowVectorXd EndOffset(const Eigen::MatrixXd& recorded, const Eigen::MatrixXd& model) {
-  const int last = static_cast<int>(recorded.rows()) - 1;
-  Eigen::RowVectorXd offset = recorded.row(last) - model.row(last);
-  for (int c = 0; c < offset.size(); ++c)
-    if (std::isnan(offset(c))) offset(c) = 0.0;
-  return offset;
+// The path's line at the end: through the centroid's mean over the last
+// cycle (`window` frames), sloped by the change of that mean from the cycle
+// before, which a periodic motion on a straight walk leaves exact; the
+// least-squares line over the last window when there is no cycle before.
+Lines EndLine(const Eigen::MatrixXd& centroid, int window, double fps) {
+  const int n = static_cast<int>(centroid.rows());
+  window = std::clamp(window, 2, n);
+  if (2 * window > n) return FitLines(centroid, n - window, window, fps);
+  Lines line;
+  const Eigen::RowVectorXd last = MeanRows(centroid, n - window, window);
+  const Eigen::RowVectorXd before = MeanRows(centroid, n - 2 * window, window);
+  line.slope = (last - before) * (fps / window);
+  const double t_mid = (n - 0.5 * (window + 1)) / fps;
+  line.at_zero = last - line.slope * t_mid;
+  return line;
 }
 
+// The centroid averaged over a centred window of `window` frames; within
+// half a window of either end, where that window does not fit, the line
+// fitted over the first window or `tail`.
+Eigen::MatrixXd SmoothPath(const Eigen::MatrixXd& centroid, int window, double fps,
+                           const Lines& tail) {
+  const int n = static_cast<int>(centroid.rows());
+  const int half = std::clamp(window / 2, 0, (n - 1) / 2);
+  const int width = 2 * half + 1;
+  const Lines head = FitLines(centroid, 0, width, fps);
+  Eigen::MatrixXd path(n, 3);
+  for (int r = 0; r < n; ++r) {
+    const double t = r / fps;
+    if (r < half) {
+      path.row(r) = head.at_zero + head.slope * t;
+    } else if (r >= n - half) {
+      path.row(r) = tail.at_zero + tail.slope * t;
+    } else {
+      for (int a = 0; a < 3; ++a) {
+        double sum = 0;
+        int count = 0;
+        for (int i = r - half; i <= r + half; ++i) {
+          if (std::isnan(centroid(i, a))) continue;
+          sum += centroid(i, a);
+          ++count;
+        }
+        path(r, a) = count > 0 ? sum / count : tail.at_zero(a) + tail.slope(a) * t;
+      }
+    }
+  }
+  return path;
+}
+
+// The cycle from the pose relative to the centroid, the path averaged over
+// that cycle, and the network on the source minus the path.
 Status FitRhythm(const Motion& source, const FitOptions& options, GeneratorModel* model) {
   const int n = source.frames();
-  const double duration = n / source.fps;
   FitOptions o = options;
-  o.min_hz = std::max(options.min_hz, kMinCycles / duration);
+  o.min_hz = std::max(options.min_hz, kMinCycles * source.fps / n);
+  o.oscillators = 1;
   o.cuts.clear();
   o.auto_segments = false;
   o.auto_size = false;
   const Eigen::MatrixXd centroid = Centroid(source.positions);
-  // A first drift over the whole clip keeps the walk out of the search.
-  const Eigen::RowVectorXd rough = PerPoint(Slopes(centroid, 0, n, source.fps), source.points());
-  const Motion flat = WithoutDrift(source, rough);
   const SegmentRange range{0, n, 0, n};
   std::vector<double> freqs;
-  MOTIONDB_RETURN_IF_ERROR(SearchSegmentFrequencies(flat, o, range, &freqs));
-  model->drift_mm_per_s = DriftOverCycles(source, centroid, freqs.front());
-  const Motion detrended = WithoutDrift(source, model->drift_mm_per_s);
-  const WeightPlan plan = ChooseWeightPlan(detrended, o, freqs, range);
-  MOTIONDB_RETURN_IF_ERROR(FitSegmentWeights(detrended, freqs, plan, range, &model->rhythm));
+  MOTIONDB_RETURN_IF_ERROR(SearchSegmentFrequencies(MinusPath(source, centroid), o, range, &freqs));
+  const int window = static_cast<int>(std::lround(source.fps / freqs.front()));
+  const Lines tail = EndLine(centroid, window, source.fps);
+  model->path_mm = SmoothPath(centroid, window, source.fps, tail);
+  model->drift_mm_per_s = PerPoint(tail.slope, source.points());
+  model->drift_origin_mm = PerPoint(tail.at_zero, source.points());
+  const Motion relative = MinusPath(source, model->path_mm);
+  const WeightPlan plan = ChooseWeightPlan(relative, o, freqs, range);
+  MOTIONDB_RETURN_IF_ERROR(FitSegmentWeights(relative, freqs, plan, range, &model->rhythm));
   model->kind = GeneratorKind::kRhythm;
-  model->offset_decay_s = 0.5 / freqs.front();
   return Status::OK();
 }
 
@@ -134,16 +186,61 @@ Eigen::RowVectorXd LastPose(const Eigen::MatrixXd& x) {
   return pose;
 }
 
+// Too short for a cycle: the last pose, standing still.
 void FitHold(const Motion& source, GeneratorModel* model) {
   const int n = source.frames();
+  const int points = source.points();
   model->kind = GeneratorKind::kHold;
-  model->drift_mm_per_s = Eigen::RowVectorXd::Zero(3 * source.points());
+  const Eigen::MatrixXd centroid = Centroid(source.positions);
+  model->path_mm = centroid.row(n - 1).replicate(n, 1);
+  for (int a = 0; a < 3; ++a)
+    if (std::isnan(model->path_mm(0, a))) model->path_mm.col(a).setZero();
+  model->drift_mm_per_s = Eigen::RowVectorXd::Zero(3 * points);
+  model->drift_origin_mm = PerPoint(model->path_mm.row(0), points);
   SegmentModel& seg = model->rhythm;
   seg = SegmentModel();
   seg.end = n;
   seg.basis.oscillators = 0;
-  seg.weights = LastPose(source.positions);
-  model->offset_decay_s = 0.0;
+  seg.weights = LastPose(source.positions) - model->drift_origin_mm;
+}
+
+// The source reconstructed: rhythm + path, without the end offset.
+void Reconstruct(const GeneratorModel& model, Eigen::MatrixXd* positions) {
+  GeneratorState state = StateAtFrame(model, 0);
+  state.drift_mm.setZero();
+  GeneratorModel still = model;
+  still.drift_mm_per_s.setZero();
+  PlayGenerator(still, 1.0, model.frames, &state, positions);
+  for (int r = 0; r < model.frames; ++r)
+    positions->row(r) += PerPoint(model.path_mm.row(r), model.points);
+}
+
+// Rhythm, path and the end state; the continuation's blend is left at its
+// defaults (rhythm only, offset decaying over half a cycle).
+Status FitCore(const Motion& source, const FitOptions& options, GeneratorModel* model) {
+  *model = GeneratorModel();
+  model->fps = source.fps;
+  model->frames = source.frames();
+  model->points = source.points();
+  if (std::max(options.min_hz, kMinCycles * source.fps / source.frames()) < options.max_hz) {
+    MOTIONDB_RETURN_IF_ERROR(FitRhythm(source, options, model));
+    model->offset_decay_s = 0.5 / model->rhythm.frequencies_hz.front();
+  } else {
+    FitHold(source, model);
+  }
+  Eigen::MatrixXd fit;
+  Reconstruct(*model, &fit);
+  const int n = source.frames();
+  model->end_offset_mm = source.positions.row(n - 1) - fit.row(n - 1);
+  model->end_pose_mm = source.positions.row(n - 1);
+  for (int c = 0; c < fit.cols(); ++c) {
+    if (!std::isnan(model->end_offset_mm(c))) continue;
+    model->end_offset_mm(c) = 0.0;
+    model->end_pose_mm(c) = fit(n - 1, c);
+  }
+  const int last = std::min(n, std::max(3, static_cast<int>(std::lround(kVelocitySeconds * source.fps))));
+  model->end_velocity_mm_per_s = FitLines(source.positions, n - last, last, source.fps).slope;
+  return Status::OK();
 }
 
 }  // namespace
@@ -172,39 +269,14 @@ Status CheckGenerateSeconds(std::string_view field, double seconds, double fps) 
   return Status::OK();
 }
 
-Status FitGenerator(const Motion& source, const FitOptions& options, GeneratorModel* model) {
-  const auto start = std::chrono::steady_clock::now();
-  if (!(source.fps > 0)) return Status::InvalidArgument("motion fps must be positive");
-  if (source.points() == 0 || source.positions.cols() != 3 * source.points())
-    return Status::InvalidArgument("motion " + source.name + " has no points");
-  if (source.frames() < 2 * kMinSegmentFrames)
-    return Status::InvalidArgument("motion " + source.name + " has " +
-                                   std::to_string(source.frames()) + " frames; a generator needs " +
-                                   std::to_string(2 * kMinSegmentFrames));
-  *model = GeneratorModel();
-  model->fps = source.fps;
-  model->frames = source.frames();
-  model->points = source.points();
-  const double duration = source.frames() / source.fps;
-  if (std::max(options.min_hz, kMinCycles / duration) < options.max_hz) {
-    MOTIONDB_RETURN_IF_ERROR(FitRhythm(source, options, model));
-  } else {
-    FitHold(source, model);
-  }
-  GeneratorState state = StateAtFrame(*model, 0);
-  Eigen::MatrixXd fit;
-  MOTIONDB_RETURN_IF_ERROR(PlayGenerator(*model, 1.0, model->frames, &state, &fit));
-  model->end_offset_mm = EndOffset(source.positions, fit);
-  model->fit_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return Status::OK();
-}
-
 GeneratorState StateAtFrame(const GeneratorModel& model, int frame) {
   GeneratorState state;
   const double t = frame / model.fps;
-  for (double f : model.rhythm.frequencies_hz) state.phase_cycles.push_back(f * t);
-  state.drift_mm = model.drift_mm_per_s * t;
+  for (double f : model.rhythm.frequencies_hz) {
+    const double p = f * t;
+    state.phase_cycles.push_back(p - std::floor(p));
+  }
+  state.drift_mm = model.drift_origin_mm + model.drift_mm_per_s * t;
   return state;
 }
 
@@ -257,26 +329,140 @@ Status PlayGenerator(const GeneratorModel& model, double tempo, int frames,
   return Status::OK();
 }
 
+namespace {
+
+// The two branches of the continuation over `rows` frames after the last
+// source frame (row 0 is one frame after it).
+struct Branches {
+  std::vector<Eigen::MatrixXd> rhythm;  // one per offset decay candidate
+  std::vector<Eigen::MatrixXd> damped;  // one per velocity decay candidate
+};
+
+Eigen::MatrixXd RhythmBranch(const GeneratorModel& model, double offset_decay_s, int rows) {
+  GeneratorState state = StateAtFrame(model, model.frames);
+  Eigen::MatrixXd out;
+  PlayGenerator(model, 1.0, rows, &state, &out);
+  if (offset_decay_s > 0) {
+    for (int r = 0; r < rows; ++r)
+      out.row(r) += model.end_offset_mm * std::exp(-(r + 1) / model.fps / offset_decay_s);
+  }
+  return out;
+}
+
+Eigen::MatrixXd DampedBranch(const GeneratorModel& model, double velocity_decay_s, int rows) {
+  Eigen::MatrixXd out(rows, model.end_pose_mm.size());
+  for (int r = 0; r < rows; ++r) {
+    const double s = (r + 1) / model.fps;
+    const double reach =
+        velocity_decay_s > 0 ? velocity_decay_s * (1 - std::exp(-s / velocity_decay_s)) : 0.0;
+    out.row(r) = model.end_pose_mm + model.end_velocity_mm_per_s * reach;
+  }
+  return out;
+}
+
+Eigen::MatrixXd Continue(const GeneratorModel& model, int rows) {
+  const Eigen::MatrixXd damped = DampedBranch(model, model.velocity_decay_s, rows);
+  if (model.rhythm_weight <= 0) return damped;
+  const Eigen::MatrixXd rhythm = RhythmBranch(model, model.offset_decay_s, rows);
+  return model.rhythm_weight * rhythm + (1 - model.rhythm_weight) * damped;
+}
+
+// Candidates of the backtest: offset decays in cycles of the rhythm,
+// velocity decays in seconds (0 holds), rhythm weights.
+constexpr double kOffsetCycles[] = {0.25, 0.5, 1.0};
+constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.4, 0.8, 1e9};
+constexpr double kRhythmWeights[] = {0.0, 0.25, 0.5, 0.75, 1.0};
+// The backtest holds out this fraction of the source (at most kBacktestSeconds).
+constexpr double kBacktestFraction = 0.2;
+constexpr double kBacktestSeconds = 1.0;
+
+double Mpjpe(const Eigen::MatrixXd& recorded, const Eigen::MatrixXd& predicted) {
+  return ComputeAbsoluteErrors(recorded, predicted).mpjpe_mm;
+}
+
+// Fits the core on all but the source's last part, then picks the blend
+// and time constants that predict that part best. False when too short.
+bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* choice) {
+  const int n = source.frames();
+  const int held = std::min(static_cast<int>(std::lround(kBacktestFraction * n)),
+                            static_cast<int>(std::lround(kBacktestSeconds * source.fps)));
+  if (held < 4 || n - held < 2 * kMinSegmentFrames) return false;
+  Motion part = source;
+  part.positions = source.positions.topRows(n - held);
+  GeneratorModel m;
+  if (!FitCore(part, options, &m).ok()) return false;
+  const Eigen::MatrixXd truth = source.positions.bottomRows(held);
+  const double cycle = m.rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / m.rhythm.frequencies_hz[0];
+  double best = std::numeric_limits<double>::infinity();
+  for (double oc : kOffsetCycles) {
+    const Eigen::MatrixXd rhythm = RhythmBranch(m, oc * cycle, held);
+    for (double vd : kVelocityDecays) {
+      const Eigen::MatrixXd damped = DampedBranch(m, vd, held);
+      for (double w : kRhythmWeights) {
+        if (cycle == 0 && w > 0) continue;
+        const double err = Mpjpe(truth, w * rhythm + (1 - w) * damped);
+        if (err < best) {
+          best = err;
+          choice->offset_decay_s = oc;  // in cycles until the final fit
+          choice->velocity_decay_s = vd;
+          choice->rhythm_weight = w;
+        }
+      }
+    }
+  }
+  choice->backtest_mpjpe_mm = best;
+  return true;
+}
+
+}  // namespace
+
+Status FitGenerator(const Motion& source, const FitOptions& options, GeneratorModel* model) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!(source.fps > 0)) return Status::InvalidArgument("motion fps must be positive");
+  if (source.points() == 0 || source.positions.cols() != 3 * source.points())
+    return Status::InvalidArgument("motion " + source.name + " has no points");
+  if (source.frames() < 2 * kMinSegmentFrames)
+    return Status::InvalidArgument("motion " + source.name + " has " +
+                                   std::to_string(source.frames()) + " frames; a generator needs " +
+                                   std::to_string(2 * kMinSegmentFrames));
+  GeneratorModel choice;
+  const bool tested = Backtest(source, options, &choice);
+  MOTIONDB_RETURN_IF_ERROR(FitCore(source, options, model));
+  if (tested) {
+    const double cycle =
+        model->rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / model->rhythm.frequencies_hz[0];
+    model->offset_decay_s = choice.offset_decay_s * cycle;
+    model->velocity_decay_s = choice.velocity_decay_s;
+    model->rhythm_weight = cycle > 0 ? choice.rhythm_weight : 0.0;
+    model->backtest_mpjpe_mm = choice.backtest_mpjpe_mm;
+  } else if (model->kind == GeneratorKind::kHold) {
+    model->rhythm_weight = 0.0;
+  }
+  model->fit_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status::OK();
+}
+
 Status ExtendMotion(const Motion& source, const FitOptions& options, double seconds,
                     Motion* extended, GeneratorModel* model_out) {
   MOTIONDB_RETURN_IF_ERROR(CheckGenerateSeconds("seconds", seconds, source.fps));
   GeneratorModel model;
   MOTIONDB_RETURN_IF_ERROR(FitGenerator(source, options, &model));
   const int n = source.frames();
-  const int total = n + ExtraFrames(seconds, source.fps);
-  GeneratorState state = StateAtFrame(model, 0);
-  Eigen::MatrixXd positions;
-  MOTIONDB_RETURN_IF_ERROR(PlayGenerator(model, 1.0, total, &state, &positions));
-  if (model.offset_decay_s > 0) {
-    for (int r = 0; r < total; ++r) {
-      const double dt = std::abs(r - (n - 1)) / source.fps;
-      positions.row(r) += model.end_offset_mm * std::exp(-dt / model.offset_decay_s);
-    }
-  } else {
-    positions.row(n - 1) += model.end_offset_mm;
+  const int extra = ExtraFrames(seconds, source.fps);
+  Eigen::MatrixXd own;
+  Reconstruct(model, &own);
+  // The end offset, decaying backwards, makes the reconstruction meet the
+  // last recorded pose, where the continuation starts.
+  for (int r = 0; r < n; ++r) {
+    const double dt = (n - 1 - r) / source.fps;
+    const double k = model.offset_decay_s > 0 ? std::exp(-dt / model.offset_decay_s) : (r == n - 1);
+    own.row(r) += model.end_offset_mm * k;
   }
   *extended = source;
-  extended->positions = std::move(positions);
+  extended->positions.resize(n + extra, own.cols());
+  extended->positions.topRows(n) = own;
+  if (extra > 0) extended->positions.bottomRows(extra) = Continue(model, extra);
   if (model_out != nullptr) *model_out = std::move(model);
   return Status::OK();
 }

@@ -38,27 +38,44 @@ struct GeneratorModel {
   int frames = 0;  // source frames the model was fitted on
   int points = 0;
   GeneratorKind kind = GeneratorKind::kRhythm;
-  // The periodic network, fitted to the source minus its drift over
-  // [0, frames); its frequencies_hz are the generator's. kHold: a network
-  // with no oscillators whose constant term is the last pose.
+  // The periodic network, fitted over [0, frames) to the source minus the
+  // body's path (its centroid averaged over a cycle), so the body bob stays
+  // in it and the walk does not; its frequencies_hz are the generator's.
+  // kHold: no oscillators, the constant term the last pose minus the path.
   SegmentModel rhythm;
-  Eigen::RowVectorXd drift_mm_per_s;  // 3 * points, the velocity carried on
+  Eigen::MatrixXd path_mm;            // frames x 3: the body's path over the source
+  Eigen::RowVectorXd drift_mm_per_s;  // 3 * points: the path's velocity at the end
+  // 3 * points: the drift position at t = 0, so that drift_origin_mm +
+  // drift_mm_per_s * t meets the path at the last source frame.
+  Eigen::RowVectorXd drift_origin_mm;
+
+  // The continuation past the last frame (ExtendMotion) blends the rhythm
+  // with a damped-velocity extrapolation; the blend and the time constants
+  // are chosen by a backtest on the source's last part.
+  Eigen::RowVectorXd end_pose_mm;            // the last source pose (model where NaN)
+  Eigen::RowVectorXd end_velocity_mm_per_s;  // its velocity over the last frames
   // Recorded - model at the last source frame (0 where it has no data),
-  // and the time constant of its exponential decay on either side.
+  // decaying exponentially with offset_decay_s on either side of it.
   Eigen::RowVectorXd end_offset_mm;
   double offset_decay_s = 0.0;
-  double fit_seconds = 0.0;  // wall time of FitGenerator
+  double velocity_decay_s = 0.0;  // 0: the extrapolation holds the last pose
+  double rhythm_weight = 1.0;     // 1: rhythm only, 0: extrapolation only
+  double backtest_mpjpe_mm = 0.0;  // of the chosen blend on the held-out part
+  double fit_seconds = 0.0;        // wall time of FitGenerator
 };
 
 // Fits the generator of `source`. `options` gives the network (basis,
-// oscillators, satellites, max_hz); min_hz is raised so every oscillator
-// makes at least two cycles over the source. Cuts and auto segmentation are
-// ignored. InvalidArgument when the source is too short or has no data.
+// satellites, max_hz); the rhythm has one oscillator (a second at an
+// unrelated frequency makes a torus the clip never goes round, which fits
+// anything and continues nothing), and min_hz is raised so it makes at
+// least two cycles over the source. Cuts and auto segmentation are ignored.
+// A source too short for that gets kHold. InvalidArgument when the source
+// has fewer than 16 frames or no data.
 Status FitGenerator(const Motion& source, const FitOptions& options,
                     GeneratorModel* model);
 
 // Where a player is: the phase of every oscillator (cycles) and the drift
-// displacement (3 * points, mm) since t = 0.
+// position (3 * points, mm) added to the rhythm.
 struct GeneratorState {
   std::vector<double> phase_cycles;
   Eigen::RowVectorXd drift_mm;
@@ -86,10 +103,10 @@ int ExtraFrames(double seconds, double fps);
 // kMaxGenerateSeconds and adds at most kMaxGenerateFrames frames at fps.
 Status CheckGenerateSeconds(std::string_view field, double seconds, double fps);
 
-// The source frames reconstructed by its generator, then `seconds` more:
-// frames + ExtraFrames(seconds, fps) rows, same points and fps. The
-// continuity correction makes the join at the last source frame meet the
-// recorded pose. `model` (optional) receives the generator.
+// The source frames reconstructed by its generator (rhythm + path), then
+// `seconds` more (the continuation above): frames + ExtraFrames(seconds,
+// fps) rows, same points and fps. The join at the last source frame meets
+// the recorded pose. `model` (optional) receives the generator.
 Status ExtendMotion(const Motion& source, const FitOptions& options, double seconds,
                     Motion* extended, GeneratorModel* model = nullptr);
 

@@ -133,14 +133,17 @@ TEST(GeneratorTest, LimitsAreInvalidArgument) {
   EXPECT_TRUE(ExtendMotion(tiny, Options(), 1.0, &out).code() == Status::Code::kInvalidArgument);
 }
 
-TEST(GeneratorTest, ShortClipHoldsTheLastPose) {
+TEST(GeneratorTest, ShortClipExtrapolatesTheLastPose) {
   const Motion m = Walk(60, 30);  // 0.5 s: two cycles would need 4 Hz
   Motion out;
   GeneratorModel g;
   ASSERT_TRUE(ExtendMotion(m, Options(), 0.5, &out, &g).ok());
   EXPECT_EQ(g.kind, GeneratorKind::kHold);
+  EXPECT_EQ(g.rhythm_weight, 0.0);
   EXPECT_EQ(out.frames(), 60);
-  for (int c = 0; c < 6; ++c) EXPECT_NEAR(out.positions(59, c), m.positions(29, c), 1e-9);
+  // The continuation starts at the last recorded pose.
+  for (int c = 0; c < 6; ++c) EXPECT_NEAR(out.positions(29, c), m.positions(29, c), 1e-9);
+  EXPECT_LT((out.positions.row(30) - m.positions.row(29)).cwiseAbs().maxCoeff(), 50.0);
 }
 
 }  // namespace
