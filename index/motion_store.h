@@ -137,6 +137,10 @@ class MotionStore {
                      std::vector<QueryHit>* hits);
 
   Status GetMotion(const std::string& name, StoredMotion* motion);
+  // The stored motion and its kept recording as a Motion (positions in mm,
+  // to 0.01 mm). NotFound for an unknown name; FailedPrecondition when no
+  // recording was kept.
+  Status GetRecording(const std::string& name, StoredMotion* stored, Motion* recording);
   Status ListMotions(std::vector<MotionSummary>* out);
   Status ListMotions(const MotionListPage& page, std::vector<MotionSummary>* out) {
     return catalog_->ListMotions(page, out);
