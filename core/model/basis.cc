@@ -1,6 +1,10 @@
 #include "core/model/basis.h"
 
 #include <cmath>
+#include <map>
+#include <vector>
+
+#include "core/model/center_orbit.h"
 
 namespace motiondb {
 
@@ -16,19 +20,14 @@ int IntPow(int base, int exp) {
   return r;
 }
 
-}  // namespace
-
 // The torus bumps use cos(theta - c_j) = cos(theta) cos(c_j) +
 // sin(theta) sin(c_j): a row costs one sine and cosine and per_axis
 // vectorised exponentials.
-void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
-                Eigen::MatrixXd* out) {
+void HarmonicFactor(const BasisSpec& spec, const Eigen::ArrayXd& theta, Eigen::MatrixXd* out) {
   const int m = spec.per_axis;
-  const int rows = static_cast<int>(t.size());
   const double b = spec.sharpness;
-  const Eigen::ArrayXd theta = (2.0 * M_PI * freq_hz) * t.array();
   const Eigen::ArrayXd q = theta.sin();
-  out->resize(rows, m);
+  out->resize(theta.size(), m);
   switch (spec.kind) {
     case BasisKind::kTorus: {
       const Eigen::ArrayXd c = theta.cos();
@@ -51,6 +50,97 @@ void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
       for (int j = 0; j < m; ++j) out->col(j) = q.pow(j).matrix();
       break;
   }
+}
+
+// A nonlinear center's orbit and the states of its torus centres (the
+// orbit at phases j / m). A center that cannot reach its frequency (p0
+// not > 0, or outside the reachable range) falls back to the harmonic
+// state, so evaluation never fails and stays deterministic.
+struct OrbitCentres {
+  bool harmonic = false;
+  CenterOrbit orbit;
+  std::vector<double> u, v;
+  void StateAt(double phase, double* su, double* sv) const {
+    if (!harmonic) return orbit.StateAt(phase, su, sv);
+    *su = std::sin(2.0 * M_PI * phase);
+    *sv = std::cos(2.0 * M_PI * phase);
+  }
+};
+
+const OrbitCentres& CentresFor(const BasisSpec& spec, double freq_hz,
+                               std::map<double, OrbitCentres>* cache) {
+  auto it = cache->find(freq_hz);
+  if (it != cache->end()) return it->second;
+  OrbitCentres oc;
+  oc.harmonic = !CenterOrbit::Make(spec.center_p0, freq_hz, &oc.orbit).ok();
+  const int m = spec.per_axis;
+  oc.u.resize(m);
+  oc.v.resize(m);
+  for (int j = 0; j < m; ++j) oc.StateAt(static_cast<double>(j) / m, &oc.u[j], &oc.v[j]);
+  return cache->emplace(freq_hz, std::move(oc)).first->second;
+}
+
+// The factor of a nonlinear center from its normalised state (u, v): the
+// torus bumps become Gaussian RBFs exp(-b/2 |s - s_j|^2) around the orbit's
+// states s_j (on the unit circle this is the harmonic torus bump); the
+// other kinds use u where harmonic centers use sin theta.
+void NonlinearFactor(const BasisSpec& spec, const Eigen::VectorXd& phases,
+                     const Eigen::VectorXd& freqs_hz, Eigen::MatrixXd* out) {
+  const int m = spec.per_axis;
+  const double b = spec.sharpness;
+  const int rows = static_cast<int>(phases.size());
+  out->resize(rows, m);
+  std::map<double, OrbitCentres> cache;
+  for (int r = 0; r < rows; ++r) {
+    const OrbitCentres& oc = CentresFor(spec, freqs_hz(r), &cache);
+    double u = 0.0, v = 0.0;
+    oc.StateAt(phases(r), &u, &v);
+    for (int j = 0; j < m; ++j) {
+      double x = 0.0;
+      switch (spec.kind) {
+        case BasisKind::kTorus: {
+          const double du = u - oc.u[j], dv = v - oc.v[j];
+          x = std::exp(-0.5 * b * (du * du + dv * dv));
+          break;
+        }
+        case BasisKind::kPaperRbf: {
+          const double centre = m > 1 ? -1.0 + 2.0 * j / (m - 1) : 0.0;
+          x = std::exp(-0.5 * (b * (u - centre)) * (b * (u - centre)));
+          break;
+        }
+        case BasisKind::kHarmonic: x = std::cos(b * j * u); break;
+        case BasisKind::kPolynomial: x = std::pow(u, j); break;
+      }
+      (*out)(r, j) = x;
+    }
+  }
+}
+
+}  // namespace
+
+void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
+                Eigen::MatrixXd* out) {
+  if (spec.centers == CenterKind::kHarmonic) {
+    HarmonicFactor(spec, (2.0 * M_PI * freq_hz) * t.array(), out);
+    return;
+  }
+  const Eigen::VectorXd phases = freq_hz * t;
+  NonlinearFactor(spec, phases, Eigen::VectorXd::Constant(t.size(), freq_hz), out);
+}
+
+void EvaluateBasisAtPhases(const BasisSpec& spec, const Eigen::MatrixXd& phases_cycles,
+                           const Eigen::MatrixXd& freqs_hz, Eigen::MatrixXd* phi) {
+  std::vector<Eigen::MatrixXd> factors(spec.oscillators);
+  for (int i = 0; i < spec.oscillators; ++i) {
+    if (spec.centers == CenterKind::kHarmonic) {
+      HarmonicFactor(spec, (2.0 * M_PI) * phases_cycles.col(i).array(), &factors[i]);
+    } else {
+      NonlinearFactor(spec, phases_cycles.col(i), freqs_hz.col(i), &factors[i]);
+    }
+  }
+  std::vector<const Eigen::MatrixXd*> pointers;
+  for (const Eigen::MatrixXd& f : factors) pointers.push_back(&f);
+  CombineFactors(spec, pointers, phi);
 }
 
 int BasisSatellites(const BasisSpec& spec) {

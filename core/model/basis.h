@@ -28,8 +28,23 @@ int BasisSatellites(const BasisSpec& spec);
 //              (the paper's eq. 4-5 with the Euclidean norm)
 //  harmonic:   prod_i cos(b j_i sin theta_i), j_i = 0..m-1 (eq. 3)
 //  polynomial: prod_i (sin theta_i)^j_i, j_i = 0..m-1 (eq. 6)
+//
+// Nonlinear centers (spec.centers, fit.h) replace (sin theta, cos theta) by
+// the orbit's normalised state (core/model/center_orbit.h) at phase
+// f_i t cycles; the torus bumps are then Gaussian RBFs on that state
+// centred on the orbit's states at phases j / m.
 void EvaluateBasis(const BasisSpec& spec, const std::vector<double>& freqs_hz,
                    const Eigen::VectorXd& t, Eigen::MatrixXd* phi);
+
+// The same basis at given phases instead of times, for motions whose
+// frequencies change along the way: phases_cycles and freqs_hz are rows x
+// oscillators; row r, column i is oscillator i's phase (cycles) and the
+// frequency that sets its orbit (nonlinear centers only; harmonic centers
+// ignore it). With phases = f * t it equals EvaluateBasis(spec, f, t) up to
+// rounding (harmonic) or exactly (nonlinear). A nonlinear orbit is built
+// once per distinct frequency of a column.
+void EvaluateBasisAtPhases(const BasisSpec& spec, const Eigen::MatrixXd& phases_cycles,
+                           const Eigen::MatrixXd& freqs_hz, Eigen::MatrixXd* phi);
 
 // EvaluateBasis in two steps, so that a search can reuse one oscillator's
 // factor across the frequency vectors it scores: the factor of one

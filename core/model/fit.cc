@@ -43,6 +43,24 @@ bool ParseBasisKind(std::string_view name, BasisKind* kind) {
   return false;
 }
 
+const char* CenterKindName(CenterKind kind) {
+  switch (kind) {
+    case CenterKind::kHarmonic: return "harmonic";
+    case CenterKind::kPendulum: return "nonlinear";
+  }
+  return "unknown";
+}
+
+bool ParseCenterKind(std::string_view name, CenterKind* kind) {
+  for (CenterKind k : {CenterKind::kHarmonic, CenterKind::kPendulum}) {
+    if (name == CenterKindName(k)) {
+      *kind = k;
+      return true;
+    }
+  }
+  return false;
+}
+
 int BasisSpec::satellites() const { return BasisSatellites(*this); }
 
 double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {

@@ -27,12 +27,24 @@ enum class BasisKind : int {
 const char* BasisKindName(BasisKind kind);
 bool ParseBasisKind(std::string_view name, BasisKind* kind);
 
+// How the centers oscillate. kHarmonic: q'' + w^2 q = 0, whose state at
+// phase theta is (sin theta, cos theta). kPendulum: the nonlinear center
+// q'' + z sin q = 0, q(0) = 0, q'(0) = p0 of eq. 9-10; each center's z
+// follows from its frequency (ControlForFrequency), so the frequency stays
+// the model's parameter and the orbit's shape changes with it.
+enum class CenterKind : int { kHarmonic = 0, kPendulum = 1 };
+// "harmonic", "nonlinear".
+const char* CenterKindName(CenterKind kind);
+bool ParseCenterKind(std::string_view name, CenterKind* kind);
+
 // Everything needed to evaluate a segment's satellites from stored numbers.
 struct BasisSpec {
   BasisKind kind = BasisKind::kTorus;
   int oscillators = 2;
   int per_axis = 10;       // grid points per oscillator (torus / paper)
   double sharpness = 1.0;  // b of the paper (RBF width, harmonic step)
+  CenterKind centers = CenterKind::kHarmonic;
+  double center_p0 = 0.0;  // kPendulum: p0 of eq. 10, shared by the centers
   // Number of satellites Phi_j (excluding the constant term).
   int satellites() const;
 };
@@ -79,6 +91,10 @@ struct FitOptions {
   int oscillators = 2;
   int satellites = 100;
   BasisKind basis = BasisKind::kTorus;
+  // kPendulum: the frequency search scores harmonic centers; the weights
+  // are fitted with nonlinear ones, p0 chosen per segment on held-out
+  // frames (core/model/center_orbit.h).
+  CenterKind centers = CenterKind::kHarmonic;
   // Empty: the whole motion is one segment (unless auto_segments).
   // Otherwise interior cut frames, strictly increasing, each in (0, frames).
   std::vector<int> cuts;

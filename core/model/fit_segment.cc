@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/model/basis.h"
+#include "core/model/center_orbit.h"
 #include "core/model/frequency_search.h"
 #include "core/model/least_squares.h"
 
@@ -88,6 +89,10 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   const SearchPlan search = PlanSearch(options, frames, motion.fps);
   WeightPlan plan;
   plan.spec = search.spec;
+  // Nonlinear centers need a p0 even when the held-out choice is skipped.
+  plan.spec.centers = options.centers;
+  if (options.centers != CenterKind::kHarmonic && !freqs.empty())
+    plan.spec.center_p0 = CenterP0Candidates(*std::min_element(freqs.begin(), freqs.end()))[0];
   plan.sharpness_index = static_cast<int>(SharpnessCandidates(search.spec).size() / 2);
   const Eigen::MatrixXd x = motion.positions.middleRows(range.fit_start, frames);
   const std::vector<int> cols_ok = CompleteColumnIndices(x);
@@ -112,22 +117,27 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   gather(test, &x_test, &t_test);
   double best_err = std::numeric_limits<double>::infinity();
   const std::vector<double> sharpness = SharpnessCandidates(search.spec);
-  for (size_t si = 0; si < sharpness.size(); ++si) {
-    BasisSpec s = search.spec;
-    s.sharpness = sharpness[si];
-    Eigen::MatrixXd phi_train, phi_test;
-    EvaluateBasis(s, freqs, t_train, &phi_train);
-    EvaluateBasis(s, freqs, t_test, &phi_test);
-    const Eigen::MatrixXd g = Gram(phi_train);
-    const Eigen::MatrixXd b = phi_train.transpose() * x_train;
-    for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
-      const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
-      const double err = (x_test - phi_test * w).squaredNorm();
-      if (err < best_err) {
-        best_err = err;
-        plan.spec.sharpness = sharpness[si];
-        plan.sharpness_index = static_cast<int>(si);
-        plan.lambda = lambda;
+  for (double p0 : plan.spec.centers == CenterKind::kHarmonic
+                       ? std::vector<double>{0.0}
+                       : CenterP0Candidates(*std::min_element(freqs.begin(), freqs.end()))) {
+    for (size_t si = 0; si < sharpness.size(); ++si) {
+      BasisSpec s = plan.spec;
+      s.sharpness = sharpness[si];
+      s.center_p0 = p0;
+      Eigen::MatrixXd phi_train, phi_test;
+      EvaluateBasis(s, freqs, t_train, &phi_train);
+      EvaluateBasis(s, freqs, t_test, &phi_test);
+      const Eigen::MatrixXd g = Gram(phi_train);
+      const Eigen::MatrixXd b = phi_train.transpose() * x_train;
+      for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
+        const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
+        const double err = (x_test - phi_test * w).squaredNorm();
+        if (err < best_err) {
+          best_err = err;
+          plan.spec = s;
+          plan.sharpness_index = static_cast<int>(si);
+          plan.lambda = lambda;
+        }
       }
     }
   }
@@ -142,6 +152,8 @@ WeightPlan SameWeightPlanFor(const FitOptions& options, const WeightPlan& plan,
   out.sharpness_index = std::clamp(plan.sharpness_index, 0,
                                    static_cast<int>(sharpness.size()) - 1);
   out.spec.sharpness = sharpness[out.sharpness_index];
+  out.spec.centers = plan.spec.centers;
+  out.spec.center_p0 = plan.spec.center_p0;
   out.lambda = plan.lambda;
   return out;
 }

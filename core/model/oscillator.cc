@@ -17,7 +17,10 @@ double NonlinearOscillator::Force(double q) const {
 double NonlinearOscillator::Potential(double q) const {
   switch (kind) {
     case Kind::kHarmonic: return 0.5 * q * q;
-    case Kind::kSine: return 1.0 - std::cos(q);
+    case Kind::kSine: {
+      const double s = std::sin(0.5 * q);  // 1 - cos q without cancellation
+      return 2.0 * s * s;
+    }
     case Kind::kCubic: return 0.5 * a * q * q - 0.25 * b * q * q * q * q;
   }
   return 0.0;
@@ -113,8 +116,16 @@ Status ControlForFrequency(const NonlinearOscillator& osc, double omega, double*
     return true;
   };
   double w = 0;
-  // Too small z may not oscillate (energy over the barrier): move lo up.
+  // Too small z may not oscillate (energy over the barrier): move lo up,
+  // then towards the barrier while it is still too fast (omega -> 0 there).
   while (!omega_at(lo, &w) && lo < hi) lo *= 2;
+  if (lo > 1e-8) {
+    double over = lo / 2;
+    for (int i = 0; i < 200 && omega_at(lo, &w) && w > omega; ++i) {
+      const double mid = 0.5 * (over + lo);
+      (omega_at(mid, &w) ? lo : over) = mid;
+    }
+  }
   if (!omega_at(lo, &w) || w > omega)
     return Status::InvalidArgument("frequency " + std::to_string(omega) +
                                    " rad/s is below what this oscillator reaches");

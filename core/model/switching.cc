@@ -122,7 +122,7 @@ Status GenerateSwitchedMotion(const std::vector<SegmentModel>& primitives,
   const BasisSpec& spec = primitives[0].basis;
   for (const SegmentModel& p : primitives) {
     if (p.basis.kind != spec.kind || p.basis.per_axis != spec.per_axis ||
-        p.basis.oscillators != spec.oscillators ||
+        p.basis.oscillators != spec.oscillators || p.basis.centers != spec.centers ||
         p.weights.rows() != primitives[0].weights.rows() ||
         p.weights.cols() != primitives[0].weights.cols())
       return Status::InvalidArgument("primitives must share one basis and point set");
@@ -130,7 +130,6 @@ Status GenerateSwitchedMotion(const std::vector<SegmentModel>& primitives,
   const int n = spec.oscillators;
   positions->resize(z.size(), primitives[0].weights.cols());
   std::vector<double> phase(n, 0.0);  // cycles, integrated
-  Eigen::VectorXd t0(1);
   for (size_t k = 0; k < z.size(); ++k) {
     // Blend factor between the two rest points around z (smoothstep).
     size_t j = 0;
@@ -149,13 +148,15 @@ Status GenerateSwitchedMotion(const std::vector<SegmentModel>& primitives,
       freqs[i] = (1 - u) * A.frequencies_hz[i] + u * B.frequencies_hz[i];
     if (k > 0)
       for (int i = 0; i < n; ++i) phase[i] += freqs[i] * dt;
-    // Evaluate the basis at the integrated phase: with t = 1 s and
-    // "frequency" = phase in cycles, theta = 2 pi * phase.
+    // Evaluate the basis at the integrated phase; the blended frequencies
+    // set nonlinear centers' orbits.
     BasisSpec s = spec;
     s.sharpness = (1 - u) * A.basis.sharpness + u * B.basis.sharpness;
-    t0(0) = 1.0;
+    s.center_p0 = (1 - u) * A.basis.center_p0 + u * B.basis.center_p0;
+    const Eigen::Map<const Eigen::RowVectorXd> phase_row(phase.data(), n);
+    const Eigen::Map<const Eigen::RowVectorXd> freq_row(freqs.data(), n);
     Eigen::MatrixXd phi;
-    EvaluateBasis(s, phase, t0, &phi);
+    EvaluateBasisAtPhases(s, phase_row, freq_row, &phi);
     const Eigen::MatrixXd w = (1 - u) * A.weights + u * B.weights;
     positions->row(k) = phi * w;
   }
