@@ -60,7 +60,8 @@ Status LoadSegments(sqlite3* db, StoredMotion* m) {
   MOTIONDB_RETURN_IF_ERROR(st.Prepare(
       "SELECT idx, start, \"end\", frequencies, basis_kind, oscillators, "
       "per_axis, sharpness, weights, features, relative_error, rmse_mm, "
-      "mpjpe_mm, COALESCE(origin, start), features_version FROM segments "
+      "mpjpe_mm, COALESCE(origin, start), features_version, center_kind, "
+      "center_p0 FROM segments "
       "WHERE motion_id = ? "
       "ORDER BY idx",
       "reading the segments of " + what));
@@ -92,6 +93,13 @@ Status LoadSegments(sqlite3* db, StoredMotion* m) {
     s.basis.oscillators = static_cast<int>(st.Int(5));
     s.basis.per_axis = static_cast<int>(st.Int(6));
     s.basis.sharpness = st.Double(7);
+    const int64_t centers = st.Int(15);
+    if (centers < 0 || centers > static_cast<int>(CenterKind::kPendulum)) {
+      return Status::Corruption(seg + " has unknown center kind " +
+                                std::to_string(centers));
+    }
+    s.basis.centers = static_cast<CenterKind>(centers);
+    s.basis.center_p0 = st.Double(16);
     MOTIONDB_RETURN_IF_ERROR(DecodeMatrix(st.Blob(8), seg + " weights", &s.weights));
     std::vector<float> features;
     MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(9), seg + " features", &features));
@@ -161,8 +169,8 @@ Status InsertSegments(sqlite3* db, int64_t id, const StoredMotion& m, const std:
   MOTIONDB_RETURN_IF_ERROR(st.Prepare(
       "INSERT INTO segments (motion_id, idx, start, \"end\", frequencies, "
       "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-      "relative_error, rmse_mm, mpjpe_mm, origin, features_version) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "relative_error, rmse_mm, mpjpe_mm, origin, features_version, center_kind, "
+      "center_p0) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       what + ": inserting segments"));
   for (size_t i = 0; i < m.model.segments.size(); ++i) {
     const SegmentModel& s = m.model.segments[i];
@@ -182,6 +190,8 @@ Status InsertSegments(sqlite3* db, int64_t id, const StoredMotion& m, const std:
     MOTIONDB_RETURN_IF_ERROR(st.BindDouble(14, s.mpjpe_mm));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(15, s.origin));
     MOTIONDB_RETURN_IF_ERROR(st.BindInt(16, kFeaturesVersion));
+    MOTIONDB_RETURN_IF_ERROR(st.BindInt(17, static_cast<int>(s.basis.centers)));
+    MOTIONDB_RETURN_IF_ERROR(st.BindDouble(18, s.basis.center_p0));
     MOTIONDB_RETURN_IF_ERROR(st.Run());
     MOTIONDB_RETURN_IF_ERROR(st.Reset());
   }

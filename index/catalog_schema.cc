@@ -8,7 +8,7 @@ namespace motiondb {
 
 namespace {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -117,12 +117,22 @@ Status MigrateToV5(sqlite3* db) {
               "migrating to schema version 5");
 }
 
+// Version 6: a segment's centers (CenterKind of core/model/fit.h) and the
+// p0 of nonlinear ones; rows stored before hold harmonic centers.
+Status MigrateToV6(sqlite3* db) {
+  return Exec(db,
+              "ALTER TABLE segments ADD COLUMN center_kind INTEGER NOT NULL DEFAULT 0;"
+              "ALTER TABLE segments ADD COLUMN center_p0 REAL NOT NULL DEFAULT 0;",
+              "migrating to schema version 6");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
     {3, MigrateToV3},
     {4, MigrateToV4},
     {5, MigrateToV5},
+    {6, MigrateToV6},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");

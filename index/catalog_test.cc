@@ -94,7 +94,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.schema_version, 6);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -245,7 +245,7 @@ TEST(CatalogTest, ReopenFindsEverything) {
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.schema_version, 6);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
 }
@@ -279,7 +279,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.schema_version, 6);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -315,7 +315,7 @@ TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.schema_version, 6);
   EXPECT_EQ(stats.integrity, "ok");
   std::vector<int64_t> stale;
   ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
@@ -368,7 +368,7 @@ TEST(CatalogTest, MigratesVersionFourDatabaseKeepingLegacyHashes) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 5);
+  EXPECT_EQ(stats.schema_version, 6);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -464,7 +464,7 @@ TEST(CatalogTest, StatsOnItsOwnConnectionSeesCommitsAndCorruption) {
     EXPECT_EQ(stats.motions, 1);
     EXPECT_EQ(stats.segments, 2);
     EXPECT_EQ(stats.integrity, "ok");
-    EXPECT_EQ(stats.schema_version, 5);
+    EXPECT_EQ(stats.schema_version, 6);
     StoredMotion b = MakeMotion("second", "s", 3, 2);
     ASSERT_TRUE(c->PutMotion(&b).ok());
     ASSERT_TRUE(c->Stats(&stats).ok());

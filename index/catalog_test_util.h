@@ -73,6 +73,10 @@ inline StoredMotion MakeMotion(const std::string& name, const std::string& hash,
     seg.basis.oscillators = 2;
     seg.basis.per_axis = 10 + s;
     seg.basis.sharpness = 1.0 / 7.0;
+    if (s % 2 == 1) {
+      seg.basis.centers = CenterKind::kPendulum;
+      seg.basis.center_p0 = 0.1 + 0.2;
+    }
     seg.weights.resize(101, 3 * m.model.points);
     for (Eigen::Index i = 0; i < seg.weights.size(); ++i) {
       seg.weights.data()[i] = i % 13 == 0 ? Awkward(static_cast<int>(i / 13)) : n(rng);
@@ -134,6 +138,8 @@ inline void ExpectSameMotion(const StoredMotion& a, const StoredMotion& b) {
     EXPECT_EQ(x.basis.oscillators, y.basis.oscillators);
     EXPECT_EQ(x.basis.per_axis, y.basis.per_axis);
     EXPECT_TRUE(SameBits(x.basis.sharpness, y.basis.sharpness));
+    EXPECT_EQ(x.basis.centers, y.basis.centers);
+    EXPECT_TRUE(SameBits(x.basis.center_p0, y.basis.center_p0));
     ASSERT_EQ(x.weights.rows(), y.weights.rows());
     ASSERT_EQ(x.weights.cols(), y.weights.cols());
     EXPECT_EQ(std::memcmp(x.weights.data(), y.weights.data(),
@@ -172,9 +178,18 @@ inline void RawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
+// SQL that takes a current database back to schema version 5 (before the
+// segments' center kind and p0).
+#define MOTIONDB_BACK_TO_VERSION_5                                     \
+  "ALTER TABLE segments DROP COLUMN center_kind;"                      \
+  "ALTER TABLE segments DROP COLUMN center_p0;"
+constexpr const char* kBackToVersion5 =
+    MOTIONDB_BACK_TO_VERSION_5 "PRAGMA user_version = 5;";
+
 // SQL that takes a current database back to schema version 4 (before
 // SHA-256 content hashes): legacy hashes return to content_hash.
 #define MOTIONDB_BACK_TO_VERSION_4                                     \
+  MOTIONDB_BACK_TO_VERSION_5                                           \
   "DROP INDEX motions_legacy_hash;"                                    \
   "UPDATE motions SET content_hash = legacy_hash "                     \
   "WHERE legacy_hash IS NOT NULL;"                                     \

@@ -28,8 +28,12 @@ std::string FitSettingsJson(const FitOptions& o) {
     s += std::to_string(o.cuts[i]);
   }
   s += "], \"segments\": \"" + SegmentationName(o) + "\", \"size\": \"" +
-       (o.auto_size ? "auto" : "fixed") + "\"}";
-  return s;
+       (o.auto_size ? "auto" : "fixed") + "\"";
+  // Only when not the default, so motions fitted before the option compare
+  // equal to a harmonic re-fit.
+  if (o.centers != CenterKind::kHarmonic)
+    s += std::string(", \"centers\": \"") + CenterKindName(o.centers) + "\"";
+  return s + "}";
 }
 
 MotionSummary Summarize(const StoredMotion& m) {

@@ -302,7 +302,7 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
   EXPECT_EQ(stats.indexed_windows, kMotions * kWindowScales);
   EXPECT_EQ(stats.catalog.integrity, "ok");
   EXPECT_GT(stats.catalog.db_bytes, 0);
-  EXPECT_EQ(stats.catalog.schema_version, 5);
+  EXPECT_EQ(stats.catalog.schema_version, 6);
   RecordProperty("stats_calls", calls);
 }
 
