@@ -508,8 +508,8 @@ class CheckDatabaseTest : public ::testing::Test {
 TEST_F(CheckDatabaseTest, DetectsOrphanSegment) {
   Tamper("INSERT INTO segments SELECT 999, idx, start, \"end\", frequencies, "
          "basis_kind, oscillators, per_axis, sharpness, weights, features, "
-         "relative_error, rmse_mm, mpjpe_mm, origin, features_version "
-         "FROM segments LIMIT 1");
+         "relative_error, rmse_mm, mpjpe_mm, origin, features_version, center_kind, "
+         "center_p0 FROM segments LIMIT 1");
   EXPECT_TRUE(Reports("orphan"));
 }
 
