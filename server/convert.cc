@@ -65,6 +65,11 @@ Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out) {
     }
     options.basis = kind;
   }
+  if (!settings.centers().empty() &&
+      !ParseCenterKind(settings.centers(), &options.centers)) {
+    return Status::InvalidArgument("fit.centers: unknown centers '" + settings.centers() +
+                                   "' (expected harmonic or nonlinear)");
+  }
   const std::string& mode = settings.segments();
   if (!mode.empty() && mode != "auto" && mode != "none" && mode != "cuts") {
     return Status::InvalidArgument("fit.segments: unknown mode '" + mode +
@@ -168,6 +173,7 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out) {
     out->set_basis(BasisKindName(basis.kind));
     out->set_oscillators(basis.oscillators);
     out->set_satellites(basis.satellites());
+    out->set_centers(CenterKindName(basis.centers));
   }
   for (size_t s = 0; s < model.segments.size(); ++s) {
     const SegmentModel& seg = model.segments[s];

@@ -22,7 +22,7 @@ namespace motiondb {
 // oscillators nor satellites is set). InvalidArgument names the field:
 // fit.oscillators (1..4), fit.satellites (1..1024), fit.basis (a known
 // basis), fit.cuts (strictly increasing, > 0), fit.segments (auto, none,
-// cuts; cuts only with fit.cuts).
+// cuts; cuts only with fit.cuts), fit.centers (harmonic, nonlinear).
 // Cuts against the motion's length are checked by CheckCutsInRange.
 Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out);
 // InvalidArgument when a cut is not inside (0, frames).

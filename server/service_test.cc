@@ -858,6 +858,10 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     fit.set_segments("cuts");
     cases.push_back({"segments cuts without cuts", UploadBvh("f8.bvh", bvh_a_, &ingest, fit),
                      grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts is empty"});
+    fit = FastFit();
+    fit.set_centers("cubic");
+    cases.push_back({"centers", UploadBvh("f9.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.centers: unknown centers 'cubic'"});
   }
 
   // Query.

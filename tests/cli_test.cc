@@ -585,6 +585,9 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"inspect"}, "FILE"},
       {{"inspect", tmp_ + "/missing.bvh"}, "missing.bvh"},
       {{"fit", tmp_ + "/x.bvh", "--basis", "fourier"}, "--basis"},
+      {{"fit", tmp_ + "/x.bvh", "--centers", "foo"}, "--centers"},
+      {{"ingest", tmp_, "--centers", "foo"}, "--centers"},
+      {{"resegment", "--all", "--centers", "foo"}, "--centers"},
       {{"fit", tmp_ + "/x.bvh", "--oscillators", "-3"}, "--oscillators"},
       {{"fit", tmp_ + "/x.bvh", "--segments", "10,x"}, "--segments"},
       {{"fit", tmp_ + "/x.bvh", "--out", "a.json"}, "--out"},
@@ -659,6 +662,9 @@ TEST_F(CliTest, OfflineCommandsOnSynthetic) {
   EXPECT_NE(r.out.find("mpjpe"), std::string::npos) << r.out;
   EXPECT_EQ(static_cast<int>(ReadLines(tmp_ + "/fit.csv").size()),
             frames + 1);
+  r = Run({"fit", file, "--centers", "nonlinear", "--satellites", "36", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Str(Json(r), "centers"), "nonlinear");
 }
 
 TEST_F(CliTest, FitRealBvhPrintsContractJson) {

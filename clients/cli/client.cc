@@ -78,6 +78,9 @@ void AddFitFlags(CLI::App* app, FitFlags* flags) {
       app->add_option("--basis", flags->basis,
                       "fit: paper|torus|harmonic|polynomial")
           ->type_name("KIND");
+  flags->centers_option =
+      app->add_option("--centers", flags->centers, "fit: harmonic (default) or nonlinear")
+          ->type_name("KIND");
   app->add_option("--segments", flags->segments,
                   "fit: one segment, cut where the motion changes (default), "
                   "or interior cut frames")
@@ -100,6 +103,15 @@ bool FitSettingsFromFlags(const FitFlags& flags, v1::FitSettings* fit,
       return false;
     }
     fit->set_basis(BasisKindName(kind));
+  }
+  if (flags.centers_option->count() > 0) {
+    CenterKind kind;
+    if (!ParseCenterKind(flags.centers, &kind)) {
+      *error = "--centers: unknown centers '" + flags.centers +
+               "' (expected harmonic or nonlinear)";
+      return false;
+    }
+    fit->set_centers(CenterKindName(kind));
   }
   if (flags.segments == "auto" || flags.segments == "none") {
     fit->set_segments(flags.segments);

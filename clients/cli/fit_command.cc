@@ -23,6 +23,7 @@ struct FitCommandFlags {
   int oscillators = 0;
   int satellites = 0;
   std::string basis;
+  std::string centers = "harmonic";
   std::string segments = "none";
   std::string frequency_markers;
   std::string search = "spectral";
@@ -44,7 +45,8 @@ void AddFitCommandFlags(CLI::App* app, FitCommandFlags* f) {
   SetUpCommand(
       app, "fit",
       "fit FILE [--format ...] [--asf ...] [--oscillators N] [--satellites M]\n"
-      "           [--basis paper|torus|harmonic|polynomial]\n"
+      "           [--basis paper|torus|harmonic|polynomial] "
+      "[--centers harmonic|nonlinear]\n"
       "           [--segments none|auto|F1,F2,...] "
       "[--frequency-markers NAME,...]\n"
       "           [--out RECONSTRUCTION.csv|.trc|.c3d] [--json]",
@@ -65,6 +67,10 @@ void AddFitCommandFlags(CLI::App* app, FitCommandFlags* f) {
       app->add_option("--basis", f->basis,
                       "paper|torus|harmonic|polynomial (default torus)")
           ->type_name("KIND");
+  app->add_option("--centers", f->centers,
+                  "oscillator centers: harmonic (default) or nonlinear "
+                  "(pendulums, paper eq. 9-10)")
+      ->type_name("KIND");
   app->add_option("--segments", f->segments,
                   "interior cut frames, or auto (AICc-optimal cuts); "
                   "default none: one segment")
@@ -110,6 +116,10 @@ bool FitOptionsFromFlags(const FitCommandFlags& f, FitOptions* options,
              "' (expected paper, torus, harmonic or polynomial)";
     return false;
   }
+  if (!ParseCenterKind(f.centers, &options->centers)) {
+    *error = "--centers: unknown centers '" + f.centers + "' (expected harmonic or nonlinear)";
+    return false;
+  }
   if (f.segments != "none" && f.segments != "auto" &&
       !ParseIntList("--segments", f.segments, &options->cuts, error)) {
     return false;
@@ -149,6 +159,7 @@ struct FitResult {
   int oscillators = 0;
   int satellites = 0;
   const char* basis = "";
+  const char* centers = "";
 };
 
 // Fits, compares the frequency transfer and writes --out; returns -1 on
@@ -188,6 +199,8 @@ int FitAndWrite(const Motion& motion, const FitOptions& options,
                                          : segments[0].basis.oscillators;
   result->basis = segments.empty() ? BasisKindName(options.basis)
                                    : BasisKindName(segments[0].basis.kind);
+  result->centers = segments.empty() ? CenterKindName(options.centers)
+                                     : CenterKindName(segments[0].basis.centers);
   return -1;
 }
 
@@ -235,6 +248,7 @@ void PrintFitJson(const Motion& motion, const FitOptions& options,
   out["duration_s"] = motion.duration_s();
   out["fit_seconds"] = r.model.fit_seconds;
   out["basis"] = r.basis;
+  out["centers"] = r.centers;
   out["oscillators"] = r.oscillators;
   out["satellites"] = r.satellites;
   out["segments"] = std::move(segments);
@@ -258,6 +272,7 @@ void PrintFitText(const Motion& motion, const FitResult& r,
   std::cout << "fit: " << r.basis << " basis, " << r.oscillators
             << " oscillators, " << r.satellites << " satellites, "
             << Fixed(r.model.fit_seconds, 3) << " s\n";
+  if (std::string(r.centers) != "harmonic") std::cout << "centers: " << r.centers << "\n";
   for (size_t i = 0; i < r.model.segments.size(); ++i) {
     const SegmentModel& seg = r.model.segments[i];
     std::cout << "  segment " << i << " [" << seg.start << ", " << seg.end

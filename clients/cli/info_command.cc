@@ -41,6 +41,7 @@ void PrintInfoText(const v1::MotionInfo& m) {
             << PointCount(m) << " points, hash " << m.content_hash()
             << "\n";
   std::cout << "fit: " << m.basis() << " basis, "
+            << (m.centers() == "nonlinear" ? "nonlinear centers, " : "")
             << (m.segmentation().empty() ? "stored before segmentation modes"
                                          : "segments " + m.segmentation())
             << (m.has_source() ? ", recording kept" : ", no recording kept")

@@ -72,7 +72,8 @@ void AddIngestFlags(CLI::App* app, IngestFlags* f) {
       "ingest PATH... [--jobs N] [--label TEXT] [--name NAME] [--asf FILE]\n"
       "           [--no-resume] [--json]\n"
       "           [--oscillators N] [--satellites M] [--basis KIND] "
-      "[--segments none|auto|F1,...]\n"
+      "[--centers KIND]\n"
+      "           [--segments none|auto|F1,...]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Uploads motion files (directories are walked recursively for .bvh, "
       ".amc, .c3d\nand .trc files); the server fits and stores each one. An "

@@ -66,6 +66,7 @@ Json MotionSummaryJson(const v1::MotionInfo& m, bool detail) {
   out["duration_s"] = m.fps() > 0 ? m.frames() / m.fps() : 0.0;
   out["points"] = PointCount(m);
   out["basis"] = m.basis();
+  if (!m.centers().empty()) out["centers"] = m.centers();
   out["oscillators"] = m.oscillators();
   out["satellites"] = m.satellites();
   out["segments"] = SegmentCount(m);

@@ -90,7 +90,8 @@ void AddResegmentFlags(CLI::App* app, ResegmentFlags* f) {
   SetUpCommand(
       app, "resegment",
       "resegment (--motion NAME | --all) [--oscillators N] [--satellites M]\n"
-      "           [--basis KIND] [--segments none|auto|F1,...] [--json]\n"
+      "           [--basis KIND] [--centers KIND] [--segments none|auto|F1,...] "
+      "[--json]\n"
       "           [--server HOST:PORT] [--token TOKEN]",
       "Refits stored motions from their kept recordings (by default cut where "
       "the\nmotion changes, each segment at the size AICc picks) and replaces "
