@@ -1,5 +1,6 @@
 // Fit accuracy and speed on real clips, as a table.
 // Usage: fit_bench [--satellites N] [--oscillators N] [--basis B]
+//                  [--centers harmonic|nonlinear]
 //                  [--frequency-markers A,B,...] [--search spectral|grid]
 //                  [--grid-points N] FILE|DIR...
 // Default files: the CMU 131 walk and hop clips from $MOTIONDB_DATA.
@@ -56,6 +57,7 @@ std::vector<std::string> SplitList(const std::string& list) {
 // Fills *options and *files from argv; -1 to go on, else the exit status.
 int ParseFitFlags(int argc, char** argv, FitOptions* options, std::vector<std::string>* files) {
   std::string search = "spectral", basis = BasisKindName(options->basis), markers;
+  std::string centers = CenterKindName(options->centers);
   std::vector<std::string> inputs;
   CLI::App app("Fit accuracy and speed on real clips", "fit_bench");
   bench::ShowDefaults(&app);
@@ -68,6 +70,8 @@ int ParseFitFlags(int argc, char** argv, FitOptions* options, std::vector<std::s
     BasisKind kind;
     return ParseBasisKind(b, &kind) ? std::string() : "unknown basis " + b;
   });
+  app.add_option("--centers", centers, "oscillator centers")
+      ->check(CLI::IsMember({"harmonic", "nonlinear"}));
   app.add_option("--frequency-markers", markers,
                  "comma-separated markers to search the frequencies on");
   app.add_option("inputs", inputs, "files or directories (default: CMU 131_01 and 131_03)");
@@ -75,6 +79,7 @@ int ParseFitFlags(int argc, char** argv, FitOptions* options, std::vector<std::s
   if (parsed >= 0) return parsed;
   if (search == "grid") options->search = FrequencySearchKind::kUniformGrid;
   ParseBasisKind(basis, &options->basis);
+  ParseCenterKind(centers, &options->centers);
   options->frequency_markers = SplitList(markers);
   for (const std::string& in : inputs) AddInput(in, files);
   return -1;
@@ -95,8 +100,9 @@ int main(int argc, char** argv) {
     std::string data = env ? env : "../shared/data";
     files = {data + "/cmu_bvh_bvh11_131/131_01.bvh", data + "/cmu_bvh_bvh11_131/131_03.bvh"};
   }
-  std::printf("basis=%s oscillators=%d satellites=%d\n", BasisKindName(options.basis),
-              options.oscillators, options.satellites);
+  std::printf("basis=%s centers=%s oscillators=%d satellites=%d\n",
+              BasisKindName(options.basis), CenterKindName(options.centers), options.oscillators,
+              options.satellites);
   std::printf("%-12s %6s %7s %8s %8s %9s %9s %s %s\n", "motion", "frames", "dur_s", "fit_s",
               "x_real", "mpjpe_mm", "rel_err", transfer ? "transfer_mm transfer_rel" : "",
               "frequencies_hz");

@@ -18,7 +18,7 @@
 //
 // Reproduce:  cmake --build build --target retrieval_bench
 //             build/retrieval_bench [--synth-per-style N] [--no-synth]
-//                                   [--no-real] [--dump FILE]
+//                                   [--no-real] [--dump FILE] [--centers C]
 #include <unistd.h>
 
 #include <algorithm>
@@ -223,7 +223,7 @@ void PrintTable(const char* title, const std::vector<Item>& items,
 struct RetrievalFlags {
   int synth_per_style = 5;
   bool real = true;
-  std::string dump_path;
+  std::string dump_path, centers = "harmonic";
 };
 
 // Fills *f from argv; -1 to go on, else the exit status.
@@ -235,6 +235,8 @@ int ParseRetrievalFlags(int argc, char** argv, RetrievalFlags* f) {
   app.add_flag("--no-synth", no_synth, "no synthetic files (--synth-per-style 0)");
   app.add_flag("--no-real", no_real, "no clips of the shared data");
   app.add_option("--dump", f->dump_path, "write per-motion descriptors to this CSV file");
+  app.add_option("--centers", f->centers, "fit centers")
+      ->check(CLI::IsMember({"harmonic", "nonlinear"}));
   const int parsed = bench::ParseBenchFlags(&app, argc, argv);
   if (no_synth) f->synth_per_style = 0;
   f->real = !no_real;
@@ -288,10 +290,12 @@ Status LoadSynthItems(int per_style, const std::string& synth_dir, std::vector<I
 }
 
 // Ingests (fits) every item into *store; thread CPU seconds in *seconds.
-Status IngestAll(const std::vector<Item>& items, MotionStore* store, double* seconds) {
+Status IngestAll(const std::vector<Item>& items, const std::string& centers, MotionStore* store,
+                 double* seconds) {
   *seconds = 0;
   for (const Item& it : items) {
     IngestOptions io;
+    ParseCenterKind(centers, &io.fit.centers);
     io.label = it.label;
     IngestResult res;
     const double t0 = ThreadCpuSeconds();
@@ -561,7 +565,7 @@ int RunBench(const RetrievalFlags& flags, const std::string& synth_dir) {
     st = MotionStore::Open(":memory:", &run.store);
   }
   double ingest_s = 0;
-  if (st.ok()) st = IngestAll(run.items, run.store.get(), &ingest_s);
+  if (st.ok()) st = IngestAll(run.items, flags.centers, run.store.get(), &ingest_s);
   if (!st.ok()) {
     std::fprintf(stderr, "retrieval_bench: %s\n", st.ToString().c_str());
     return 1;
