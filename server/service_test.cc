@@ -1111,6 +1111,34 @@ TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
   EXPECT_EQ(found.motions(3), "");
 }
 
+TEST_F(ServiceTest, NonlinearCentersAreStoredReportedAndReconstructedExactly) {
+  Start();
+  v1::FitSettings fit = FastFit();
+  fit.set_centers("nonlinear");
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("swing.bvh", MakeBvh(1.0, 25.0, 160), &reply, fit);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motion().centers(), "nonlinear");
+  StoredMotion stored;
+  ASSERT_TRUE(store_->GetMotion("swing", &stored).ok());
+  ASSERT_FALSE(stored.model.segments.empty());
+  EXPECT_EQ(stored.model.segments[0].basis.centers, CenterKind::kPendulum);
+  Eigen::MatrixXd expected;
+  ASSERT_TRUE(ReconstructMotion(stored.model, &expected).ok());
+  v1::ReconstructRequest req;
+  req.set_motion("swing");
+  std::vector<v1::ReconstructChunk> chunks;
+  st = Reconstruct(req, &chunks);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  const Eigen::MatrixXd got = Assemble(chunks, kJoints, 0, 256);
+  ASSERT_EQ(got.rows(), expected.rows());
+  EXPECT_TRUE((got.array() == expected.array()).all());
+  // A default fit reports harmonic centers.
+  st = UploadBvh("plain.bvh", MakeBvh(1.3, 20.0, 160), &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motion().centers(), "harmonic");
+}
+
 TEST_F(ServiceTest, AmcWithItsAsfOverTheWire) {
   MOTIONDB_REQUIRE_DATA();
   Start();
