@@ -972,6 +972,10 @@ TEST_F(ServiceCorpusTest, BadRequestMatrix) {
     fit.set_segments("cuts");
     cases.push_back({"segments cuts without cuts", UploadBvh("f8.bvh", bvh_a_, &ingest, fit),
                      grpc::StatusCode::INVALID_ARGUMENT, "fit.cuts is empty"});
+    fit = FastFit();
+    fit.set_centers("cubic");
+    cases.push_back({"centers", UploadBvh("f9.bvh", bvh_a_, &ingest, fit),
+                     grpc::StatusCode::INVALID_ARGUMENT, "fit.centers: unknown centers 'cubic'"});
   }
 
   // Query.
@@ -1219,6 +1223,34 @@ TEST_F(ServiceCorpusTest, PositionsUploadIsFittedAndDeduplicated) {
   EXPECT_EQ(found.motions(1), "walk_a");
   EXPECT_EQ(found.motions(2), "");
   EXPECT_EQ(found.motions(3), "");
+}
+
+TEST_F(ServiceTest, NonlinearCentersAreStoredReportedAndReconstructedExactly) {
+  Start();
+  v1::FitSettings fit = FastFit();
+  fit.set_centers("nonlinear");
+  v1::IngestReply reply;
+  grpc::Status st = UploadBvh("swing.bvh", MakeBvh(1.0, 25.0, 160), &reply, fit);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motion().centers(), "nonlinear");
+  StoredMotion stored;
+  ASSERT_TRUE(store_->GetMotion("swing", &stored).ok());
+  ASSERT_FALSE(stored.model.segments.empty());
+  EXPECT_EQ(stored.model.segments[0].basis.centers, CenterKind::kPendulum);
+  Eigen::MatrixXd expected;
+  ASSERT_TRUE(ReconstructMotion(stored.model, &expected).ok());
+  v1::ReconstructRequest req;
+  req.set_motion("swing");
+  std::vector<v1::ReconstructChunk> chunks;
+  st = Reconstruct(req, &chunks);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  const Eigen::MatrixXd got = Assemble(chunks, kJoints, 0, 256);
+  ASSERT_EQ(got.rows(), expected.rows());
+  EXPECT_TRUE((got.array() == expected.array()).all());
+  // A default fit reports harmonic centers.
+  st = UploadBvh("plain.bvh", MakeBvh(1.3, 20.0, 160), &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motion().centers(), "harmonic");
 }
 
 TEST_F(ServiceTest, AmcWithItsAsfOverTheWire) {
