@@ -59,6 +59,9 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+# Debian's cpp-httplib is a compiled library; its .pc file carries the
+# feature defines its ABI was built with.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(OpenSSL REQUIRED)
@@ -151,13 +154,29 @@ target_link_libraries(motiondb_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 motiondb_sources(SERVER_SRCS server)
 add_library(motiondb_service STATIC ${SERVER_SRCS} ${PROTO_OUT}/motiondb.pb.h)
 target_link_libraries(motiondb_service PUBLIC motiondb_index motiondb_proto
-  gRPC::grpc++ gRPC::grpc++_reflection)
+  gRPC::grpc++ gRPC::grpc++_reflection PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 target_compile_options(motiondb_service PRIVATE ${MOTIONDB_WARNINGS})
+# The browser viewer's files (viewer/) and three.js from Debian's libjs-three,
+# copied into one folder beside the server binary (its default --http-root).
+set(MOTIONDB_THREE_JS /usr/share/javascript/three/three.min.js CACHE FILEPATH
+  "three.min.js (Debian libjs-three) served with the viewer")
+file(GLOB VIEWER_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.js ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.css)
+set(VIEWER_OUT ${CMAKE_CURRENT_BINARY_DIR}/viewer)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/viewer.stamp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${VIEWER_OUT}
+  COMMAND ${CMAKE_COMMAND} -E copy ${VIEWER_FILES} ${VIEWER_OUT}/
+  COMMAND ${CMAKE_COMMAND} -E copy ${MOTIONDB_THREE_JS} ${VIEWER_OUT}/three.min.js
+  COMMAND ${CMAKE_COMMAND} -E touch ${CMAKE_CURRENT_BINARY_DIR}/viewer.stamp
+  DEPENDS ${VIEWER_FILES} ${MOTIONDB_THREE_JS}
+  COMMENT "Copying the viewer and three.js to ${VIEWER_OUT}")
+add_custom_target(motiondb_viewer ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/viewer.stamp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/server_main.cc)
   add_executable(motiondb-server server/server_main.cc)
   target_link_libraries(motiondb-server PRIVATE motiondb_service absl::synchronization
     CLI11::CLI11)
   target_compile_options(motiondb-server PRIVATE ${MOTIONDB_WARNINGS})
+  add_dependencies(motiondb-server motiondb_viewer)
 endif()
 
 # --- clients: the motiondb CLI ---------------------------------------------

@@ -302,6 +302,13 @@ Status MotionStore::GetMotion(const std::string& name, StoredMotion* motion) {
   return catalog_->GetMotion(name, motion);
 }
 
+Status MotionStore::GetRecording(const std::string& name, Eigen::MatrixXd* positions) {
+  StoredMotion stored;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotion(name, &stored));
+  if (!stored.has_source) return Status::NotFound("motion '" + name + "' has no kept recording");
+  return catalog_->GetSource(stored.id, positions);
+}
+
 Status MotionStore::ListMotions(std::vector<MotionSummary>* out) {
   return catalog_->ListMotions(out);
 }

@@ -137,6 +137,9 @@ class MotionStore {
                      std::vector<QueryHit>* hits);
 
   Status GetMotion(const std::string& name, StoredMotion* motion);
+  // The kept recording of `name`: frames x 3 * points, mm, NaN where a
+  // sample is missing. NotFound for an unknown name or when none was kept.
+  Status GetRecording(const std::string& name, Eigen::MatrixXd* positions);
   Status ListMotions(std::vector<MotionSummary>* out);
   Status ListMotions(const MotionListPage& page, std::vector<MotionSummary>* out) {
     return catalog_->ListMotions(page, out);

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -28,6 +29,7 @@
 
 #include "core/io/motion_io.h"
 #include "index/motion_store.h"
+#include "server/http_gateway.h"
 #include "server/service.h"
 
 namespace {
@@ -47,6 +49,8 @@ struct Flags {
   int max_frames = 2000000;
   std::string index = "kdtree";
   std::string fit_priority = "idle";
+  std::string http;       // "" = no HTTP endpoint
+  std::string http_root;  // "" = viewer/ beside the executable
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -101,6 +105,14 @@ Flags ParseFlags(int argc, char** argv) {
                  "k-NN index: kdtree (own tree) or flann (FLANN KDTreeSingleIndex "
                  "trees: same exact results)")
       ->type_name("KIND")->capture_default_str()->check(CLI::IsMember({"kdtree", "flann"}));
+  app.add_option("--http", flags.http,
+                 "also serve the browser viewer and its JSON API here (PORT alone "
+                 "binds 127.0.0.1; same --token, as an 'Authorization: Bearer' "
+                 "header); prints 'http on HOST:PORT' when ready")
+      ->type_name("HOST:PORT");
+  app.add_option("--http-root", flags.http_root,
+                 "the viewer's files (default: viewer/ beside this executable)")
+      ->type_name("DIR")->check(CLI::ExistingDirectory);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -264,6 +276,38 @@ std::unique_ptr<grpc::Server> StartServer(
   return server;
 }
 
+// viewer/ in the folder of this executable (where the build puts it).
+std::string DefaultHttpRoot() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "viewer";
+  return (exe.parent_path() / "viewer").string();
+}
+
+// Starts the HTTP endpoint of --http and prints its line; null (and a
+// message on stderr) when it cannot listen.
+std::unique_ptr<motiondb::HttpGateway> StartHttp(const Flags& flags, grpc::Server* server,
+                                                 motiondb::MotionStore* store,
+                                                 int64_t max_upload_bytes) {
+  std::string host;
+  int port = 0;
+  motiondb::ParseHttpAddress(flags.http, &host, &port);  // checked in main
+  motiondb::HttpOptions options;
+  options.static_dir = flags.http_root.empty() ? DefaultHttpRoot() : flags.http_root;
+  // As gRPC's receive limit (StartServer): the upload plus 1 MiB.
+  options.max_body_bytes = max_upload_bytes + (int64_t{1} << 20);
+  auto gateway = std::make_unique<motiondb::HttpGateway>(server, store, options);
+  int bound = 0;
+  const motiondb::Status st = gateway->Start(host, port, &bound);
+  if (!st.ok()) {
+    std::cerr << "motiondb-server: --http: " << st.message() << std::endl;
+    return nullptr;
+  }
+  const bool v6 = host.find(':') != std::string::npos;
+  std::cout << "http on " << (v6 ? "[" + host + "]" : host) << ":" << bound << std::endl;
+  return gateway;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -276,6 +320,11 @@ int main(int argc, char** argv) {
   int port = 0;
   if (!SplitHostPort(flags.listen, &host, &port)) {
     UsageError("--listen must be HOST:PORT (got '" + flags.listen + "')");
+  }
+  std::string http_host;
+  int http_port = 0;
+  if (!flags.http.empty() && !motiondb::ParseHttpAddress(flags.http, &http_host, &http_port)) {
+    UsageError("--http must be HOST:PORT or PORT (got '" + flags.http + "')");
   }
   const std::shared_ptr<grpc::ServerCredentials> credentials = MakeCredentials(flags);
   InstallSignalHandlers();
@@ -295,8 +344,20 @@ int main(int argc, char** argv) {
       StartServer(flags, credentials, options.max_upload_bytes, service.get(), &selected_port);
   if (server == nullptr) return 1;
 
-  std::thread shutdown_thread([&server] {
+  std::cout << "listening on " << host << ":" << selected_port << std::endl;
+  std::unique_ptr<motiondb::HttpGateway> http;
+  if (!flags.http.empty()) {
+    http = StartHttp(flags, server.get(), store.get(), options.max_upload_bytes);
+    if (http == nullptr) {
+      server->Shutdown();
+      return 1;
+    }
+  }
+  std::cout.flush();
+
+  std::thread shutdown_thread([&server, &http] {
     WaitForSignal();
+    if (http != nullptr) http->Stop();
     if (auto* health = server->GetHealthCheckService()) {
       health->SetServingStatus(false);
     }
@@ -304,11 +365,9 @@ int main(int argc, char** argv) {
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
   });
 
-  std::cout << "listening on " << host << ":" << selected_port << std::endl;
-  std::cout.flush();
-
   server->Wait();
   shutdown_thread.join();
+  http.reset();  // its handlers call through the server
   server.reset();
   service.reset();
   store.reset();  // closes the catalog (WAL checkpoint) after the last call

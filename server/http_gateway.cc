@@ -1,0 +1,321 @@
+#include "server/http_gateway.h"
+
+#include <cerrno>
+#include <chrono>
+#include <climits>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "server/http_json.h"
+#include "server/service.h"
+
+namespace motiondb {
+
+namespace {
+
+using nlohmann::json;
+
+// Every API call through the in-process channel ends within this.
+constexpr int kCallDeadlineSeconds = 120;
+
+void SendJson(httplib::Response& res, const json& body) {
+  res.status = 200;
+  res.set_content(body.dump(), "application/json");
+}
+
+void SendError(httplib::Response& res, const grpc::Status& status) {
+  res.status = HttpStatusFor(status);
+  res.set_content(ErrorJson(status), "application/json");
+}
+
+grpc::Status BadRequest(const std::string& message) {
+  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message);
+}
+
+// Sets up a call for `req`: its Authorization header (if any) goes to the
+// service unchanged, which alone decides whether the token is right. A
+// header gRPC metadata cannot carry is refused as a wrong token.
+grpc::Status PrepareContext(const httplib::Request& req, grpc::ClientContext* ctx) {
+  ctx->set_deadline(std::chrono::system_clock::now() +
+                    std::chrono::seconds(kCallDeadlineSeconds));
+  if (!req.has_header("Authorization")) return grpc::Status::OK;
+  const std::string value = req.get_header_value("Authorization");
+  for (char c : value) {
+    if (c < 0x20 || c > 0x7e) {
+      return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                          "missing or wrong bearer token");
+    }
+  }
+  ctx->AddMetadata("authorization", value);
+  return grpc::Status::OK;
+}
+
+// A decimal int32 query parameter, or INVALID_ARGUMENT naming it.
+grpc::Status IntParam(const httplib::Request& req, const char* name, int* out) {
+  const std::string text = req.get_param_value(name);
+  char* end = nullptr;
+  errno = 0;
+  const long long value = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0 || value < INT_MIN || value > INT_MAX) {
+    return BadRequest(std::string(name) + ": must be an integer (got '" + text + "')");
+  }
+  *out = static_cast<int>(value);
+  return grpc::Status::OK;
+}
+
+// True when `path` (URL path, decoded) names a file under the static
+// directory: segments of letters, digits, '-', '_' and '.', none starting
+// with '.', so no "..", hidden file or absolute path can be reached.
+bool SafeRelativePath(const std::string& path, std::string* relative) {
+  if (path.empty() || path[0] != '/') return false;
+  std::string rel = path.substr(1);
+  if (rel.empty()) rel = "index.html";
+  std::stringstream parts(rel);
+  std::string part;
+  int count = 0;
+  while (std::getline(parts, part, '/')) {
+    ++count;
+    if (part.empty() || part[0] == '.') return false;
+    for (char c : part) {
+      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                      (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.';
+      if (!ok) return false;
+    }
+  }
+  if (count == 0 || rel.back() == '/') return false;
+  *relative = rel;
+  return true;
+}
+
+const char* ContentType(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js") return "text/javascript; charset=utf-8";
+  if (ext == ".css") return "text/css; charset=utf-8";
+  if (ext == ".png") return "image/png";
+  if (ext == ".json") return "application/json";
+  if (ext == ".svg") return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+}  // namespace
+
+bool ParseHttpAddress(const std::string& text, std::string* host, int* port) {
+  std::string host_part = "127.0.0.1";
+  std::string port_part = text;
+  const size_t colon = text.rfind(':');
+  if (colon != std::string::npos) {
+    host_part = text.substr(0, colon);
+    port_part = text.substr(colon + 1);
+    if (host_part.size() >= 2 && host_part.front() == '[' && host_part.back() == ']') {
+      host_part = host_part.substr(1, host_part.size() - 2);
+    }
+    if (host_part.empty()) return false;
+  }
+  if (port_part.empty() || port_part.size() > 5 ||
+      port_part.find_first_not_of("0123456789") != std::string::npos) {
+    return false;
+  }
+  *port = std::atoi(port_part.c_str());
+  *host = host_part;
+  return *port <= 65535;
+}
+
+HttpGateway::HttpGateway(grpc::Server* grpc_server, MotionStore* store, HttpOptions options)
+    : store_(store), options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  args.SetMaxSendMessageSize(-1);
+  stub_ = v1::MotionDb::NewStub(grpc_server->InProcessChannel(args));
+  Route();
+}
+
+HttpGateway::~HttpGateway() { Stop(); }
+
+void HttpGateway::Route() {
+  http_->set_payload_max_length(static_cast<size_t>(options_.max_body_bytes));
+  // Statuses httplib sets itself (413 oversize body, 404 no route, 400
+  // malformed request) get the API's JSON error body too.
+  http_->set_error_handler(httplib::Server::HandlerWithResponse(
+      [](const httplib::Request&, httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    grpc::StatusCode code = grpc::StatusCode::INVALID_ARGUMENT;
+    std::string message = "bad request";
+    if (res.status == 413) {
+      code = grpc::StatusCode::RESOURCE_EXHAUSTED;
+      message = "request body exceeds the upload limit";
+    } else if (res.status == 404) {
+      code = grpc::StatusCode::NOT_FOUND;
+      message = "no such path";
+    } else if (res.status >= 500) {
+      code = grpc::StatusCode::INTERNAL;
+      message = "internal error";
+    }
+    res.set_content(ErrorJson(grpc::Status(code, message)), "application/json");
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  http_->set_exception_handler(
+      [](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+        SendError(res, grpc::Status(grpc::StatusCode::INTERNAL, "internal error"));
+      });
+  using Req = const httplib::Request&;
+  using Res = httplib::Response&;
+  http_->Get("/api/motions", [this](Req req, Res res) { HandleList(req, res); });
+  http_->Get("/api/motions/([^/]+)", [this](Req req, Res res) { HandleGet(req, res); });
+  http_->Get("/api/motions/([^/]+)/frames",
+             [this](Req req, Res res) { HandleFrames(req, res); });
+  http_->Get("/api/motions/([^/]+)/recording",
+             [this](Req req, Res res) { HandleRecording(req, res); });
+  http_->Post("/api/query", [this](Req req, Res res) { HandleQuery(req, res); });
+  http_->Get("/.*", [this](Req req, Res res) { HandleStatic(req, res); });
+}
+
+Status HttpGateway::Start(const std::string& host, int port, int* bound_port) {
+  const int bound = port == 0 ? http_->bind_to_any_port(host)
+                              : (http_->bind_to_port(host, port) ? port : -1);
+  if (bound <= 0) {
+    return Status::IOError("cannot listen on " + host + ":" + std::to_string(port));
+  }
+  *bound_port = bound;
+  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  return Status::OK();
+}
+
+void HttpGateway::Stop() {
+  http_->stop();
+  if (thread_.joinable()) thread_.join();
+}
+
+void HttpGateway::HandleList(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::ListMotionsRequest request;
+  request.set_label_filter(req.get_param_value("label"));
+  request.set_page_token(req.get_param_value("page_token"));
+  if (st.ok() && req.has_param("page_size")) {
+    int page_size = 0;
+    st = IntParam(req, "page_size", &page_size);
+    request.set_page_size(page_size);
+  }
+  v1::ListMotionsReply reply;
+  if (st.ok()) st = stub_->ListMotions(&ctx, request, &reply);
+  if (!st.ok()) return SendError(res, st);
+  SendJson(res, ListReplyToJson(reply));
+}
+
+void HttpGateway::HandleGet(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::GetMotionRequest request;
+  request.set_motion(req.matches[1]);
+  v1::MotionInfo info;
+  if (st.ok()) st = stub_->GetMotion(&ctx, request, &info);
+  if (!st.ok()) return SendError(res, st);
+  SendJson(res, MotionInfoToJson(info));
+}
+
+void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::ReconstructRequest request;
+  request.set_motion(req.matches[1]);
+  if (st.ok() && req.has_param("segment")) {
+    int segment = 0;
+    st = IntParam(req, "segment", &segment);
+    request.set_segment(segment);
+    request.set_has_segment(true);
+  }
+  if (!st.ok()) return SendError(res, st);
+  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
+      stub_->Reconstruct(&ctx, request);
+  v1::ReconstructChunk chunk;
+  std::vector<std::string> names;
+  double fps = 0.0;
+  int first_frame = -1;
+  std::vector<double> positions;
+  while (reader->Read(&chunk)) {
+    if (first_frame < 0) {
+      names.assign(chunk.point_names().begin(), chunk.point_names().end());
+      fps = chunk.fps();
+      first_frame = chunk.first_frame();
+    }
+    positions.insert(positions.end(), chunk.positions().begin(), chunk.positions().end());
+  }
+  st = reader->Finish();
+  if (!st.ok()) return SendError(res, st);
+  const size_t per_frame = names.size() * 3;
+  const int frames = per_frame == 0 ? 0 : static_cast<int>(positions.size() / per_frame);
+  SendJson(res, FramesToJson(names, fps, first_frame < 0 ? 0 : first_frame, frames,
+                             positions.data()));
+}
+
+void HttpGateway::HandleRecording(const httplib::Request& req, httplib::Response& res) {
+  // The GetMotion call decides auth and existence, exactly as for gRPC;
+  // only then is the recording read.
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::GetMotionRequest request;
+  request.set_motion(req.matches[1]);
+  v1::MotionInfo info;
+  if (st.ok()) st = stub_->GetMotion(&ctx, request, &info);
+  if (!st.ok()) return SendError(res, st);
+  Eigen::MatrixXd recording;
+  const Status read = store_->GetRecording(info.name(), &recording);
+  if (!read.ok()) {
+    return SendError(res, ToGrpcStatus(read));
+  }
+  const std::vector<std::string> names(info.point_names().begin(), info.point_names().end());
+  if (recording.cols() != static_cast<Eigen::Index>(names.size() * 3)) {
+    return SendError(res, grpc::Status(grpc::StatusCode::INTERNAL,
+                                       "recording does not match the motion's points"));
+  }
+  // Row-major frames, as Reconstruct sends them.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows =
+      recording;
+  SendJson(res, FramesToJson(names, info.fps(), 0, static_cast<int>(rows.rows()), rows.data()));
+}
+
+void HttpGateway::HandleQuery(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::QueryRequest request;
+  v1::QueryReply reply;
+  grpc::Status parsed = st.ok() ? QueryRequestFromJson(req.body, &request) : st;
+  if (st.ok() && !parsed.ok()) {
+    // The token comes before the body, as in gRPC: the service checks it
+    // first, so an empty query tells whether this caller sees body errors.
+    grpc::ClientContext probe;
+    PrepareContext(req, &probe);
+    const grpc::Status auth = stub_->Query(&probe, v1::QueryRequest(), &reply);
+    st = auth.error_code() == grpc::StatusCode::UNAUTHENTICATED ? auth : parsed;
+  }
+  if (st.ok()) st = stub_->Query(&ctx, request, &reply);
+  if (!st.ok()) return SendError(res, st);
+  SendJson(res, QueryReplyToJson(reply));
+}
+
+void HttpGateway::HandleStatic(const httplib::Request& req, httplib::Response& res) {
+  std::string relative;
+  const grpc::Status not_found(grpc::StatusCode::NOT_FOUND, "no such file");
+  if (req.path.rfind("/api/", 0) == 0 || !SafeRelativePath(req.path, &relative)) {
+    return SendError(res, not_found);
+  }
+  const std::filesystem::path file = std::filesystem::path(options_.static_dir) / relative;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return SendError(res, not_found);
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream data;
+  data << in.rdbuf();
+  if (!in) return SendError(res, not_found);
+  res.status = 200;
+  res.set_content(data.str(), ContentType(relative));
+}
+
+}  // namespace motiondb
