@@ -241,6 +241,12 @@ if(MOTIONDB_BUILD_TESTS)
     set_tests_properties(python_client_test PROPERTIES
       FIXTURES_REQUIRED python_client SKIP_RETURN_CODE 77 TIMEOUT 300
       ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
+    # The browser viewer in headless Chromium (tests/viewer_test.py; exit 77 =
+    # skipped: no chromium outside CI). Screenshots go to test-artifacts/.
+    add_test(NAME viewer_test
+      COMMAND ${MOTIONDB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tests/viewer_test.py)
+    set_tests_properties(viewer_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+      ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()
 

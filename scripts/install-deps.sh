@@ -12,6 +12,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libssl-dev
   python3-grpcio python3-protobuf python3-numpy python3-matplotlib python3-venv
   python3-setuptools
+  libcpp-httplib-dev libjs-three chromium
 )
 
 missing=()

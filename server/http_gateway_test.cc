@@ -1,0 +1,260 @@
+// The HTTP gateway over a real MotionDbService and MotionStore: static
+// files and path traversal, the token, error codes and HTTP statuses,
+// body size limit, and API answers equal to the gRPC ones.
+#include "server/http_gateway.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "index/motion_store.h"
+#include "motiondb.grpc.pb.h"
+#include "server/service.h"
+#include "tests/test_util.h"
+
+namespace motiondb {
+namespace {
+
+using nlohmann::json;
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+class HttpGatewayTest : public ::testing::Test {
+ protected:
+  void TearDown() override {
+    http_.reset();
+    if (server_ != nullptr) server_->Shutdown();
+    server_.reset();
+    service_.reset();
+    store_.reset();
+    std::error_code ec;
+    if (!dir_.empty()) std::filesystem::remove_all(dir_, ec);
+  }
+
+  // A service (with `token`, if any) holding two synthetic motions, and the
+  // gateway on a free loopback port.
+  void Start(const std::string& token = "", int64_t max_body_bytes = int64_t{1} << 20) {
+    dir_ = testing_util::MakeTempDir("motiondb-http-test");
+    ASSERT_TRUE(MotionStore::Open(dir_ + "/db.sqlite", &store_).ok());
+    for (const char* style : {"walk", "run", "wave"}) {
+      IngestResult result;
+      const Motion motion = testing_util::SynthMotion(style, 3.0, 7, style);
+      ASSERT_TRUE(store_->Ingest(motion, std::string(style) + "-hash", IngestOptions(), &result)
+                      .ok());
+    }
+    ServiceOptions options;
+    options.token = token;
+    options.fit_workers = 1;
+    service_ = std::make_unique<MotionDbService>(store_.get(), options);
+    grpc::ServerBuilder builder;
+    builder.RegisterService(service_.get());
+    server_ = builder.BuildAndStart();  // in-process channel only
+    ASSERT_NE(server_, nullptr);
+    std::filesystem::create_directories(dir_ + "/root/sub");
+    WriteFile(dir_ + "/root/index.html", "<html>viewer</html>");
+    WriteFile(dir_ + "/root/sub/page.js", "let x = 1;");
+    WriteFile(dir_ + "/root/.hidden", "hidden");
+    WriteFile(dir_ + "/secret.txt", "secret");
+    HttpOptions http;
+    http.static_dir = dir_ + "/root";
+    http.max_body_bytes = max_body_bytes;
+    http_ = std::make_unique<HttpGateway>(server_.get(), store_.get(), http);
+    ASSERT_TRUE(http_->Start("127.0.0.1", 0, &port_).ok());
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    stub_ = v1::MotionDb::NewStub(server_->InProcessChannel(grpc::ChannelArguments()));
+  }
+
+  httplib::Headers Auth(const std::string& token) {
+    return token.empty() ? httplib::Headers() : httplib::Headers{{"Authorization", "Bearer " + token}};
+  }
+
+  // Status and the JSON error code ("" when the body is no error object).
+  void ExpectError(const httplib::Result& res, int status, const std::string& code) {
+    ASSERT_TRUE(res) << "no response";
+    EXPECT_EQ(res->status, status) << res->body;
+    const json body = json::parse(res->body, nullptr, false);
+    ASSERT_TRUE(body.is_object()) << res->body;
+    EXPECT_EQ(body["error"]["code"], code) << res->body;
+    EXPECT_TRUE(body["error"]["message"].is_string()) << res->body;
+  }
+
+  std::string dir_;
+  std::unique_ptr<MotionStore> store_;
+  std::unique_ptr<MotionDbService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<HttpGateway> http_;
+  std::unique_ptr<httplib::Client> client_;
+  std::unique_ptr<v1::MotionDb::Stub> stub_;
+  int port_ = 0;
+};
+
+TEST_F(HttpGatewayTest, ServesStaticFilesAndNothingOutsideTheirFolder) {
+  Start();
+  auto res = client_->Get("/");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(res->body, "<html>viewer</html>");
+  EXPECT_EQ(res->get_header_value("Content-Type"), "text/html; charset=utf-8");
+  res = client_->Get("/sub/page.js");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(res->body, "let x = 1;");
+  for (const char* path : {"/../secret.txt", "/%2e%2e/secret.txt", "/sub/../../secret.txt",
+                           "/sub/%2E%2E/%2E%2E/secret.txt", "/..%2fsecret.txt", "//secret.txt",
+                           "/.hidden", "/sub/", "/sub", "/missing.html", "/api/unknown",
+                           "/index.html%00.js", "/sub\\..\\..\\secret.txt"}) {
+    SCOPED_TRACE(path);
+    ExpectError(client_->Get(path), 404, "NOT_FOUND");
+  }
+}
+
+TEST_F(HttpGatewayTest, TheTokenGuardsEveryApiCall) {
+  Start("s3cret");
+  for (const std::string& token : {std::string(), std::string("wrong")}) {
+    SCOPED_TRACE("token '" + token + "'");
+    ExpectError(client_->Get("/api/motions", Auth(token)), 401, "UNAUTHENTICATED");
+    ExpectError(client_->Get("/api/motions/walk", Auth(token)), 401, "UNAUTHENTICATED");
+    ExpectError(client_->Get("/api/motions/nope", Auth(token)), 401, "UNAUTHENTICATED");
+    ExpectError(client_->Get("/api/motions/walk/frames", Auth(token)), 401, "UNAUTHENTICATED");
+    ExpectError(client_->Get("/api/motions/walk/recording", Auth(token)), 401,
+                "UNAUTHENTICATED");
+    // The token is checked before the body, as in gRPC.
+    ExpectError(client_->Post("/api/query", Auth(token), "{bad json", "application/json"), 401,
+                "UNAUTHENTICATED");
+    ExpectError(client_->Post("/api/query", Auth(token), R"({"motion": "walk"})",
+                              "application/json"),
+                401, "UNAUTHENTICATED");
+  }
+  ExpectError(client_->Get("/api/motions", {{"Authorization", "Bearer s3cre\x01t"}}), 401,
+              "UNAUTHENTICATED");
+  auto res = client_->Get("/api/motions", Auth("s3cret"));
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  res = client_->Post("/api/query", Auth("s3cret"), R"({"motion": "walk"})", "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  // The page itself carries no data.
+  res = client_->Get("/");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+}
+
+TEST_F(HttpGatewayTest, ErrorsCarryTheGrpcCodeAndAFittingStatus) {
+  Start();
+  auto query = [this](const std::string& body) {
+    return client_->Post("/api/query", body, "application/json");
+  };
+  ExpectError(query(R"({"motion": "walk", "weights": {"head": -1}})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "weights": {"tail": 1}})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "weights": {"head": "x"}})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "weights": [1]})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "k": 0})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "k": 1.5})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "colour": 1})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"k": 3})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query("not json"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "nope"})"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/nope"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/nope/frames"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/nope/recording"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk/frames?segment=x"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions/walk/frames?segment=99"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions?page_size=5000"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions?page_token=garbage"), 400, "INVALID_ARGUMENT");
+}
+
+TEST_F(HttpGatewayTest, OversizeBodiesAre413) {
+  Start("", 4096);
+  const std::string body = R"({"motion": "walk", "label": ")" + std::string(8192, 'x') + "\"}";
+  ExpectError(client_->Post("/api/query", body, "application/json"), 413, "RESOURCE_EXHAUSTED");
+  auto res = client_->Post("/api/query", R"({"motion": "walk"})", "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+}
+
+TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
+  Start();
+  const std::string weights = R"({"head": 0, "trunk": 0.5, "left_leg": 2})";
+  auto res = client_->Post("/api/query", R"({"motion": "walk", "k": 5, "weights": )" +
+                                             weights + "}",
+                           "application/json");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const json hits = json::parse(res->body)["hits"];
+  v1::QueryRequest request;
+  request.set_motion("walk");
+  request.set_k(5);
+  (*request.mutable_weights())["head"] = 0;
+  (*request.mutable_weights())["trunk"] = 0.5;
+  (*request.mutable_weights())["left_leg"] = 2;
+  v1::QueryReply reply;
+  grpc::ClientContext ctx;
+  ASSERT_TRUE(stub_->Query(&ctx, request, &reply).ok());
+  ASSERT_EQ(hits.size(), static_cast<size_t>(reply.hits_size()));
+  ASSERT_GT(hits.size(), 0u);
+  for (int i = 0; i < reply.hits_size(); ++i) {
+    EXPECT_EQ(hits[i]["motion"], reply.hits(i).motion());
+    EXPECT_EQ(hits[i]["start"], reply.hits(i).start());
+    EXPECT_EQ(hits[i]["end"], reply.hits(i).end());
+    EXPECT_DOUBLE_EQ(hits[i]["distance"].get<double>(), reply.hits(i).distance());
+    EXPECT_EQ(hits[i]["part_distances"].size(), 6u);
+  }
+
+  res = client_->Get("/api/motions?page_size=2");
+  ASSERT_TRUE(res);
+  json page = json::parse(res->body);
+  ASSERT_EQ(page["motions"].size(), 2u);
+  EXPECT_EQ(page["motions"][0]["name"], "run");
+  res = client_->Get("/api/motions?page_size=2&page_token=" +
+                     page["next_page_token"].get<std::string>());
+  ASSERT_TRUE(res);
+  page = json::parse(res->body);
+  ASSERT_EQ(page["motions"].size(), 1u);
+  EXPECT_EQ(page["motions"][0]["name"], "wave");
+  EXPECT_EQ(page["next_page_token"], "");
+
+  res = client_->Get("/api/motions/walk");
+  ASSERT_TRUE(res);
+  const json info = json::parse(res->body);
+  EXPECT_EQ(info["frames"], 180);
+  EXPECT_EQ(info["body_parts"].size(), 6u);
+  for (const char* what : {"frames", "recording"}) {
+    SCOPED_TRACE(what);
+    res = client_->Get(std::string("/api/motions/walk/") + what);
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    const json take = json::parse(res->body);
+    EXPECT_EQ(take["frames"], 180);
+    EXPECT_EQ(take["point_names"], info["point_names"]);
+    EXPECT_EQ(take["positions"].size(), 180 * 3 * info["point_names"].size());
+  }
+}
+
+TEST(HttpAddressTest, ParsesHostPortAndPortAlone) {
+  std::string host;
+  int port = 0;
+  ASSERT_TRUE(ParseHttpAddress("8080", &host, &port));
+  EXPECT_EQ(host, "127.0.0.1");
+  EXPECT_EQ(port, 8080);
+  ASSERT_TRUE(ParseHttpAddress("0.0.0.0:0", &host, &port));
+  EXPECT_EQ(host, "0.0.0.0");
+  EXPECT_EQ(port, 0);
+  ASSERT_TRUE(ParseHttpAddress("[::1]:9", &host, &port));
+  EXPECT_EQ(host, "::1");
+  for (const char* bad : {"", ":80", "host:", "host:x", "host:70000", "123456"}) {
+    EXPECT_FALSE(ParseHttpAddress(bad, &host, &port)) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace motiondb
