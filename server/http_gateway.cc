@@ -1,5 +1,8 @@
 #include "server/http_gateway.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <cerrno>
 #include <chrono>
 #include <climits>
@@ -94,6 +97,24 @@ bool SafeRelativePath(const std::string& path, std::string* relative) {
   return true;
 }
 
+// "localhost", an IPv4 address in 127.0.0.0/8, or ::1.
+bool IsLoopbackHost(const std::string& host) {
+  if (host == "localhost") return true;
+  in_addr v4;
+  if (inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6;
+  return inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
+}
+
+// The host name of a Host header ("h:80" -> "h", "[::1]:80" -> "::1").
+std::string HostHeaderName(const std::string& header) {
+  if (!header.empty() && header[0] == '[') {
+    const size_t close = header.find(']');
+    return close == std::string::npos ? header : header.substr(1, close - 1);
+  }
+  return header.substr(0, header.find(':'));
+}
+
 const char* ContentType(const std::string& path) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".html") return "text/html; charset=utf-8";
@@ -165,6 +186,18 @@ void HttpGateway::Route() {
       [](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
         SendError(res, grpc::Status(grpc::StatusCode::INTERNAL, "internal error"));
       });
+  // On a loopback address only loopback names are answered: a web page
+  // whose name was rebound to 127.0.0.1 (DNS rebinding) must not read the API.
+  http_->set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (!loopback_ || IsLoopbackHost(HostHeaderName(req.get_header_value("Host")))) {
+      return httplib::Server::HandlerResponse::Unhandled;
+    }
+    res.status = 403;
+    res.set_content(ErrorJson(grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                                           "Host must be a loopback name on a loopback listener")),
+                    "application/json");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   using Req = const httplib::Request&;
   using Res = httplib::Response&;
   http_->Get("/api/motions", [this](Req req, Res res) { HandleList(req, res); });
@@ -184,6 +217,7 @@ Status HttpGateway::Start(const std::string& host, int port, int* bound_port) {
     return Status::IOError("cannot listen on " + host + ":" + std::to_string(port));
   }
   *bound_port = bound;
+  loopback_ = IsLoopbackHost(host);
   thread_ = std::thread([this] { http_->listen_after_bind(); });
   return Status::OK();
 }

@@ -10,7 +10,8 @@
 //   GET  /api/motions/NAME/recording                   the kept recording
 //   POST /api/query   {"motion", "segment", "k", "weights", "label", "offset"}
 // Errors: {"error": {"code": GRPC_CODE_NAME, "message": ...}} with the HTTP
-// status of server/http_json.h HttpStatusFor.
+// status of server/http_json.h HttpStatusFor. On a loopback address a
+// request whose Host is not a loopback name is 403 (DNS rebinding).
 #ifndef MOTIONDB_SERVER_HTTP_GATEWAY_H_
 #define MOTIONDB_SERVER_HTTP_GATEWAY_H_
 
@@ -73,6 +74,7 @@ class HttpGateway {
   std::shared_ptr<v1::MotionDb::Stub> stub_;
   MotionStore* store_;
   HttpOptions options_;
+  bool loopback_ = false;  // bound to a loopback address (Host check)
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
 };

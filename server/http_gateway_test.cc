@@ -240,6 +240,20 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
   }
 }
 
+TEST_F(HttpGatewayTest, ALoopbackListenerAnswersOnlyLoopbackNames) {
+  Start();
+  for (const char* host : {"localhost", "localhost:8080", "127.0.0.1:1", "[::1]:80"}) {
+    auto res = client_->Get("/api/motions", {{"Host", host}});
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << host;
+  }
+  for (const char* host : {"evil.example", "evil.example:8080", "127.0.0.1.evil.example"}) {
+    SCOPED_TRACE(host);
+    ExpectError(client_->Get("/api/motions", {{"Host", host}}), 403, "PERMISSION_DENIED");
+    ExpectError(client_->Get("/", {{"Host", host}}), 403, "PERMISSION_DENIED");
+  }
+}
+
 TEST(HttpAddressTest, ParsesHostPortAndPortAlone) {
   std::string host;
   int port = 0;

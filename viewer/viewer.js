@@ -349,7 +349,8 @@ function renderList() {
   const needle = $('search').value.toLowerCase();
   const list = $('motions');
   list.textContent = '';
-  const shown = motions.filter((m) => m.name.toLowerCase().includes(needle));
+  const shown = motions.filter((m) => m.name.toLowerCase().includes(needle) ||
+                                      m.label.toLowerCase().includes(needle));
   for (const m of shown) {
     const li = document.createElement('li');
     li.dataset.name = m.name;
