@@ -228,6 +228,38 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(err.exception.code.name, "INVALID_ARGUMENT")
         self.assertIn("frame 7, point '%s'" % names[1], err.exception.message)
 
+        # Extend and generate from the kept recording.
+        ext = db.extend(q, 1.0)
+        self.assertEqual(ext.frames, info.frames + int(round(info.fps)))
+        self.assertEqual((ext.point_names, ext.first_frame), (list(info.point_names), 0))
+        cut = int(0.6 * info.frames)
+        early = db.extend(q, 0.5, from_frame=cut)
+        self.assertEqual(early.frames, cut + int(round(0.5 * info.fps)))
+        # The fitted frames meet the recording where the continuation starts.
+        self.assertLess(motiondb.mpjpe_mm(orig[cut - 1:cut], early.positions[cut - 1:cut]), 20.0)
+        gen = db.generate(q, tempo=2.0, seconds=3.0)
+        self.assertEqual(gen.frames, int(round(3.0 * info.fps)))
+        self.assertEqual([p.motion for p in gen.parts], [q])
+        np.testing.assert_allclose(gen.parts[0].frequencies_hz,
+                                   [2 * f for f in gen.parts[0].stored_frequencies_hz])
+        self.assertTrue(np.isfinite(gen.positions).all())
+        other_motion = sorted(n for n in by_name if n != q)[0]
+        seq = db.generate(q, seconds=4.0, then=[other_motion], transition=1.0)
+        self.assertEqual([p.motion for p in seq.parts], [q, other_motion])
+        self.assertEqual(seq.parts[0].end_frame, seq.parts[1].first_frame)
+        self.assertLess(seq.parts[0].switch_start, seq.parts[0].switch_end)
+        for call, code in ((lambda: db.generate(q, tempo=5.0), "INVALID_ARGUMENT"),
+                           (lambda: db.generate(q, seconds=0.0), "INVALID_ARGUMENT"),
+                           (lambda: db.generate("no_such_motion"), "NOT_FOUND"),
+                           (lambda: db.generate(q, segment=999), "NOT_FOUND"),
+                           (lambda: db.extend(q, -1.0), "INVALID_ARGUMENT"),
+                           (lambda: db.extend(q, 1.0, from_frame=info.frames + 1),
+                            "INVALID_ARGUMENT"),
+                           (lambda: db.extend("no_such_motion", 1.0), "NOT_FOUND")):
+            with self.assertRaises(motiondb.MotionDbError) as err:
+                call()
+            self.assertEqual(err.exception.code.name, code, err.exception.message)
+
         # The example figure.
         png = os.path.join(self.tmp, "fig.png")
         out = subprocess.run(
@@ -238,6 +270,7 @@ class PythonClientTest(unittest.TestCase):
             capture_output=True, text=True, env=dict(os.environ, MPLBACKEND="Agg"))
         self.assertEqual(out.returncode, 0, out.stderr)
         self.assertIn("MPJPE recomputed", out.stdout)
+        self.assertIn("extension from frame", out.stdout)
         with open(png, "rb") as f:
             self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
         self.assertGreater(os.path.getsize(png), 20000)

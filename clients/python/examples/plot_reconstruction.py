@@ -3,7 +3,10 @@
 
 Like the paper's figures: for a few joints, x/y/z over time of the recorded
 motion (solid) and of the centralized-network reconstruction the server
-stores (dashed), segment boundaries as vertical lines.
+stores (dashed), segment boundaries as vertical lines; and an extension
+(dotted): the server's generator fitted on the first --extend-from of the
+frames (default 0.6) and continued for --extend-seconds (default 1), drawn
+against what was recorded after that point.
 
     python3 clients/python/examples/plot_reconstruction.py \
         --server 127.0.0.1:50051 --motion 16_09 \
@@ -58,6 +61,19 @@ def default_points(info, names):
     return [p for p in chosen if p in names] or names[:3]
 
 
+def print_extension_errors(original, ext, cut):
+    """MPJPE of the extension against the recording over 0.5 s and 1 s past `cut`."""
+    names = [n for n in ext.point_names if n in original]
+    recorded = np.stack([original[n] for n in names], axis=1)
+    for horizon in (0.5, 1.0):
+        end = min(cut + int(round(horizon * ext.fps)), ext.frames, recorded.shape[0])
+        if end <= cut:
+            continue
+        err = motiondb.mpjpe_mm(recorded[cut:end],
+                                np.stack([ext.point(n)[cut:end] for n in names], axis=1))
+        print("extension from frame %d: MPJPE over the next %.1f s %.1f mm" % (cut, horizon, err))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--server", default=os.environ.get("MOTIONDB_SERVER", "127.0.0.1:50051"))
@@ -67,12 +83,22 @@ def main():
     ap.add_argument("--motiondb", help="motiondb CLI used to read --original")
     ap.add_argument("--points", help="comma-separated joints/markers (default: feet, hand, head)")
     ap.add_argument("--out", default=None, help="PNG path (default NAME.png)")
+    ap.add_argument("--extend-from", type=float, default=0.6,
+                    help="fraction of the frames the extension is fitted on (0 = no extension)")
+    ap.add_argument("--extend-seconds", type=float, default=1.0,
+                    help="seconds the extension continues past that point")
     args = ap.parse_args()
+    if not 0 <= args.extend_from < 1:
+        sys.exit("plot_reconstruction: --extend-from must be in [0, 1)")
 
     with motiondb.Client(args.server, token=args.token) as db:
         try:
             info = db.get(args.motion)
             rec = db.reconstruct(args.motion)
+            ext, cut = None, 0
+            if args.extend_from > 0:
+                cut = int(round(args.extend_from * info.frames))
+                ext = db.extend(args.motion, args.extend_seconds, from_frame=cut)
         except motiondb.MotionDbError as err:
             sys.exit("plot_reconstruction: %s" % err)
     points = args.points.split(",") if args.points else default_points(info, rec.point_names)
@@ -98,6 +124,11 @@ def main():
             if original is not None and p in original:
                 ax.plot(t, original[p][:, col], "k-", lw=1.2, label="recorded")
             ax.plot(t, r[:, col], "r--", lw=1.0, label="network")
+            if ext is not None:
+                ahead = slice(cut, ext.frames)
+                ax.plot(ext.times()[ahead], ext.point(p)[ahead, col], "b:", lw=1.4,
+                        label="extension")
+                ax.axvline(cut / rec.fps, color="b", lw=0.6)
             for seg in info.segments[1:]:
                 ax.axvline(seg.start / rec.fps, color="0.6", lw=0.6)
             ax.set_title("%s %s (mm)" % (p, axis), fontsize=9)
@@ -110,6 +141,8 @@ def main():
     fig.tight_layout()
     out = args.out or args.motion + ".png"
     fig.savefig(out, dpi=110)
+    if ext is not None and original is not None:
+        print_extension_errors(original, ext, cut)
     if original is not None:
         both = [n for n in rec.point_names if n in original]
         err = motiondb.mpjpe_mm(np.stack([original[n] for n in both], axis=1),
