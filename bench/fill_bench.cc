@@ -4,7 +4,7 @@
 // frames), then every method fills them. Prints the mean Euclidean error
 // per gap length and method over all planted samples, the combined fill's
 // ratio to the best baseline, and each method's speed in multiples of real
-// time (thread CPU time).
+// time (thread CPU time; comb_rt: the combined fill's, per take and length).
 //   build/fill_bench [--gaps-per-take 20] [--seed 1]
 #include <algorithm>
 #include <cmath>
@@ -77,7 +77,8 @@ struct Totals {
 // adds the errors and times to `totals`. Returns false when the take is
 // too short for the gaps.
 bool RunLength(const Motion& m, int li, int count, std::mt19937* rng,
-               Totals* totals, double per_method_error[kNumMethods]) {
+               Totals* totals, double per_method_error[kNumMethods],
+               double* combined_speed) {
   const int length = std::max(1, static_cast<int>(std::lround(kGapSeconds[li] * m.fps)));
   if (m.frames() < length + 4) return false;
   const std::vector<Planted> gaps = PlantGaps(m, length, count, rng);
@@ -93,7 +94,11 @@ bool RunLength(const Motion& m, int li, int count, std::mt19937* rng,
     GapFillReport report;
     const double t0 = bench::ThreadCpuSeconds();
     const Status s = FillGaps(options, &filled, &report);
-    totals->cpu_s[k] += bench::ThreadCpuSeconds() - t0;
+    const double cpu = bench::ThreadCpuSeconds() - t0;
+    totals->cpu_s[k] += cpu;
+    if (kMethods[k] == FillMethod::kCombined) {
+      *combined_speed = m.duration_s() / std::max(1e-9, cpu);
+    }
     totals->take_s[k] += m.duration_s();
     if (!s.ok()) {
       std::fprintf(stderr, "%s\n", s.ToString().c_str());
@@ -140,8 +145,9 @@ int Run(int count, unsigned seed) {
     return 1;
   }
   Totals totals;
-  std::printf("%-48s %5s %6s %6s %6s %9s %9s %9s %9s\n", "take", "pts", "frames",
-              "fps", "gap_s", "linear", "spline", "svd", "combined");
+  std::printf("%-48s %5s %6s %6s %6s %9s %9s %9s %9s %8s\n", "take", "pts",
+              "frames", "fps", "gap_s", "linear", "spline", "svd", "combined",
+              "comb_rt");
   for (const char* take : kTakes) {
     Motion m;
     const Status s = ReadMotionFile(data + "/" + take, ReadOptions(), &m);
@@ -151,11 +157,11 @@ int Run(int count, unsigned seed) {
     }
     std::mt19937 rng(seed);
     for (int li = 0; li < kNumLengths; ++li) {
-      double e[kNumMethods];
-      if (!RunLength(m, li, count, &rng, &totals, e)) continue;
-      std::printf("%-48s %5d %6d %6.0f %6.1f %9.2f %9.2f %9.2f %9.2f\n", take,
-                  m.points(), m.frames(), m.fps, kGapSeconds[li], e[0], e[1],
-                  e[2], e[3]);
+      double e[kNumMethods], speed = 0.0;
+      if (!RunLength(m, li, count, &rng, &totals, e, &speed)) continue;
+      std::printf("%-48s %5d %6d %6.0f %6.1f %9.2f %9.2f %9.2f %9.2f %7.0fx\n",
+                  take, m.points(), m.frames(), m.fps, kGapSeconds[li], e[0],
+                  e[1], e[2], e[3], speed);
       std::fflush(stdout);
     }
   }

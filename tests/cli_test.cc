@@ -31,6 +31,8 @@
 
 #include "clients/cli/command_line.h"
 #include "clients/cli/json_output.h"
+#include "core/base/motion.h"
+#include "core/io/motion_io.h"
 #include "tests/test_util.h"
 
 extern char** environ;
@@ -559,7 +561,7 @@ TEST_F(CliTest, UnreachableServerIsRuntimeError) {
 }
 
 TEST_F(CliTest, EveryCommandHasHelp) {
-  for (const char* cmd : {"inspect", "fit", "convert", "synth", "ingest",
+  for (const char* cmd : {"inspect", "fit", "convert", "fill", "synth", "ingest",
                           "query", "reconstruct", "list", "info", "delete",
                           "stats", "resegment"}) {
     RunResult r = Run({cmd, "--help"});
@@ -589,6 +591,10 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"fit", tmp_ + "/x.bvh", "--segments", "10,x"}, "--segments"},
       {{"fit", tmp_ + "/x.bvh", "--out", "a.json"}, "--out"},
       {{"convert", tmp_ + "/x.bvh"}, "--out"},
+      {{"fill", tmp_ + "/x.bvh"}, "--out"},
+      {{"fill", tmp_ + "/x.bvh", "--out", tmp_ + "/y.json"}, "--out"},
+      {{"fill", tmp_ + "/x.bvh", "--out", tmp_ + "/y.csv", "--method", "magic"},
+       "--method"},
       {{"synth"}, "--out"},
       {{"synth", "--out", tmp_ + "/s", "--count", "0"}, "--count"},
       {{"ingest"}, "PATH"},
@@ -1029,6 +1035,150 @@ TEST_F(CliTest, InspectCountsMissingPointSamplesAndCoordinates) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Num(Json(r), "missing_samples"), 0) << r.out;
   EXPECT_EQ(Num(Json(r), "missing_coordinates"), 0) << r.out;
+}
+
+// Checks `out` (written by fill from `in`): same frames and points, every
+// point with data complete, recorded samples within 0.01 mm, and for C3D
+// the input's residuals kept and filled samples at residual 0.
+void ExpectFilledCopy(const Motion& in, const Eigen::MatrixXf& in_residuals,
+                      const std::string& out, int64_t* filled) {
+  Motion m;
+  Eigen::MatrixXf res;
+  ASSERT_TRUE(ReadMotionFileWithResiduals(out, ReadOptions(), &m, &res).ok());
+  ASSERT_EQ(m.frames(), in.frames());
+  ASSERT_EQ(m.point_names, in.point_names);
+  const bool c3d = out.size() > 4 && out.substr(out.size() - 4) == ".c3d";
+  *filled = 0;
+  for (int p = 0; p < in.points(); ++p) {
+    bool has_data = false;
+    for (int f = 0; f < in.frames() && !has_data; ++f) {
+      has_data = in.positions.block<1, 3>(f, 3 * p).allFinite();
+    }
+    for (int f = 0; f < in.frames(); ++f) {
+      const auto was = in.positions.block<1, 3>(f, 3 * p);
+      const auto now = m.positions.block<1, 3>(f, 3 * p);
+      if (!has_data) {
+        ASSERT_TRUE(now.array().isNaN().all()) << p << " " << f;
+        continue;
+      }
+      ASSERT_TRUE(now.allFinite()) << out << ": point " << p << " frame " << f;
+      if (!was.allFinite()) {
+        ++*filled;
+        if (c3d) {
+          EXPECT_EQ(res(f, p), 0.0f);
+        }
+        continue;
+      }
+      ASSERT_LE((now - was).cwiseAbs().maxCoeff(), 0.01) << p << " " << f;
+      if (c3d && std::isfinite(in_residuals(f, p))) {
+        ASSERT_EQ(res(f, p), in_residuals(f, p)) << p << " " << f;
+      }
+    }
+  }
+}
+
+// Real gaps (QTM take with occlusions): filled in every output format.
+TEST_F(CliTest, FillRealGapsInEveryFormat) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string in =
+      testing_util::DataPath("numediart_mocaprecovery/03_rolling.c3d");
+  Motion rec;
+  Eigen::MatrixXf rec_res;
+  ASSERT_TRUE(
+      ReadMotionFileWithResiduals(in, ReadOptions(), &rec, &rec_res).ok());
+  for (const char* ext : {".csv", ".trc", ".c3d"}) {
+    SCOPED_TRACE(ext);
+    const std::string out = tmp_ + "/rolling" + ext;
+    RunResult r = Run({"fill", in, "--out", out, "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const JsonValue v = Json(r);
+    for (const char* key : {"filled_samples", "gaps", "longest_gap_s",
+                            "points_without_data", "seconds"}) {
+      ASSERT_TRUE(Find(v, key) != nullptr) << key << ": " << r.out;
+    }
+    EXPECT_GT(Num(v, "gaps"), 0);
+    EXPECT_GT(Num(v, "longest_gap_s"), 0);
+    EXPECT_TRUE(Find(v, "points_without_data")->is_array());
+    int64_t filled = 0;
+    ExpectFilledCopy(rec, rec_res, out, &filled);
+    EXPECT_EQ(Num(v, "filled_samples"), filled);
+    EXPECT_GT(filled, 0);
+    // A filled file has nothing left to fill.
+    r = Run({"fill", out, "--out", tmp_ + "/again" + ext, "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(Num(Json(r), "filled_samples"), 0) << r.out;
+  }
+  // The text form.
+  RunResult r = Run({"fill", in, "--out", tmp_ + "/text.csv"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("wrote " + tmp_ + "/text.csv: 2305 frames, 68 points; "
+                        "filled ", 0),
+            0u)
+      << r.out;
+}
+
+// Bad input exits 2, an unwritable output 1; neither leaves a file.
+TEST_F(CliTest, FillRefusesBadInputAndLeavesNoPartialOutput) {
+  const std::string empty = tmp_ + "/empty.csv";
+  std::ofstream(empty) << "frame,time_s,A_x,A_y,A_z\n0,0,,,\n1,0.01,,,\n";
+  RunResult r = Run({"fill", empty, "--out", tmp_ + "/o.csv"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("no point has a recorded sample"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(tmp_ + "/o.csv"));
+  const std::string inf = tmp_ + "/inf.csv";
+  std::ofstream(inf) << "frame,time_s,A_x,A_y,A_z\n0,0,1,2,3\n1,0.01,inf,2,3\n";
+  r = Run({"fill", inf, "--out", tmp_ + "/o.csv"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("inf.csv"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp_ + "/o.csv"));
+  // NaN cells are missing samples, and get filled.
+  const std::string nan = tmp_ + "/nan.csv";
+  std::ofstream(nan) << "frame,time_s,A_x,A_y,A_z\n0,0,1,2,3\n1,0.01,nan,nan,"
+                        "nan\n2,0.02,3,4,5\n";
+  r = Run({"fill", nan, "--out", tmp_ + "/nan_filled.csv", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "filled_samples"), 1);
+  Motion filled;
+  ASSERT_TRUE(
+      ReadMotionFile(tmp_ + "/nan_filled.csv", ReadOptions(), &filled).ok());
+  EXPECT_NEAR(filled.positions(1, 0), 2.0, 1e-6);
+  EXPECT_NEAR(filled.positions(1, 2), 4.0, 1e-6);
+  // Unwritable: a missing folder, and a folder without write permission
+  // (an earlier file there is left untouched).
+  r = Run({"fill", nan, "--out", tmp_ + "/no/such/dir/o.c3d"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("no/such/dir/o.c3d"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  const std::string locked = tmp_ + "/locked";
+  fs::create_directory(locked);
+  std::ofstream(locked + "/o.trc") << "old";
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+  r = Run({"fill", nan, "--out", locked + "/o.trc"});
+  fs::permissions(locked, fs::perms::owner_all);
+  if (geteuid() != 0) {  // root writes anyway
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(ReadAll(locked + "/o.trc"), "old");
+  }
+  for (const auto& e : fs::directory_iterator(locked)) {
+    EXPECT_EQ(e.path().filename(), "o.trc") << "left behind: " << e.path();
+  }
+}
+
+// A truncated C3D reads its complete frames; inspect says so.
+TEST_F(CliTest, InspectSaysAFileIsTruncated) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string c3d = testing_util::DataPath("ezc3d_testfiles/Optotrak.c3d");
+  RunResult r = Run({"inspect", c3d, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "frames"), 29);
+  EXPECT_EQ(Find(Json(r), "truncated")->get<bool>(), true) << r.out;
+  r = Run({"inspect", c3d});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("warning: file is truncated: 1149 frames stated, 29 "
+                       "complete frames"),
+            std::string::npos)
+      << r.out;
 }
 
 // An .amc without a skeleton beside it fails on its own (before any RPC),

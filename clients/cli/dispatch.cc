@@ -21,6 +21,7 @@ const Command kCommands[] = {
     {"inspect", RunInspect, "show a motion file's frames, rate and joints"},
     {"fit", RunFit, "fit a centralized network to a file; report the error"},
     {"convert", RunConvert, "write a motion file's positions as CSV or TRC"},
+    {"fill", RunFill, "fill a motion file's missing samples; write it"},
     {"synth", RunSynth, "write a synthetic (generated) BVH corpus"},
     {"ingest", RunIngest, "upload files/directories to the server"},
     {"query", RunQuery, "find the moments of stored motions like a motion, with spans"},

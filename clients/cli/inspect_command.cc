@@ -61,6 +61,13 @@ void Inspect(const Motion& motion, InspectReport* report) {
   }
 }
 
+bool IsTruncated(const Motion& motion) {
+  for (const std::string& w : motion.warnings) {
+    if (w.rfind("file is truncated", 0) == 0) return true;
+  }
+  return false;
+}
+
 void PrintInspectJson(const Motion& motion, const InspectReport& report) {
   Json body_parts = Json::object();
   for (int part = 0; part < kNumBodyParts; ++part) {
@@ -79,6 +86,8 @@ void PrintInspectJson(const Motion& motion, const InspectReport& report) {
   out["unassigned"] = report.unassigned;
   out["missing_samples"] = report.missing_samples;
   out["missing_coordinates"] = report.missing_coordinates;
+  out["truncated"] = IsTruncated(motion);
+  out["warnings"] = motion.warnings;
   PrintJson(out);
 }
 
@@ -91,6 +100,9 @@ void PrintInspectText(const Motion& motion, const InspectReport& report) {
     std::cout << ", " << report.missing_samples << " missing samples";
   }
   std::cout << "\n";
+  for (const std::string& w : motion.warnings) {
+    std::cout << "  warning: " << w << "\n";
+  }
   for (int part = 0; part < kNumBodyParts; ++part) {
     std::cout << "  " << BodyPartName(part) << " ("
               << report.by_part[part].size() << "):";

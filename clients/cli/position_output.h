@@ -23,6 +23,15 @@ Status WritePositionsFile(const std::string& path,
                           const std::vector<std::string>& point_names,
                           double fps, const Eigen::MatrixXd& positions);
 
+// WritePositionsFile through a temporary file beside `path` that is
+// renamed over it once complete: a failed write leaves no partial `path`
+// (and any earlier file there untouched). `residuals` (C3D only, frames x
+// points) as for WritePositionsC3d.
+Status WritePositionsFileAtomically(const std::string& path,
+                                    const std::vector<std::string>& point_names,
+                                    double fps, const Eigen::MatrixXd& positions,
+                                    const Eigen::MatrixXf* residuals);
+
 }  // namespace cli
 }  // namespace motiondb
 

@@ -50,6 +50,10 @@ struct Motion {
   // Millimetres. NaN marks a missing sample.
   Eigen::MatrixXd positions;
 
+  // What the reader could not read as the file states (e.g. "file is
+  // truncated: ..."); empty for a file read whole.
+  std::vector<std::string> warnings;
+
   int frames() const { return static_cast<int>(positions.rows()); }
   int points() const { return static_cast<int>(point_names.size()); }
   double duration_s() const { return fps > 0 ? frames() / fps : 0.0; }

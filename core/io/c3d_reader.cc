@@ -288,7 +288,24 @@ Status ChooseLayout(uint64_t size, const Candidates& c,
     }
   }
   const Layout* chosen = exact != nullptr ? exact : fits;
-  if (chosen == nullptr) return TruncatedError(layouts, size, error);
+  Layout truncated{};
+  if (chosen == nullptr) {
+    // Too short for every reading: keep the complete frames of the
+    // preferred one, or fail when not even one frame is there.
+    truncated = layouts[0];
+    const uint64_t complete =
+        size > truncated.data_offset
+            ? (size - truncated.data_offset) / truncated.frame_bytes()
+            : 0;
+    if (complete == 0) return TruncatedError(layouts, size, error);
+    out->truncation_warning =
+        "file is truncated: " + std::to_string(truncated.frames) +
+        " frames stated, " + std::to_string(complete) +
+        " complete frames in its " + std::to_string(size) +
+        " bytes; read those";
+    truncated.frames = static_cast<int64_t>(complete);
+    chosen = &truncated;
+  }
   out->points = static_cast<int>(chosen->points);
   out->frames = static_cast<int>(chosen->frames);
   out->analog_per_frame = static_cast<int>(chosen->analog);
@@ -359,6 +376,7 @@ int64_t DecodePoints(std::string_view bytes, bool honor_residuals,
       static_cast<size_t>(4 * np + out->analog_per_frame) *
       (float_storage ? 4 : 2);
   out->positions.resize(frames, 3 * np);
+  out->residuals.resize(frames, np);
   double* const pos = out->positions.data();  // column-major
   const size_t rows = static_cast<size_t>(frames);
   int64_t valid = 0;
@@ -392,6 +410,9 @@ int64_t DecodePoints(std::string_view bytes, bool honor_residuals,
       col[0] = ok ? x : nan;
       col[rows] = ok ? y : nan;
       col[2 * rows] = ok ? z : nan;
+      out->residuals(f, p) = ok && honor_residuals
+                                 ? static_cast<float>(r)
+                                 : std::numeric_limits<float>::quiet_NaN();
       if (ok) ++valid;
     }
   }
@@ -440,13 +461,17 @@ Status DropModelOutputs(const std::vector<std::string>& raw_labels,
   if (static_cast<int>(keep.size()) == np) return Status::OK();
   out->model_outputs_dropped = np - static_cast<int>(keep.size());
   Eigen::MatrixXd kept(out->frames, 3 * static_cast<Eigen::Index>(keep.size()));
+  Eigen::MatrixXf kept_residuals(out->frames,
+                                 static_cast<Eigen::Index>(keep.size()));
   std::vector<std::string> kept_labels;
   for (size_t i = 0; i < keep.size(); ++i) {
-    kept.middleCols(3 * static_cast<Eigen::Index>(i), 3) =
-        out->positions.middleCols(3 * keep[i], 3);
+    const Eigen::Index k = static_cast<Eigen::Index>(i);
+    kept.middleCols(3 * k, 3) = out->positions.middleCols(3 * keep[i], 3);
+    kept_residuals.col(k) = out->residuals.col(keep[i]);
     kept_labels.push_back(out->labels[static_cast<size_t>(keep[i])]);
   }
   out->positions = std::move(kept);
+  out->residuals = std::move(kept_residuals);
   out->labels = std::move(kept_labels);
   if (!out->positions.array().isFinite().any()) {
     return error("no valid 3D samples among the marker points");
@@ -535,7 +560,8 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
 }
 
 Status ReadC3d(std::string_view bytes, std::string_view source_name,
-               const ReadOptions& options, Motion* motion) {
+               const ReadOptions& options, Motion* motion,
+               Eigen::MatrixXf* residuals) {
   if (!std::isfinite(options.unit_scale_mm)) {
     return Status::InvalidArgument(std::string(source_name) +
                                    ": unit_scale_mm must be finite");
@@ -548,6 +574,11 @@ Status ReadC3d(std::string_view bytes, std::string_view source_name,
   motion->fps = c3d.rate;
   motion->point_names = std::move(c3d.labels);
   motion->positions = std::move(c3d.positions);
+  motion->warnings.clear();
+  if (!c3d.truncation_warning.empty()) {
+    motion->warnings.push_back(c3d.truncation_warning);
+  }
+  if (residuals != nullptr) *residuals = std::move(c3d.residuals);
   // Float coordinates times any finite scale stay finite in double.
   if (scale != 1.0) motion->positions *= scale;
   AssignBodyParts(motion);

@@ -17,7 +17,9 @@
 //    first that fits at all). Files too short for any candidate are an
 //    error naming the byte offsets.
 //  * frames: header last - first + 1; POINT:FRAMES when larger and the
-//    file holds that many frames (headers saturate at 65535).
+//    file holds that many frames (headers saturate at 65535). A file too
+//    short for every candidate layout is truncated: its complete frames
+//    are read in the preferred layout, with a warning (as ezc3d does).
 //  * data start: header word 9, else POINT:DATA_START.
 //  * rate: POINT:RATE, else the header rate.
 //  * units: POINT:UNITS (mm, cm, m and truncations such as "mete", in);
@@ -28,7 +30,8 @@
 //    >= 1e8 (a gap sentinel). When every sample of a file is so marked but
 //    non-zero coordinates are present (SIMI exports), the residuals are
 //    ignored and exact (0,0,0) marks a gap; when nothing is left at all,
-//    the file is an error.
+//    the file is an error. The residual of every valid sample is kept as
+//    stored (C3dData::residuals).
 //  * points listed in POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS/REACTIONS
 //    (or a group named in POINT:TYPE_GROUPS) are PlugInGait model outputs,
 //    not positions, and are dropped.
@@ -96,9 +99,16 @@ struct C3dData {
   double unit_scale_mm = 1.0;       // from units, or inferred
   bool residuals_ignored = false;   // every sample was flagged invalid
   int model_outputs_dropped = 0;    // angle/force/moment/power "points"
+  // Empty unless the file ends before its last frame: what it claims and
+  // how many complete frames were read.
+  std::string truncation_warning;
 
   // frames x (3 * points), file units (not yet millimetres); NaN = missing.
   Eigen::MatrixXd positions;
+  // frames x points: the residual word of every valid sample as stored
+  // (int16 files: the word's value); NaN for missing samples, and for all
+  // samples when residuals_ignored.
+  Eigen::MatrixXf residuals;
 
   // The parameter GROUP:NAME, or nullptr.
   const Parameter* Find(std::string_view group, std::string_view name) const;
@@ -113,10 +123,12 @@ Status ParseC3d(std::string_view bytes, std::string_view source_name,
 float DecodeFloat(const unsigned char* p, Processor processor);
 
 // Parse + units + body parts. Fills source_format ("c3d"), fps,
-// point_names, point_parts and positions (mm). options.unit_scale_mm > 0
-// replaces the unit POINT:UNITS gives.
+// point_names, point_parts, positions (mm) and warnings (truncation), and
+// *residuals (C3dData::residuals) when it is not null.
+// options.unit_scale_mm > 0 replaces the unit POINT:UNITS gives.
 Status ReadC3d(std::string_view bytes, std::string_view source_name,
-               const ReadOptions& options, Motion* motion);
+               const ReadOptions& options, Motion* motion,
+               Eigen::MatrixXf* residuals = nullptr);
 
 }  // namespace c3d
 }  // namespace motiondb

@@ -271,11 +271,58 @@ TEST(C3dTest, ClearErrors) {
   EXPECT_NE(ErrorOf(bad).find("x.c3d: byte 0: parameter section pointer 100 "
                               "lies past the end of the file"),
             std::string::npos);
-  bad = good.substr(0, 1024 + 40);  // frame 2 cut off
+  bad = good.substr(0, 1024 + 20);  // not one complete frame
   EXPECT_NE(ErrorOf(bad).find("x.c3d: byte 1024: file is truncated: 2 frames "
                               "of 40 bytes"),
             std::string::npos)
       << ErrorOf(bad);
+}
+
+TEST(C3dTest, TruncatedFileReadsItsCompleteFramesWithAWarning) {
+  const std::string good = TwoPointFile(Processor::kIntel, true, "mm");
+  Motion m;
+  const Status s =
+      ReadC3d(good.substr(0, 1024 + 40), "x.c3d", ReadOptions(), &m);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(m.frames(), 1);
+  EXPECT_DOUBLE_EQ(m.positions(0, 0), 10.0);
+  ASSERT_EQ(m.warnings.size(), 1u);
+  EXPECT_EQ(m.warnings[0],
+            "file is truncated: 2 frames stated, 1 complete frames in its "
+            "1064 bytes; read those");
+  ASSERT_TRUE(ReadC3d(good, "x.c3d", ReadOptions(), &m).ok());
+  EXPECT_TRUE(m.warnings.empty());
+}
+
+TEST(C3dTest, ResidualsOfValidSamplesAreKeptAsStored) {
+  for (bool floats : {true, false}) {
+    SCOPED_TRACE(floats);
+    Motion m;
+    Eigen::MatrixXf residuals;
+    ASSERT_TRUE(ReadC3d(TwoPointFile(Processor::kIntel, floats, "mm"), "x.c3d",
+                        ReadOptions(), &m, &residuals)
+                    .ok());
+    ASSERT_EQ(residuals.rows(), 2);
+    ASSERT_EQ(residuals.cols(), 2);
+    EXPECT_EQ(residuals(0, 0), 0.0f);
+    EXPECT_TRUE(std::isnan(residuals(0, 1)));  // residual -1: missing
+    EXPECT_EQ(residuals(1, 0), 1.0f);
+    EXPECT_EQ(residuals(1, 1), 2.0f);
+  }
+}
+
+// ezc3d's test file claims 1149 frames and holds 29; ezc3d reads those 29.
+TEST(C3dTest, TruncatedOptotrakReadsLikeEzc3d) {
+  MOTIONDB_REQUIRE_DATA();
+  Motion m;
+  const Status s = ReadMotionFile(
+      testing_util::DataPath("ezc3d_testfiles/Optotrak.c3d"), ReadOptions(), &m);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(m.frames(), 29);
+  ASSERT_EQ(m.warnings.size(), 1u);
+  EXPECT_NE(m.warnings[0].find("1149 frames stated, 29 complete frames"),
+            std::string::npos)
+      << m.warnings[0];
 }
 
 // c3d.org sample_01 and sample_02 hold the same capture as Intel, DEC and

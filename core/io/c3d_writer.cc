@@ -120,6 +120,29 @@ Status CheckC3dArgs(const std::string& path,
   return Status::OK();
 }
 
+// `residuals`, when given, has a valid residual for every finite sample.
+Status CheckResiduals(const std::string& path, const Eigen::MatrixXd& positions,
+                      const Eigen::MatrixXf* residuals) {
+  if (residuals == nullptr) return Status::OK();
+  if (residuals->rows() != positions.rows() ||
+      3 * residuals->cols() != positions.cols()) {
+    return Status::InvalidArgument(path + ": residuals are not frames x points");
+  }
+  for (Eigen::Index f = 0; f < residuals->rows(); ++f) {
+    for (Eigen::Index p = 0; p < residuals->cols(); ++p) {
+      const float r = (*residuals)(f, p);
+      if (positions.block<1, 3>(f, 3 * p).allFinite() &&
+          !(r >= 0.0f && r < 32768.0f)) {
+        return Status::InvalidArgument(
+            path + ": frame " + std::to_string(f) + ", point " +
+            std::to_string(p) + ": residual " + std::to_string(r) +
+            " is not a valid residual (0 <= r < 32768)");
+      }
+    }
+  }
+  return Status::OK();
+}
+
 // The parameter section (whole blocks); *data_start is the block where
 // the point data begins.
 std::string ParameterSection(const std::vector<std::string>& point_names,
@@ -190,9 +213,10 @@ std::string HeaderBlock(size_t points, int64_t frames, double fps,
   return header;
 }
 
-// Float points, residual 0 (valid) or -1 (missing), padded to a block.
+// Float points, residual 0 or from `residuals` (valid) or -1 (missing),
+// padded to a block.
 void WritePointData(const Eigen::MatrixXd& positions, size_t points,
-                    std::ofstream* out) {
+                    const Eigen::MatrixXf* residuals, std::ofstream* out) {
   const int64_t frames = positions.rows();
   std::string frame;
   for (int64_t f = 0; f < frames; ++f) {
@@ -204,7 +228,10 @@ void WritePointData(const Eigen::MatrixXd& positions, size_t points,
         PutF32(&frame, static_cast<float>(x));
         PutF32(&frame, static_cast<float>(y));
         PutF32(&frame, static_cast<float>(z));
-        PutF32(&frame, 0.0f);  // residual 0: valid, not estimated
+        // Residual >= 0: a valid sample.
+        PutF32(&frame, residuals != nullptr
+                           ? (*residuals)(f, static_cast<Eigen::Index>(k))
+                           : 0.0f);
       } else {
         for (int i = 0; i < 3; ++i) PutF32(&frame, 0.0f);
         PutF32(&frame, -1.0f);  // negative residual: invalid sample
@@ -222,8 +249,10 @@ void WritePointData(const Eigen::MatrixXd& positions, size_t points,
 
 Status WritePositionsC3d(const std::string& path,
                          const std::vector<std::string>& point_names,
-                         double fps, const Eigen::MatrixXd& positions) {
+                         double fps, const Eigen::MatrixXd& positions,
+                         const Eigen::MatrixXf* residuals) {
   MOTIONDB_RETURN_IF_ERROR(CheckC3dArgs(path, point_names, fps, positions));
+  MOTIONDB_RETURN_IF_ERROR(CheckResiduals(path, positions, residuals));
   const size_t points = point_names.size();
   const int64_t frames = positions.rows();
   int data_start = 0;
@@ -234,7 +263,7 @@ Status WritePositionsC3d(const std::string& path,
   if (!out) return Status::IOError(path + ": cannot open for writing");
   out.write(header.data(), static_cast<std::streamsize>(header.size()));
   out.write(section.data(), static_cast<std::streamsize>(section.size()));
-  WritePointData(positions, points, &out);
+  WritePointData(positions, points, residuals, &out);
   out.flush();
   if (!out) return Status::IOError(path + ": write failed");
   return Status::OK();

@@ -96,5 +96,45 @@ TEST(C3dWriterTest, RejectsWhatC3dCannotHold) {
             Status::Code::kIOError);
 }
 
+TEST(C3dWriterTest, GivenResidualsAreWrittenAndReadBack) {
+  const std::string dir = testing_util::MakeTempDir("c3dw");
+  Eigen::MatrixXd pos(3, 6);
+  pos << 1, 2, 3, 4, 5, 6,  //
+      7, 8, 9, NAN, NAN, NAN,  //
+      10, 11, 12, 13, 14, 15;
+  Eigen::MatrixXf res(3, 2);
+  res << 0.0f, 3.5f,  //
+      1234.0f, 0.0f,  //
+      7.0f, 0.25f;
+  const std::string path = dir + "/r.c3d";
+  ASSERT_TRUE(WritePositionsC3d(path, {"a", "b"}, 100, pos, &res).ok());
+  Motion m;
+  Eigen::MatrixXf back;
+  ASSERT_TRUE(ReadMotionFileWithResiduals(path, ReadOptions(), &m, &back).ok());
+  ExpectSamePositions(pos, m.positions);
+  ASSERT_EQ(back.rows(), 3);
+  ASSERT_EQ(back.cols(), 2);
+  EXPECT_EQ(back(0, 0), 0.0f);
+  EXPECT_EQ(back(0, 1), 3.5f);
+  EXPECT_EQ(back(1, 0), 1234.0f);
+  EXPECT_TRUE(std::isnan(back(1, 1)));  // missing sample
+  EXPECT_EQ(back(2, 1), 0.25f);
+  // Without residuals every valid sample reads back with residual 0.
+  ASSERT_TRUE(WritePositionsC3d(path, {"a", "b"}, 100, pos).ok());
+  ASSERT_TRUE(ReadMotionFileWithResiduals(path, ReadOptions(), &m, &back).ok());
+  EXPECT_EQ(back(0, 1), 0.0f);
+  // An invalid residual for a recorded sample is refused.
+  res(2, 0) = -1.0f;
+  const Status st = WritePositionsC3d(path, {"a", "b"}, 100, pos, &res);
+  EXPECT_EQ(st.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(st.message().find("frame 2, point 0"), std::string::npos)
+      << st.message();
+  // Other formats have no residuals.
+  ASSERT_TRUE(WritePositionsCsv(dir + "/r.csv", {"a", "b"}, 100, pos).ok());
+  ASSERT_TRUE(
+      ReadMotionFileWithResiduals(dir + "/r.csv", ReadOptions(), &m, &back).ok());
+  EXPECT_EQ(back.size(), 0);
+}
+
 }  // namespace
 }  // namespace motiondb

@@ -44,8 +44,9 @@ const Exception kExceptions[] = {
      "an analog sample: every point is (0,0,0) with residual 0xFFFF"},
     {"ezc3d_testfiles/C3DRotationExample.c3d", Expect::kFails, "no 3D points",
      0, 0, "Theia export with 0 points (ROTATION data only)"},
-    {"ezc3d_testfiles/Optotrak.c3d", Expect::kFails, "file is truncated", 0, 0,
-     "the stored copy is 28640 bytes: 29 of the header's 1149 frames"},
+    {"ezc3d_testfiles/Optotrak.c3d", Expect::kFramesDiffer, "", 29, 0,
+     "truncated: the stored copy is 28640 bytes, 29 of the header's 1149 "
+     "frames (read with a warning, as ezc3d does)"},
     // PhoeniX files: POINT:FRAMES is one more than the header's frame range
     // and than the frames present in the file (readme: format errors).
     {"c3d_org_samples/sample_13/Dance.c3d", Expect::kFramesDiffer, "", 499, 0,

@@ -60,7 +60,8 @@ Status ResolveFormat(const std::string& source_name, const std::string& option,
 
 Status ParseResolved(const std::string& bytes, const std::string& source_name,
                      const std::string& format, const ReadOptions& options,
-                     Motion* motion) {
+                     Motion* motion, Eigen::MatrixXf* residuals = nullptr) {
+  if (residuals != nullptr) residuals->resize(0, 0);
   if (!std::isfinite(options.fps) || options.fps < 0.0) {
     return Status::InvalidArgument(source_name +
                                    ": fps must be finite and >= 0");
@@ -85,7 +86,8 @@ Status ParseResolved(const std::string& bytes, const std::string& source_name,
           bytes, source_name, options.asf_text, asf_name, options, &m));
     }
   } else if (format == "c3d") {
-    MOTIONDB_RETURN_IF_ERROR(c3d::ReadC3d(bytes, source_name, options, &m));
+    MOTIONDB_RETURN_IF_ERROR(
+        c3d::ReadC3d(bytes, source_name, options, &m, residuals));
   } else if (format == "trc") {
     MOTIONDB_RETURN_IF_ERROR(trc::ReadTrc(bytes, source_name, options, &m));
   } else {  // "csv" (CSV and TSV tables)
@@ -213,10 +215,9 @@ Status CheckPositionsToWrite(const std::string& path,
   return Status::OK();
 }
 
-}  // namespace
-
-Status ReadMotionFile(const std::string& path, const ReadOptions& options,
-                      Motion* motion) {
+// ReadMotionFile, and the C3D residuals when `residuals` is not null.
+Status ReadFile(const std::string& path, const ReadOptions& options,
+                Motion* motion, Eigen::MatrixXf* residuals) {
   std::string format;
   MOTIONDB_RETURN_IF_ERROR(ResolveFormat(path, options.format, &format));
   if (!options.body_part_map_path.empty() &&
@@ -228,7 +229,7 @@ Status ReadMotionFile(const std::string& path, const ReadOptions& options,
       return Status::InvalidArgument(options.body_part_map_path +
                                      ": body-part map file is empty");
     }
-    return ReadMotionFile(path, with_map, motion);
+    return ReadFile(path, with_map, motion, residuals);
   }
   std::string bytes;
   MOTIONDB_RETURN_IF_ERROR(ReadFileBytes(path, &bytes));
@@ -240,9 +241,22 @@ Status ReadMotionFile(const std::string& path, const ReadOptions& options,
     }
     MOTIONDB_RETURN_IF_ERROR(
         ReadFileBytes(with_asf.asf_path, &with_asf.asf_text));
-    return ParseResolved(bytes, path, format, with_asf, motion);
+    return ParseResolved(bytes, path, format, with_asf, motion, residuals);
   }
-  return ParseResolved(bytes, path, format, options, motion);
+  return ParseResolved(bytes, path, format, options, motion, residuals);
+}
+
+}  // namespace
+
+Status ReadMotionFile(const std::string& path, const ReadOptions& options,
+                      Motion* motion) {
+  return ReadFile(path, options, motion, nullptr);
+}
+
+Status ReadMotionFileWithResiduals(const std::string& path,
+                                   const ReadOptions& options, Motion* motion,
+                                   Eigen::MatrixXf* residuals) {
+  return ReadFile(path, options, motion, residuals);
 }
 
 Status FindAsfForAmc(const std::string& amc_path, std::string* asf_path) {

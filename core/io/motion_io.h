@@ -44,6 +44,14 @@ struct ReadOptions {
 Status ReadMotionFile(const std::string& path, const ReadOptions& options,
                       Motion* motion);
 
+// ReadMotionFile that also sets *residuals for a C3D file: frames x
+// points, the residual of every recorded sample as stored, NaN for missing
+// samples (and for every sample of a file whose residuals are unusable).
+// Other formats leave *residuals empty.
+Status ReadMotionFileWithResiduals(const std::string& path,
+                                   const ReadOptions& options, Motion* motion,
+                                   Eigen::MatrixXf* residuals);
+
 // Parses the bytes of a file in `format` ("bvh", ...; "auto" guesses from
 // `source_name`'s extension). `source_name` is used in messages and as the
 // motion name (without extension); no file is opened.
@@ -66,10 +74,13 @@ Status WritePositionsTrc(const std::string& path,
 // Writes a C3D file (Intel byte order, float points, POINT:UNITS mm,
 // POINT:RATE = fps, no analog data) that ReadMotionFile reads back within
 // float precision. Labels longer than 255 characters are cut. NaN samples
-// are written as invalid (negative residual) and read back as NaN.
+// are written as invalid (negative residual) and read back as NaN; the
+// others get residual 0, or, when `residuals` is given (frames x points),
+// their value from it (each must be in [0, 32768), a valid residual).
 Status WritePositionsC3d(const std::string& path,
                          const std::vector<std::string>& point_names,
-                         double fps, const Eigen::MatrixXd& positions);
+                         double fps, const Eigen::MatrixXd& positions,
+                         const Eigen::MatrixXf* residuals = nullptr);
 
 // Reads a whole file into *bytes; IOError names the path.
 Status ReadFileBytes(const std::string& path, std::string* bytes);

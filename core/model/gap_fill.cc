@@ -30,7 +30,9 @@ struct Gap {
 enum Candidate : int { kMix, kLowRank, kRigid, kSpline, kLinear, kCount };
 
 // Planted gaps per (point, gap length) for self-validation.
-constexpr int kValidationGaps = 5;
+constexpr int kMinValidationGaps = 3;
+constexpr int kMaxValidationGaps = 20;
+constexpr int kValidationFrames = 600;
 
 std::vector<Gap> FindGaps(const Take& take, const std::vector<bool>& has_data) {
   std::vector<Gap> gaps;
@@ -53,7 +55,7 @@ std::vector<Gap> FindGaps(const Take& take, const std::vector<bool>& has_data) {
 class CombinedFill {
  public:
   CombinedFill(const Take& take, const LowRankModel& model)
-      : take_(take), model_(model), donors_(take.points) {}
+      : take_(take), low_rank_(take, model), donors_(take.points) {}
 
   // The chosen candidate's fill of `gap`.
   void Fill(const Gap& gap, GapPositions* out) {
@@ -88,14 +90,14 @@ class CombinedFill {
         gap_fill::SplineFill(take_, p, a, b, out);
         return out->allFinite();
       case kLowRank:
-        return gap_fill::LowRankFill(take_, model_, p, a, b, out);
+        return low_rank_.Fill(p, a, b, out);
       case kRigid:
         return gap_fill::RigidFill(take_, Donors(p), p, a, b, out) &&
                out->allFinite();
       case kMix: {
         GapPositions rigid;
         if (!gap_fill::RigidFill(take_, Donors(p), p, a, b, &rigid) ||
-            !gap_fill::LowRankFill(take_, model_, p, a, b, out)) {
+            !low_rank_.Fill(p, a, b, out)) {
           return false;
         }
         *out = 0.5 * (*out + rigid);
@@ -132,7 +134,11 @@ class CombinedFill {
     const int n = static_cast<int>(starts.size());
     if (n > 0) {
       std::fill(score.begin(), score.end(), 0.0);
-      const int tests = std::min(n, kValidationGaps);
+      // Short gaps get more planted copies (their fills differ less, so
+      // telling them apart needs more), long ones fewer.
+      const int tests = std::min(
+          n, std::clamp(kValidationFrames / length, kMinValidationGaps,
+                        kMaxValidationGaps));
       GapPositions fill;
       for (int i = 0; i < tests; ++i) {
         const int a = starts[static_cast<size_t>((2 * i + 1) * n / (2 * tests))];
@@ -153,7 +159,7 @@ class CombinedFill {
   }
 
   const Take& take_;
-  const LowRankModel& model_;
+  gap_fill::LowRankFiller low_rank_;
   std::vector<std::vector<int>> donors_;
   std::map<int, bool> donors_ready_;
   std::map<std::pair<int, int>, std::vector<double>> scores_;

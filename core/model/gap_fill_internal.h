@@ -66,10 +66,25 @@ struct LowRankModel {
 // Keeps the components that explain kLowRankVariance of the variance.
 void FitLowRank(const Take& take, LowRankModel* model);
 
-// p at every frame of [a, b) predicted by the model from the other points
-// recorded at that frame, offset to meet p's samples at a - 1 and b.
-bool LowRankFill(const Take& take, const LowRankModel& model, int p, int a,
-                 int b, GapPositions* out);
+// The model's fill, with its per-frame predictions cached (they depend on
+// the point and frame only: a prediction never uses the point itself).
+class LowRankFiller {
+ public:
+  LowRankFiller(const Take& take, const LowRankModel& model)
+      : take_(take), model_(model), cache_(take.points), known_(take.points) {}
+
+  // p at every frame of [a, b) predicted from the other points recorded at
+  // that frame, offset to meet p's samples at a - 1 and b.
+  bool Fill(int p, int a, int b, GapPositions* out);
+
+ private:
+  Eigen::Vector3d Prediction(int p, int f);
+
+  const Take& take_;
+  const LowRankModel& model_;
+  std::vector<Eigen::MatrixXd> cache_;    // per point: frames x 3
+  std::vector<std::vector<uint8_t>> known_;  // per point and frame
+};
 
 }  // namespace gap_fill
 }  // namespace motiondb

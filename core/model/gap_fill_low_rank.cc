@@ -136,16 +136,27 @@ void FitLowRank(const Take& take, LowRankModel* model) {
   model->imputed = std::move(y);
 }
 
-bool LowRankFill(const Take& take, const LowRankModel& model, int p, int a,
-                 int b, GapPositions* out) {
-  if (model.slot[p] < 0 || model.basis.cols() == 0) return false;
+Eigen::Vector3d LowRankFiller::Prediction(int p, int f) {
+  if (known_[p].empty()) {
+    known_[p].assign(take_.frames, 0);
+    cache_[p].resize(take_.frames, 3);
+  }
+  if (!known_[p][f]) {
+    cache_[p].row(f) = Predict(take_, model_, p, f).transpose();
+    known_[p][f] = 1;
+  }
+  return cache_[p].row(f).transpose();
+}
+
+bool LowRankFiller::Fill(int p, int a, int b, GapPositions* out) {
+  if (model_.slot[p] < 0 || model_.basis.cols() == 0) return false;
   out->resize(b - a, 3);
-  for (int f = a; f < b; ++f) out->row(f - a) = Predict(take, model, p, f);
+  for (int f = a; f < b; ++f) out->row(f - a) = Prediction(p, f).transpose();
   // Offsets that make the fill meet the recorded edge samples.
-  const bool left = a > 0, right = b < take.frames;
+  const bool left = a > 0, right = b < take_.frames;
   Eigen::Vector3d off_l = Eigen::Vector3d::Zero(), off_r = off_l;
-  if (left) off_l = take.At(a - 1, p) - Predict(take, model, p, a - 1);
-  if (right) off_r = take.At(b, p) - Predict(take, model, p, b);
+  if (left) off_l = take_.At(a - 1, p) - Prediction(p, a - 1);
+  if (right) off_r = take_.At(b, p) - Prediction(p, b);
   if (!left) off_l = off_r;
   if (!right) off_r = off_l;
   for (int f = a; f < b; ++f) {
