@@ -1134,16 +1134,16 @@ TEST_F(CliTest, FillRefusesBadInputAndLeavesNoPartialOutput) {
   EXPECT_FALSE(fs::exists(tmp_ + "/o.csv"));
   // NaN cells are missing samples, and get filled.
   const std::string nan = tmp_ + "/nan.csv";
-  std::ofstream(nan) << "frame,time_s,A_x,A_y,A_z\n0,0,1,2,3\n1,0.01,nan,nan,"
-                        "nan\n2,0.02,3,4,5\n";
+  std::ofstream(nan) << "frame,time_s,A_x,A_y,A_z\n0,0,100,200,300\n"
+                        "1,0.01,nan,nan,nan\n2,0.02,300,400,500\n";
   r = Run({"fill", nan, "--out", tmp_ + "/nan_filled.csv", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Num(Json(r), "filled_samples"), 1);
   Motion filled;
   ASSERT_TRUE(
       ReadMotionFile(tmp_ + "/nan_filled.csv", ReadOptions(), &filled).ok());
-  EXPECT_NEAR(filled.positions(1, 0), 2.0, 1e-6);
-  EXPECT_NEAR(filled.positions(1, 2), 4.0, 1e-6);
+  EXPECT_NEAR(filled.positions(1, 0), 200.0, 1e-6);
+  EXPECT_NEAR(filled.positions(1, 2), 400.0, 1e-6);
   // Unwritable: a missing folder, and a folder without write permission
   // (an earlier file there is left untouched).
   r = Run({"fill", nan, "--out", tmp_ + "/no/such/dir/o.c3d"});
