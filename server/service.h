@@ -25,6 +25,8 @@
 namespace motiondb {
 
 struct UploadHashes;  // server/convert.h
+// What Ingest and Fill read an upload from (their streams' common base).
+using IngestReader = grpc::internal::ReaderInterface<v1::IngestRequest>;
 struct GeneratorModel;  // core/model/generator.h
 
 struct ServiceOptions {
@@ -102,6 +104,8 @@ class MotionDbService final
   grpc::Status Resegment(grpc::ServerContext* ctx,
                          const v1::ResegmentRequest* request,
                          v1::ResegmentReply* reply) override;
+  grpc::Status Fill(grpc::ServerContext* ctx,
+                    grpc::ServerReaderWriter<v1::FillChunk, v1::IngestRequest>* stream) override;
   grpc::Status Generate(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
                         grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
 
@@ -137,6 +141,8 @@ class MotionDbService final
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  grpc::Status FillImpl(grpc::ServerContext* ctx,
+                        grpc::ServerReaderWriter<v1::FillChunk, v1::IngestRequest>* stream);
   grpc::Status GenerateImpl(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
                             grpc::ServerWriter<v1::ReconstructChunk>* writer);
   // Fits one generator per source on the fit pool, holding a fit permit.
@@ -144,8 +150,7 @@ class MotionDbService final
                              std::vector<GeneratorModel>* models);
   // Reads the rest of an Ingest stream (after the header) into *motion and
   // *hashes: file chunks parsed by ParseMotion, or frame chunks.
-  grpc::Status ReceiveUpload(grpc::ServerContext* ctx,
-                             grpc::ServerReader<v1::IngestRequest>* reader,
+  grpc::Status ReceiveUpload(grpc::ServerContext* ctx, IngestReader* reader,
                              const v1::IngestHeader& header, Motion* motion,
                              UploadHashes* hashes);
   // INVALID_ARGUMENT / RESOURCE_EXHAUSTED unless an uploaded motion has a

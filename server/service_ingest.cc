@@ -18,22 +18,6 @@
 namespace motiondb {
 namespace {
 
-// Reads the first message of an Ingest stream, which must be the header.
-grpc::Status ReadIngestHeader(grpc::ServerContext* ctx,
-                              grpc::ServerReader<v1::IngestRequest>* reader,
-                              v1::IngestHeader* header) {
-  v1::IngestRequest message;
-  if (!reader->Read(&message)) {
-    if (CallEnded(ctx)) return EndedStatus(ctx);
-    return Invalid("first message must be a header (the stream was empty)");
-  }
-  if (message.payload_case() != v1::IngestRequest::kHeader) {
-    return Invalid("first message must be a header");
-  }
-  *header = message.header();
-  return grpc::Status::OK;
-}
-
 // The motion name of a position upload: header.name, else the file name
 // without its extension.
 grpc::Status FramesUploadName(const v1::IngestHeader& header, const std::string& file_name,
@@ -74,7 +58,7 @@ grpc::Status FileReadOptions(const v1::IngestHeader& header, const std::string& 
 
 // Appends the stream's `chunk` messages to *bytes, keeping bytes plus
 // `asf_bytes` within `limit`.
-grpc::Status ReadFileChunks(grpc::ServerReader<v1::IngestRequest>* reader, int64_t asf_bytes,
+grpc::Status ReadFileChunks(IngestReader* reader, int64_t asf_bytes,
                             int64_t limit, std::string* bytes) {
   v1::IngestRequest message;
   int index = 0;
@@ -97,7 +81,7 @@ grpc::Status ReadFileChunks(grpc::ServerReader<v1::IngestRequest>* reader, int64
 }
 
 grpc::Status ReceiveFramesUpload(grpc::ServerContext* ctx,
-                                 grpc::ServerReader<v1::IngestRequest>* reader,
+                                 IngestReader* reader,
                                  const v1::IngestHeader& header, int64_t max_frames,
                                  int64_t limit, Motion* motion, UploadHashes* hashes) {
   if (header.total_bytes() != 0 || !header.asf().empty()) {
@@ -133,7 +117,7 @@ grpc::Status ReceiveFramesUpload(grpc::ServerContext* ctx,
 }
 
 grpc::Status ReceiveFileUpload(grpc::ServerContext* ctx,
-                               grpc::ServerReader<v1::IngestRequest>* reader,
+                               IngestReader* reader,
                                const v1::IngestHeader& header, int64_t limit, Motion* motion,
                                UploadHashes* hashes) {
   const std::string file_name = BaseName(header.file_name());
@@ -184,6 +168,21 @@ grpc::Status OptionsFromHeader(const v1::IngestHeader& header, IngestOptions* op
 
 }  // namespace
 
+grpc::Status ReadIngestHeader(grpc::ServerContext* ctx,
+                              IngestReader* reader,
+                              v1::IngestHeader* header) {
+  v1::IngestRequest message;
+  if (!reader->Read(&message)) {
+    if (CallEnded(ctx)) return EndedStatus(ctx);
+    return Invalid("first message must be a header (the stream was empty)");
+  }
+  if (message.payload_case() != v1::IngestRequest::kHeader) {
+    return Invalid("first message must be a header");
+  }
+  *header = message.header();
+  return grpc::Status::OK;
+}
+
 grpc::Status MotionDbService::Ingest(grpc::ServerContext* ctx,
                                      grpc::ServerReader<v1::IngestRequest>* reader,
                                      v1::IngestReply* reply) {
@@ -191,7 +190,7 @@ grpc::Status MotionDbService::Ingest(grpc::ServerContext* ctx,
 }
 
 grpc::Status MotionDbService::ReceiveUpload(grpc::ServerContext* ctx,
-                                            grpc::ServerReader<v1::IngestRequest>* reader,
+                                            IngestReader* reader,
                                             const v1::IngestHeader& header, Motion* motion,
                                             UploadHashes* hashes) {
   if (header.has_frames()) {

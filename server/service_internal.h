@@ -93,6 +93,11 @@ class MotionDbService::StreamSlot {
   grpc::Status status_;
 };
 
+// Reads the first message of an Ingest or Fill stream, which must be the
+// header.
+grpc::Status ReadIngestHeader(grpc::ServerContext* ctx, IngestReader* reader,
+                              v1::IngestHeader* header);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_SERVER_SERVICE_INTERNAL_H_

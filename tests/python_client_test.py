@@ -228,6 +228,20 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(err.exception.code.name, "INVALID_ARGUMENT")
         self.assertIn("frame 7, point '%s'" % names[1], err.exception.message)
 
+        # Fill: a planted gap comes back filled, recorded samples as sent.
+        holed = orig.copy()
+        holed[40:70, 3, :] = np.nan
+        filled = db.fill_positions(names, holed, info.fps)
+        self.assertEqual(filled.filled_samples, 31)  # the gap and frame 5's sample
+        self.assertEqual(filled.gaps, 2)
+        self.assertTrue(filled.filled[40:70, 3].all())
+        self.assertEqual(int(filled.filled.sum()), 31)
+        kept = ~np.isnan(holed)
+        np.testing.assert_array_equal(filled.positions[kept],
+                                      holed.astype(np.float32).astype(np.float64)[kept])
+        self.assertLess(motiondb.mpjpe_mm(orig[40:70, 3:4], filled.positions[40:70, 3:4]), 60.0)
+        self.assertEqual(len(db.list()), clips + 1)  # nothing was stored by fill
+
         # Extend and generate from the kept recording.
         ext = db.extend(q, 1.0)
         self.assertEqual(ext.frames, info.frames + int(round(info.fps)))

@@ -162,6 +162,57 @@ class Generated(Reconstruction):
     parts: List[GeneratedPart] = dataclasses.field(default_factory=list)
 
 
+@dataclasses.dataclass
+class Filled(Reconstruction):
+    """fill_file/fill_positions: positions with the gaps filled (recorded
+    samples as uploaded; NaN only for points_without_data)."""
+    filled: np.ndarray = None   # frames x points, True where a sample was filled
+    filled_samples: int = 0
+    gaps: int = 0
+    longest_gap_s: float = 0.0
+    points_without_data: List[str] = dataclasses.field(default_factory=list)
+
+
+def _file_upload(path: str, format: str, asf: Optional[str]):
+    """The IngestHeader (file_name, format, total_bytes, an .amc's skeleton)
+    and the bytes of a motion file."""
+    with open(path, "rb") as f:
+        data = f.read()
+    fmt = os.path.splitext(path)[1][1:].lower() if format in ("", "auto") else format
+    header = pb2.IngestHeader(file_name=os.path.basename(path), format=format,
+                              total_bytes=len(data))
+    if fmt == "amc":
+        asf_path = asf or find_asf(path)
+        with open(asf_path, "rb") as f:
+            header.asf = f.read()
+        header.asf_file_name = os.path.basename(asf_path)
+    return header, data
+
+
+def _file_requests(header, data):
+    yield pb2.IngestRequest(header=header)
+    for off in range(0, len(data), _CHUNK_BYTES):
+        yield pb2.IngestRequest(chunk=data[off:off + _CHUNK_BYTES])
+
+
+def _frames_array(point_names, positions):
+    pos = np.asarray(positions, dtype=np.float32)
+    if pos.ndim != 3 or pos.shape[1] != len(point_names) or pos.shape[2] != 3:
+        raise ValueError("positions must be frames x %d x 3 (got %s)"
+                         % (len(point_names), pos.shape))
+    return pos
+
+
+def _frames_requests(header, point_names, pos, fps):
+    """A position upload: `header` with FramesHeader set, then frame chunks."""
+    header.frames.CopyFrom(pb2.FramesHeader(point_names=list(point_names), fps=fps,
+                                            frames=pos.shape[0]))
+    yield pb2.IngestRequest(header=header)
+    for start in range(0, pos.shape[0], _FRAMES_PER_CHUNK):
+        block = pos[start:start + _FRAMES_PER_CHUNK].reshape(-1)
+        yield pb2.IngestRequest(frames=pb2.FrameChunk(positions=block.tolist()))
+
+
 def _split_part(text: str):
     """"NAME" or "NAME:SEGMENT" -> (NAME, SEGMENT or None)."""
     name, sep, seg = text.rpartition(":")
@@ -263,16 +314,9 @@ class Client:
         find_asf). The server skips content it already stores; with
         resume=True the client first asks FindContent and skips without
         uploading (costs a hash of the file)."""
-        with open(path, "rb") as f:
-            data = f.read()
-        fmt = os.path.splitext(path)[1][1:].lower() if format in ("", "auto") else format
-        header = pb2.IngestHeader(name=name, file_name=os.path.basename(path), format=format,
-                                  label=label, fit=_fit_settings(fit), total_bytes=len(data))
-        if fmt == "amc":
-            asf_path = asf or find_asf(path)
-            with open(asf_path, "rb") as f:
-                header.asf = f.read()
-            header.asf_file_name = os.path.basename(asf_path)
+        header, data = _file_upload(path, format, asf)
+        header.name, header.label = name, label
+        header.fit.CopyFrom(_fit_settings(fit))
         if resume:
             stored = self.find_content([content_hash(header.asf + data)])[0]
             if stored:
@@ -281,12 +325,7 @@ class Client:
                                     frames=m.frames, segments=len(m.segments),
                                     mpjpe_mm=m.mpjpe_mm)
 
-        def requests():
-            yield pb2.IngestRequest(header=header)
-            for off in range(0, len(data), _CHUNK_BYTES):
-                yield pb2.IngestRequest(chunk=data[off:off + _CHUNK_BYTES])
-
-        return _result(path, self._call(self._stub.Ingest, requests()))
+        return _result(path, self._call(self._stub.Ingest, _file_requests(header, data)))
 
     def ingest_dir(self, path: str, jobs: int = 2, label: str = "", asf: Optional[str] = None,
                    fit: Optional[dict] = None, resume: bool = False) -> List[IngestResult]:
@@ -308,21 +347,41 @@ class Client:
     def ingest_positions(self, name: str, point_names: Sequence[str], positions, fps: float,
                          label: str = "", fit: Optional[dict] = None) -> IngestResult:
         """Uploads positions (frames x points x 3, mm; NaN = missing) without a file."""
-        pos = np.asarray(positions, dtype=np.float32)
-        if pos.ndim != 3 or pos.shape[1] != len(point_names) or pos.shape[2] != 3:
-            raise ValueError("positions must be frames x %d x 3 (got %s)"
-                             % (len(point_names), pos.shape))
-        header = pb2.IngestHeader(name=name, label=label, fit=_fit_settings(fit),
-                                  frames=pb2.FramesHeader(point_names=list(point_names),
-                                                          fps=fps, frames=pos.shape[0]))
+        pos = _frames_array(point_names, positions)
+        header = pb2.IngestHeader(name=name, label=label, fit=_fit_settings(fit))
+        return _result(name, self._call(self._stub.Ingest,
+                                        _frames_requests(header, point_names, pos, fps)))
 
-        def requests():
-            yield pb2.IngestRequest(header=header)
-            for start in range(0, pos.shape[0], _FRAMES_PER_CHUNK):
-                block = pos[start:start + _FRAMES_PER_CHUNK].reshape(-1)
-                yield pb2.IngestRequest(frames=pb2.FrameChunk(positions=block.tolist()))
+    def fill_file(self, path: str, format: str = "auto", asf: Optional[str] = None) -> "Filled":
+        """The recording of a motion file with every missing sample of a point
+        that has data somewhere filled by the server (nothing is stored)."""
+        header, data = _file_upload(path, format, asf)
+        return self._fill(_file_requests(header, data))
 
-        return _result(name, self._call(self._stub.Ingest, requests()))
+    def fill_positions(self, point_names: Sequence[str], positions, fps: float) -> "Filled":
+        """fill_file for positions (frames x points x 3, mm; NaN = missing)."""
+        pos = _frames_array(point_names, positions)
+        header = pb2.IngestHeader(name="fill")
+        return self._fill(_frames_requests(header, point_names, pos, fps))
+
+    def _fill(self, requests) -> "Filled":
+        head, parts, flags = None, [], []
+        try:
+            for chunk in self._stub.Fill(requests, metadata=self._metadata,
+                                         timeout=self._timeout):
+                head = head or chunk
+                parts.append(np.asarray(chunk.positions, dtype=np.float64))
+                flags.append(np.asarray(chunk.filled, dtype=bool))
+        except grpc.RpcError as err:
+            _raise(err)
+        points = len(head.point_names)
+        positions = np.concatenate(parts).reshape(-1, points, 3)
+        if positions.shape[0] != head.total_frames:
+            raise MotionDbError(grpc.StatusCode.DATA_LOSS, "fill: got %d of %d frames"
+                                % (positions.shape[0], head.total_frames))
+        return Filled(list(head.point_names), head.fps, 0, positions,
+                      np.concatenate(flags).reshape(-1, points), head.filled_samples,
+                      head.gaps, head.longest_gap_s, list(head.points_without_data))
 
     def find_content(self, hashes: Iterable[str]) -> List[str]:
         """For each content hash the motion storing it, or ""."""
