@@ -316,7 +316,8 @@ function renderHits(hits) {
       const d = h.part_distances[p] || 0;
       const bar = document.createElement('div');
       bar.className = 'bar';
-      bar.style.height = (maxPart > 0 ? Math.max(1, 14 * d / maxPart) : 1) + 'px';
+      // Square-root scale: small part distances stay visible beside large ones.
+      bar.style.height = (maxPart > 0 ? Math.max(1, 14 * Math.sqrt(d / maxPart)) : 1) + 'px';
       bar.title = p + ': ' + d.toFixed(3);
       bars.appendChild(bar);
     }
