@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <cerrno>
 #include <chrono>
@@ -162,6 +163,12 @@ HttpGateway::~HttpGateway() { Stop(); }
 
 void HttpGateway::Route() {
   http_->set_payload_max_length(static_cast<size_t>(options_.max_body_bytes));
+  // httplib's default adds SO_REUSEPORT, which would let a second server
+  // silently share a port already serving; a busy port must be an error.
+  http_->set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   // Statuses httplib sets itself (413 oversize body, 404 no route, 400
   // malformed request) get the API's JSON error body too.
   http_->set_error_handler(httplib::Server::HandlerWithResponse(
@@ -218,7 +225,15 @@ Status HttpGateway::Start(const std::string& host, int port, int* bound_port) {
   }
   *bound_port = bound;
   loopback_ = IsLoopbackHost(host);
-  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  thread_ = std::thread([this] {
+    http_->listen_after_bind();
+    listen_returned_ = true;
+  });
+  // stop() only acts on a running server: a Stop() right after Start()
+  // must not leave the thread blocked in accept().
+  while (!http_->is_running() && !listen_returned_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   return Status::OK();
 }
 

@@ -15,6 +15,7 @@
 #ifndef MOTIONDB_SERVER_HTTP_GATEWAY_H_
 #define MOTIONDB_SERVER_HTTP_GATEWAY_H_
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -77,6 +78,7 @@ class HttpGateway {
   bool loopback_ = false;  // bound to a loopback address (Host check)
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
+  std::atomic<bool> listen_returned_{false};
 };
 
 }  // namespace motiondb

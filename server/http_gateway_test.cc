@@ -254,6 +254,13 @@ TEST_F(HttpGatewayTest, ALoopbackListenerAnswersOnlyLoopbackNames) {
   }
 }
 
+TEST_F(HttpGatewayTest, ABusyPortIsAnError) {
+  Start();
+  HttpGateway second(server_.get(), store_.get(), HttpOptions());
+  int bound = 0;
+  EXPECT_FALSE(second.Start("127.0.0.1", port_, &bound).ok());
+}
+
 TEST(HttpAddressTest, ParsesHostPortAndPortAlone) {
   std::string host;
   int port = 0;

@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <httplib.h>
 
 #include <nlohmann/json.hpp>
 
@@ -1215,6 +1216,55 @@ TEST(CliFlagsTest, ParsesValuesBoolsAndPositionals) {
   EXPECT_TRUE(cli::ParseIntList("--segments", "10,20", &cuts, &err));
   EXPECT_EQ(cuts, (std::vector<int>{10, 20}));
   EXPECT_FALSE(cli::ParseIntList("--segments", "10,,20", &cuts, &err));
+}
+
+// --http: the "http on" line after "listening on", the API and the page
+// served there, a malformed address (exit 2) and a busy port (exit 1).
+TEST_F(CliTest, ServerHttpFlag) {
+  StartServer(tmp_ + "/http.sqlite", {"--http", "127.0.0.1:0"});
+  std::string out;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (out.find("http on ") == std::string::npos ||
+         out.find('\n', out.find("http on ")) == std::string::npos) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no 'http on' line: " << out;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    out = ReadAll(server_log_ + ".out");
+  }
+  ASSERT_LT(out.find("listening on "), out.find("http on ")) << out;
+  const size_t at = out.find("http on ") + 8;
+  const std::string address = out.substr(at, out.find('\n', at) - at);
+  ASSERT_EQ(address.rfind("127.0.0.1:", 0), 0u) << address;
+  const int port = std::stoi(address.substr(10));
+  ASSERT_GT(port, 0);
+  httplib::Client http("127.0.0.1", port);
+  auto res = http.Get("/api/motions");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(res->body, R"({"motions":[],"next_page_token":""})");
+  res = http.Get("/");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_NE(res->body.find("viewer.js"), std::string::npos);
+  res = http.Get("/three.min.js");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+
+  // The same HTTP port again is busy: one stderr line, exit 1.
+  const std::vector<std::string> busy = {server_bin_, "--db", tmp_ + "/busy.sqlite", "--listen",
+                                         "127.0.0.1:0", "--http", address};
+  pid_t pid = Spawn(busy, tmp_ + "/busy.out", tmp_ + "/busy.err");
+  EXPECT_EQ(WaitFor(pid, std::chrono::seconds(60)), 1);
+  const std::string busy_err = ReadAll(tmp_ + "/busy.err");
+  EXPECT_NE(busy_err.find("--http: cannot listen on " + address), std::string::npos) << busy_err;
+  EXPECT_EQ(StopServer(), 0);
+
+  const std::vector<std::string> bad = {server_bin_, "--db", tmp_ + "/bad.sqlite", "--http",
+                                        "localhost:http"};
+  pid = Spawn(bad, tmp_ + "/bad.out", tmp_ + "/bad.err");
+  EXPECT_EQ(WaitFor(pid, std::chrono::seconds(60)), 2);
+  const std::string bad_err = ReadAll(tmp_ + "/bad.err");
+  EXPECT_NE(bad_err.find("--http must be HOST:PORT or PORT"), std::string::npos) << bad_err;
+  EXPECT_EQ(std::count(bad_err.begin(), bad_err.end(), '\n'), 1) << bad_err;
 }
 
 }  // namespace
