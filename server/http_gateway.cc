@@ -74,6 +74,54 @@ grpc::Status IntParam(const httplib::Request& req, const char* name, int* out) {
   return grpc::Status::OK;
 }
 
+grpc::Status DoubleParam(const httplib::Request& req, const char* name, double* out) {
+  const std::string text = req.get_param_value(name);
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || errno != 0) {
+    return BadRequest(std::string(name) + ": must be a number (got '" + text + "')");
+  }
+  *out = value;
+  return grpc::Status::OK;
+}
+
+// A positions stream (Reconstruct, Extend, Generate) as one FramesToJson
+// object; *head gets the first chunk.
+grpc::Status ReadFramesJson(grpc::ClientReader<v1::ReconstructChunk>* reader,
+                            nlohmann::json* out, v1::ReconstructChunk* head) {
+  v1::ReconstructChunk chunk;
+  bool first = true;
+  std::vector<double> positions;
+  while (reader->Read(&chunk)) {
+    if (first) *head = chunk;
+    first = false;
+    positions.insert(positions.end(), chunk.positions().begin(), chunk.positions().end());
+  }
+  grpc::Status st = reader->Finish();
+  if (!st.ok()) return st;
+  const std::vector<std::string> names(head->point_names().begin(), head->point_names().end());
+  const size_t per_frame = names.size() * 3;
+  const int frames = per_frame == 0 ? 0 : static_cast<int>(positions.size() / per_frame);
+  *out = FramesToJson(names, head->fps(), head->first_frame(), frames, positions.data());
+  return grpc::Status::OK;
+}
+
+// "NAME" or "NAME:SEGMENT" as a part of a Generate sequence.
+void AddGeneratePart(const std::string& text, v1::GenerateRequest* request) {
+  v1::GeneratePart* part = request->add_parts();
+  const size_t colon = text.rfind(':');
+  const std::string segment = colon == std::string::npos ? "" : text.substr(colon + 1);
+  if (!segment.empty() && segment.find_first_not_of("0123456789") == std::string::npos &&
+      segment.size() < 10) {
+    part->set_motion(text.substr(0, colon));
+    part->set_segment(std::stoi(segment));
+    part->set_has_segment(true);
+  } else {
+    part->set_motion(text);
+  }
+}
+
 // True when `path` (URL path, decoded) names a file under the static
 // directory: segments of letters, digits, '-', '_' and '.', none starting
 // with '.', so no "..", hidden file or absolute path can be reached.
@@ -213,6 +261,10 @@ void HttpGateway::Route() {
              [this](Req req, Res res) { HandleFrames(req, res); });
   http_->Get("/api/motions/([^/]+)/recording",
              [this](Req req, Res res) { HandleRecording(req, res); });
+  http_->Get("/api/motions/([^/]+)/extend",
+             [this](Req req, Res res) { HandleExtend(req, res); });
+  http_->Get("/api/motions/([^/]+)/generate",
+             [this](Req req, Res res) { HandleGenerate(req, res); });
   http_->Post("/api/query", [this](Req req, Res res) { HandleQuery(req, res); });
   http_->Get("/.*", [this](Req req, Res res) { HandleStatic(req, res); });
 }
@@ -284,25 +336,79 @@ void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& r
   if (!st.ok()) return SendError(res, st);
   std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
       stub_->Reconstruct(&ctx, request);
-  v1::ReconstructChunk chunk;
-  std::vector<std::string> names;
-  double fps = 0.0;
-  int first_frame = -1;
-  std::vector<double> positions;
-  while (reader->Read(&chunk)) {
-    if (first_frame < 0) {
-      names.assign(chunk.point_names().begin(), chunk.point_names().end());
-      fps = chunk.fps();
-      first_frame = chunk.first_frame();
-    }
-    positions.insert(positions.end(), chunk.positions().begin(), chunk.positions().end());
-  }
-  st = reader->Finish();
+  nlohmann::json out;
+  v1::ReconstructChunk head;
+  st = ReadFramesJson(reader.get(), &out, &head);
   if (!st.ok()) return SendError(res, st);
-  const size_t per_frame = names.size() * 3;
-  const int frames = per_frame == 0 ? 0 : static_cast<int>(positions.size() / per_frame);
-  SendJson(res, FramesToJson(names, fps, first_frame < 0 ? 0 : first_frame, frames,
-                             positions.data()));
+  SendJson(res, out);
+}
+
+void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::ExtendRequest request;
+  request.set_motion(req.matches[1]);
+  double seconds = 0.0;
+  if (st.ok()) st = DoubleParam(req, "seconds", &seconds);
+  request.set_seconds(seconds);
+  if (st.ok() && req.has_param("from_frame")) {
+    int from_frame = 0;
+    st = IntParam(req, "from_frame", &from_frame);
+    request.set_from_frame(from_frame);
+  }
+  if (!st.ok()) return SendError(res, st);
+  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
+      stub_->Extend(&ctx, request);
+  nlohmann::json out;
+  v1::ReconstructChunk head;
+  st = ReadFramesJson(reader.get(), &out, &head);
+  if (!st.ok()) return SendError(res, st);
+  SendJson(res, out);
+}
+
+void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response& res) {
+  grpc::ClientContext ctx;
+  grpc::Status st = PrepareContext(req, &ctx);
+  v1::GenerateRequest request;
+  AddGeneratePart(req.matches[1], &request);
+  if (st.ok() && req.has_param("segment")) {
+    int segment = 0;
+    st = IntParam(req, "segment", &segment);
+    request.mutable_parts(0)->set_segment(segment);
+    request.mutable_parts(0)->set_has_segment(true);
+  }
+  // Unset parameters stay unset, so the service's defaults apply.
+  auto optional_number = [&](const char* name, void (v1::GenerateRequest::*set)(double)) {
+    double value = 0.0;
+    if (!st.ok() || !req.has_param(name)) return;
+    st = DoubleParam(req, name, &value);
+    (request.*set)(value);
+  };
+  optional_number("tempo", &v1::GenerateRequest::set_tempo);
+  optional_number("seconds", &v1::GenerateRequest::set_seconds);
+  optional_number("transition", &v1::GenerateRequest::set_transition_s);
+  // then=B,C:1 continues with B, then segment 1 of C.
+  std::stringstream then(req.get_param_value("then"));
+  for (std::string item; std::getline(then, item, ',');) {
+    if (!item.empty()) AddGeneratePart(item, &request);
+  }
+  if (!st.ok()) return SendError(res, st);
+  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
+      stub_->Generate(&ctx, request);
+  nlohmann::json out;
+  v1::ReconstructChunk head;
+  st = ReadFramesJson(reader.get(), &out, &head);
+  if (!st.ok()) return SendError(res, st);
+  nlohmann::json parts = nlohmann::json::array();
+  for (const v1::GeneratedPart& p : head.generated()) {
+    parts.push_back({{"motion", p.motion()}, {"segment", p.segment()},
+                     {"frequencies_hz", p.frequencies_hz()},
+                     {"stored_frequencies_hz", p.stored_frequencies_hz()},
+                     {"first_frame", p.first_frame()}, {"end_frame", p.end_frame()},
+                     {"switch_start", p.switch_start()}, {"switch_end", p.switch_end()}});
+  }
+  out["generated"] = std::move(parts);
+  SendJson(res, out);
 }
 
 void HttpGateway::HandleRecording(const httplib::Request& req, httplib::Response& res) {

@@ -69,6 +69,8 @@ class HttpGateway {
   void HandleGet(const httplib::Request& req, httplib::Response& res);
   void HandleFrames(const httplib::Request& req, httplib::Response& res);
   void HandleRecording(const httplib::Request& req, httplib::Response& res);
+  void HandleExtend(const httplib::Request& req, httplib::Response& res);
+  void HandleGenerate(const httplib::Request& req, httplib::Response& res);
   void HandleQuery(const httplib::Request& req, httplib::Response& res);
   void HandleStatic(const httplib::Request& req, httplib::Response& res);
 

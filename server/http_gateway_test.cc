@@ -240,6 +240,39 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
   }
 }
 
+// Extend and Generate are the RPCs' answers too: frames continued past the
+// recording, a retimed sequence with what was played, and gRPC's errors.
+TEST_F(HttpGatewayTest, ExtendAndGenerateRoutes) {
+  Start();
+  auto res = client_->Get("/api/motions/walk/extend?seconds=1");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  json take = json::parse(res->body);
+  EXPECT_EQ(take["frames"], 180 + 60);
+  res = client_->Get("/api/motions/walk/extend?seconds=0.5&from_frame=100");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(json::parse(res->body)["frames"], 100 + 30);
+  res = client_->Get("/api/motions/walk/generate?tempo=2&seconds=2&then=run&transition=0.5");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  take = json::parse(res->body);
+  EXPECT_EQ(take["frames"], 120);
+  ASSERT_EQ(take["generated"].size(), 2u);
+  EXPECT_EQ(take["generated"][0]["motion"], "walk");
+  EXPECT_EQ(take["generated"][1]["motion"], "run");
+  const double played = take["generated"][0]["frequencies_hz"][0];
+  const double stored = take["generated"][0]["stored_frequencies_hz"][0];
+  EXPECT_DOUBLE_EQ(played, 2 * stored);
+
+  ExpectError(client_->Get("/api/motions/nope/extend?seconds=1"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk/extend?seconds=-1"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions/walk/extend"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions/walk/generate?tempo=5"), 400, "INVALID_ARGUMENT");
+  ExpectError(client_->Get("/api/motions/walk/generate?then=nope"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk/generate?segment=9"), 404, "NOT_FOUND");
+}
+
 TEST_F(HttpGatewayTest, ALoopbackListenerAnswersOnlyLoopbackNames) {
   Start();
   for (const char* host : {"localhost", "localhost:8080", "127.0.0.1:1", "[::1]:80"}) {
