@@ -17,6 +17,7 @@ int RunInspect(const Args& args);
 int RunFit(const Args& args);
 int RunConvert(const Args& args);
 int RunSynth(const Args& args);
+int RunExtend(const Args& args);
 
 // Client commands: talk to a motiondb-server; each in <name>_command.cc.
 int RunIngest(const Args& args);

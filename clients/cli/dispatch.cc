@@ -22,6 +22,7 @@ const Command kCommands[] = {
     {"fit", RunFit, "fit a centralized network to a file; report the error"},
     {"convert", RunConvert, "write a motion file's positions as CSV or TRC"},
     {"synth", RunSynth, "write a synthetic (generated) BVH corpus"},
+    {"extend", RunExtend, "continue a motion file past its last frame"},
     {"ingest", RunIngest, "upload files/directories to the server"},
     {"query", RunQuery, "find the moments of stored motions like a motion, with spans"},
     {"reconstruct", RunReconstruct, "write a stored motion's reconstruction"},

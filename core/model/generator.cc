@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -255,16 +256,21 @@ int ExtraFrames(double seconds, double fps) {
 
 Status CheckGenerateSeconds(std::string_view field, double seconds, double fps) {
   const std::string name(field);
+  auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", v);
+    return std::string(buf);
+  };
   if (!std::isfinite(seconds) || seconds <= 0)
     return Status::InvalidArgument(name + " must be a positive number of seconds (got " +
-                                   std::to_string(seconds) + ")");
+                                   num(seconds) + ")");
   if (seconds > kMaxGenerateSeconds)
     return Status::InvalidArgument(name + " must be at most " +
                                    std::to_string(static_cast<int>(kMaxGenerateSeconds)) +
-                                   " seconds (got " + std::to_string(seconds) + ")");
+                                   " seconds (got " + num(seconds) + ")");
   if (!(fps > 0) || seconds * fps > kMaxGenerateFrames)
-    return Status::InvalidArgument(name + ": " + std::to_string(seconds) + " s at " +
-                                   std::to_string(fps) + " fps is over " +
+    return Status::InvalidArgument(name + ": " + num(seconds) + " s at " + num(fps) +
+                                   " fps is over " +
                                    std::to_string(kMaxGenerateFrames) + " frames");
   return Status::OK();
 }
