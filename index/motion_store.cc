@@ -264,6 +264,19 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
   return Status::OK();
 }
 
+Status MotionStore::GetRecording(const std::string& name, Motion* motion) {
+  StoredMotion m;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotion(name, &m));
+  if (!m.has_source)
+    return Status::FailedPrecondition("motion '" + name +
+                                      "' has no kept recording (stored before schema version 4 "
+                                      "or without one); ingest its file again");
+  Eigen::MatrixXd positions;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetSource(m.id, &positions));
+  *motion = AsMotion(m, std::move(positions));
+  return Status::OK();
+}
+
 Status MotionStore::Resegment(const std::string& name, const IngestOptions& options,
                               ResegmentResult* result) {
   *result = ResegmentResult();

@@ -137,6 +137,10 @@ class MotionStore {
                      std::vector<QueryHit>* hits);
 
   Status GetMotion(const std::string& name, StoredMotion* motion);
+  // The kept recording of a stored motion (positions in mm, names, parts,
+  // rate). NotFound for an unknown name; FailedPrecondition when none was
+  // kept.
+  Status GetRecording(const std::string& name, Motion* motion);
   Status ListMotions(std::vector<MotionSummary>* out);
   Status DeleteMotion(const std::string& name);
   Status Stats(StoreStats* stats);

@@ -93,6 +93,8 @@ class MotionDbService final
   grpc::Status Resegment(grpc::ServerContext* ctx,
                          const v1::ResegmentRequest* request,
                          v1::ResegmentReply* reply) override;
+  grpc::Status Extend(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
+                      grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
 
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
@@ -115,6 +117,8 @@ class MotionDbService final
   grpc::Status ReconstructImpl(grpc::ServerContext* ctx,
                                const v1::ReconstructRequest* request,
                                grpc::ServerWriter<v1::ReconstructChunk>* writer);
+  grpc::Status ExtendImpl(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
+                          grpc::ServerWriter<v1::ReconstructChunk>* writer);
   // Reads the rest of an Ingest stream (after the header) into *motion and
   // *hashes: file chunks parsed by ParseMotion, or frame chunks.
   grpc::Status ReceiveUpload(grpc::ServerContext* ctx,

@@ -9,6 +9,9 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include <grpcpp/grpcpp.h>
 
@@ -92,6 +95,15 @@ class MotionDbService::StreamSlot {
   std::atomic<int>* active_;
   grpc::Status status_;
 };
+
+// Streams `positions` (frames x 3 * points) as ReconstructChunks of at most
+// frames_per_chunk frames (fewer to stay under kMaxChunkPayloadBytes), the
+// names, fps and total on the first; first_frame numbers the first row.
+grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
+                                  const std::vector<std::string>& point_names, double fps,
+                                  const Eigen::MatrixXd& positions, int first_frame,
+                                  int frames_per_chunk,
+                                  grpc::ServerWriter<v1::ReconstructChunk>* writer);
 
 }  // namespace motiondb
 

@@ -28,6 +28,7 @@
 
 #include "core/features/features.h"
 #include "core/model/fit.h"
+#include "core/model/generator.h"
 #include "core/base/motion.h"
 #include "core/io/content_hash.h"
 #include "core/io/motion_io.h"
@@ -705,6 +706,62 @@ Eigen::MatrixXd Assemble(const std::vector<v1::ReconstructChunk>& chunks, int po
   }
   EXPECT_EQ(frame, total);
   return out;
+}
+
+TEST_F(ServiceCorpusTest, ExtendContinuesTheKeptRecording) {
+  v1::ExtendRequest req;
+  req.set_motion("walk_a");
+  req.set_seconds(1.0);
+  req.set_frames_per_chunk(64);
+  std::vector<v1::ReconstructChunk> chunks;
+  {
+    auto ctx = Context();
+    auto reader = stub_->Extend(ctx.get(), req);
+    v1::ReconstructChunk chunk;
+    while (reader->Read(&chunk)) chunks.push_back(chunk);
+    grpc::Status st = reader->Finish();
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  }
+  ASSERT_FALSE(chunks.empty());
+  EXPECT_EQ(chunks[0].total_frames(), 150 + 60);
+  EXPECT_EQ(chunks[0].point_names_size(), info_a_.point_names_size());
+  EXPECT_DOUBLE_EQ(chunks[0].fps(), 60.0);
+  const Eigen::MatrixXd got = Assemble(chunks, info_a_.point_names_size(), 0, 64);
+  // Exactly what ExtendMotion makes of the kept recording.
+  Motion recording, expected;
+  ASSERT_TRUE(store_->GetRecording("walk_a", &recording).ok());
+  ASSERT_TRUE(ExtendMotion(recording, FitOptions(), 1.0, &expected).ok());
+  ASSERT_EQ(got.rows(), expected.frames());
+  EXPECT_LT((got - expected.positions).cwiseAbs().maxCoeff(), 1e-9);
+  // The join meets the last recorded frame.
+  EXPECT_LT((got.row(149) - recording.positions.row(149)).cwiseAbs().maxCoeff(), 1e-6);
+
+  auto status_of = [&](const v1::ExtendRequest& r) {
+    auto ctx = Context();
+    auto reader = stub_->Extend(ctx.get(), r);
+    v1::ReconstructChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    return reader->Finish();
+  };
+  for (double bad : {0.0, -2.0, std::numeric_limits<double>::quiet_NaN(),
+                     std::numeric_limits<double>::infinity(), 601.0}) {
+    v1::ExtendRequest r = req;
+    r.set_seconds(bad);
+    const grpc::Status st = status_of(r);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
+    EXPECT_CONTAINS(st.error_message(), "seconds");
+  }
+  v1::ExtendRequest r = req;
+  r.set_frames_per_chunk(-1);
+  EXPECT_EQ(status_of(r).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  r = req;
+  r.set_motion("");
+  EXPECT_EQ(status_of(r).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  r.set_motion("no_such_motion");
+  const grpc::Status missing = status_of(r);
+  EXPECT_EQ(missing.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_CONTAINS(missing.error_message(), "no_such_motion");
 }
 
 TEST_F(ServiceTest, ReconstructMatchesTheStoredModelExactly) {
