@@ -559,7 +559,7 @@ TEST_F(CliTest, UnreachableServerIsRuntimeError) {
 }
 
 TEST_F(CliTest, EveryCommandHasHelp) {
-  for (const char* cmd : {"inspect", "fit", "convert", "synth", "ingest",
+  for (const char* cmd : {"inspect", "fit", "convert", "extend", "synth", "ingest",
                           "query", "reconstruct", "list", "info", "delete",
                           "stats", "resegment"}) {
     RunResult r = Run({cmd, "--help"});
@@ -589,6 +589,14 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"fit", tmp_ + "/x.bvh", "--segments", "10,x"}, "--segments"},
       {{"fit", tmp_ + "/x.bvh", "--out", "a.json"}, "--out"},
       {{"convert", tmp_ + "/x.bvh"}, "--out"},
+      {{"extend", tmp_ + "/x.bvh", "--out", "a.csv"}, "--seconds"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "1"}, "--out"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "0", "--out", "a.csv"}, "--seconds"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "-1", "--out", "a.csv"}, "--seconds"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "601", "--out", "a.csv"}, "--seconds"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "nan", "--out", "a.csv"}, "--seconds"},
+      {{"extend", tmp_ + "/x.bvh", "--seconds", "1", "--out", "a.json"}, "--out"},
+      {{"extend", tmp_ + "/missing.bvh", "--seconds", "1", "--out", "a.csv"}, "missing.bvh"},
       {{"synth"}, "--out"},
       {{"synth", "--out", tmp_ + "/s", "--count", "0"}, "--count"},
       {{"ingest"}, "PATH"},
@@ -659,6 +667,45 @@ TEST_F(CliTest, OfflineCommandsOnSynthetic) {
   EXPECT_NE(r.out.find("mpjpe"), std::string::npos) << r.out;
   EXPECT_EQ(static_cast<int>(ReadLines(tmp_ + "/fit.csv").size()),
             frames + 1);
+}
+
+TEST_F(CliTest, ExtendAddsSecondsWithFramesAndTimesContinuing) {
+  const std::string corpus = Synth(1);
+  const std::string file = corpus + "/walk/synth_walk_000.bvh";
+  RunResult r = Run({"inspect", file, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const int frames = static_cast<int>(Num(Json(r), "frames"));
+  const std::string csv = tmp_ + "/extended.csv";
+  r = Run({"extend", file, "--seconds", "1.5", "--out", csv, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "frames"), frames);
+  EXPECT_EQ(Num(v, "extended_frames"), frames + 90);  // 1.5 s at 60 fps
+  EXPECT_EQ(Num(v, "fps"), 60);
+  EXPECT_EQ(Num(v, "seconds"), 1.5);
+  ASSERT_TRUE(Find(v, "frequencies_hz") != nullptr && Find(v, "frequencies_hz")->is_array());
+  ASSERT_TRUE(Find(v, "fit_seconds") != nullptr);
+  std::vector<std::string> lines = ReadLines(csv);
+  ASSERT_EQ(static_cast<int>(lines.size()), frames + 90 + 1);
+  const std::string last = lines.back();
+  EXPECT_EQ(last.substr(0, last.find(',')), std::to_string(frames + 89));
+  const double t = std::stod(last.substr(last.find(',') + 1));
+  EXPECT_NEAR(t, (frames + 89) / 60.0, 1e-6);
+  // C3D and TRC too; no temporary file is left behind.
+  r = Run({"extend", file, "--seconds", "0.5", "--out", tmp_ + "/extended.c3d"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run({"inspect", tmp_ + "/extended.c3d", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "frames"), frames + 30);
+  r = Run({"extend", file, "--seconds", "0.5", "--out", tmp_ + "/extended.trc"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(tmp_)) entries += e.path().string().find(".tmp") != std::string::npos;
+  EXPECT_EQ(entries, 0);
+  // An unwritable output is a runtime error and leaves nothing.
+  r = Run({"extend", file, "--seconds", "0.5", "--out", tmp_ + "/no/such/dir/x.csv"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(fs::exists(tmp_ + "/no/such/dir"));
 }
 
 TEST_F(CliTest, FitRealBvhPrintsContractJson) {
