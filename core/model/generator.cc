@@ -376,7 +376,7 @@ Eigen::MatrixXd Continue(const GeneratorModel& model, int rows) {
 // Candidates of the backtest: offset decays in cycles of the rhythm,
 // velocity decays in seconds (0 holds), rhythm weights.
 constexpr double kOffsetCycles[] = {0.25, 0.5, 1.0};
-constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.4, 0.8, 1e9};
+constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.3};
 constexpr double kRhythmWeights[] = {0.0, 0.25, 0.5, 0.75, 1.0};
 // The backtest holds out this fraction of the source (at most kBacktestSeconds).
 constexpr double kBacktestFraction = 0.2;

@@ -3,10 +3,12 @@
 // wrap around to the start) plus the body's drift, so it can be played on
 // past the recorded frames.
 //
-//   x(t) = rhythm(phase(t)) + drift_mm_per_s * t,   phase_i(t) = f_i t,
+//   x(t) = rhythm(phase(t)) + drift_origin_mm + drift_mm_per_s * t,
+//   phase_i(t) = f_i t,
 //
-// t = 0 at source frame 0. ExtendMotion adds a continuity correction: the
-// recorded - model offset at the last frame, decaying away from it.
+// t = 0 at source frame 0. ExtendMotion adds a continuity correction (the
+// recorded - model offset at the last frame, decaying away from it) and
+// blends the continuation with a damped-velocity extrapolation.
 #ifndef MOTIONDB_CORE_MODEL_GENERATOR_H_
 #define MOTIONDB_CORE_MODEL_GENERATOR_H_
 
@@ -28,7 +30,7 @@ constexpr int kMaxGenerateFrames = 200000;
 // How the generator continues the motion past the source.
 enum class GeneratorKind : int {
   kRhythm = 0,  // the periodic network plus drift
-  kHold = 1,    // not periodic: the last pose plus drift
+  kHold = 1,    // too short for two cycles: the last pose, standing still
 };
 // "rhythm", "hold".
 const char* GeneratorKindName(GeneratorKind kind);
