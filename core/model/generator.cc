@@ -381,6 +381,7 @@ constexpr double kRhythmWeights[] = {0.0, 0.25, 0.5, 0.75, 1.0};
 // The backtest holds out this fraction of the source (at most kBacktestSeconds).
 constexpr double kBacktestFraction = 0.2;
 constexpr double kBacktestSeconds = 1.0;
+constexpr double kBacktestMargin = 0.9;
 
 double Mpjpe(const Eigen::MatrixXd& recorded, const Eigen::MatrixXd& predicted) {
   return ComputeAbsoluteErrors(recorded, predicted).mpjpe_mm;
@@ -399,7 +400,13 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
   if (!FitCore(part, options, &m).ok()) return false;
   const Eigen::MatrixXd truth = source.positions.bottomRows(held);
   const double cycle = m.rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / m.rhythm.frequencies_hz[0];
-  double best = std::numeric_limits<double>::infinity();
+  // Holding the last pose is the default; another choice must beat it by
+  // kBacktestMargin on the one held-out window to be trusted.
+  choice->offset_decay_s = kOffsetCycles[0];
+  choice->velocity_decay_s = 0.0;
+  choice->rhythm_weight = 0.0;
+  choice->backtest_mpjpe_mm = Mpjpe(truth, DampedBranch(m, 0.0, held));
+  double best = kBacktestMargin * choice->backtest_mpjpe_mm;
   for (double oc : kOffsetCycles) {
     const Eigen::MatrixXd rhythm = RhythmBranch(m, oc * cycle, held);
     for (double vd : kVelocityDecays) {
@@ -409,6 +416,7 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
         const double err = Mpjpe(truth, w * rhythm + (1 - w) * damped);
         if (err < best) {
           best = err;
+          choice->backtest_mpjpe_mm = err;
           choice->offset_decay_s = oc;  // in cycles until the final fit
           choice->velocity_decay_s = vd;
           choice->rhythm_weight = w;
@@ -416,7 +424,6 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
       }
     }
   }
-  choice->backtest_mpjpe_mm = best;
   return true;
 }
 
