@@ -108,6 +108,8 @@ class MotionDbService final
                     grpc::ServerReaderWriter<v1::FillChunk, v1::IngestRequest>* stream) override;
   grpc::Status Generate(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
                         grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
+  grpc::Status Extend(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
+                      grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
 
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
@@ -148,6 +150,8 @@ class MotionDbService final
   // Fits one generator per source on the fit pool, holding a fit permit.
   grpc::Status FitGenerators(grpc::ServerContext* ctx, const std::vector<Motion>& sources,
                              std::vector<GeneratorModel>* models);
+  grpc::Status ExtendImpl(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
+                          grpc::ServerWriter<v1::ReconstructChunk>* writer);
   // Reads the rest of an Ingest stream (after the header) into *motion and
   // *hashes: file chunks parsed by ParseMotion, or frame chunks.
   grpc::Status ReceiveUpload(grpc::ServerContext* ctx, IngestReader* reader,

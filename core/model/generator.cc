@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -255,16 +256,21 @@ int ExtraFrames(double seconds, double fps) {
 
 Status CheckGenerateSeconds(std::string_view field, double seconds, double fps) {
   const std::string name(field);
+  auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", v);
+    return std::string(buf);
+  };
   if (!std::isfinite(seconds) || seconds <= 0)
     return Status::InvalidArgument(name + " must be a positive number of seconds (got " +
-                                   std::to_string(seconds) + ")");
+                                   num(seconds) + ")");
   if (seconds > kMaxGenerateSeconds)
     return Status::InvalidArgument(name + " must be at most " +
                                    std::to_string(static_cast<int>(kMaxGenerateSeconds)) +
-                                   " seconds (got " + std::to_string(seconds) + ")");
+                                   " seconds (got " + num(seconds) + ")");
   if (!(fps > 0) || seconds * fps > kMaxGenerateFrames)
-    return Status::InvalidArgument(name + ": " + std::to_string(seconds) + " s at " +
-                                   std::to_string(fps) + " fps is over " +
+    return Status::InvalidArgument(name + ": " + num(seconds) + " s at " + num(fps) +
+                                   " fps is over " +
                                    std::to_string(kMaxGenerateFrames) + " frames");
   return Status::OK();
 }
@@ -370,11 +376,12 @@ Eigen::MatrixXd Continue(const GeneratorModel& model, int rows) {
 // Candidates of the backtest: offset decays in cycles of the rhythm,
 // velocity decays in seconds (0 holds), rhythm weights.
 constexpr double kOffsetCycles[] = {0.25, 0.5, 1.0};
-constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.4, 0.8, 1e9};
+constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.3};
 constexpr double kRhythmWeights[] = {0.0, 0.25, 0.5, 0.75, 1.0};
 // The backtest holds out this fraction of the source (at most kBacktestSeconds).
 constexpr double kBacktestFraction = 0.2;
 constexpr double kBacktestSeconds = 1.0;
+constexpr double kBacktestMargin = 0.9;
 
 double Mpjpe(const Eigen::MatrixXd& recorded, const Eigen::MatrixXd& predicted) {
   return ComputeAbsoluteErrors(recorded, predicted).mpjpe_mm;
@@ -393,7 +400,13 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
   if (!FitCore(part, options, &m).ok()) return false;
   const Eigen::MatrixXd truth = source.positions.bottomRows(held);
   const double cycle = m.rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / m.rhythm.frequencies_hz[0];
-  double best = std::numeric_limits<double>::infinity();
+  // Holding the last pose is the default; another choice must beat it by
+  // kBacktestMargin on the one held-out window to be trusted.
+  choice->offset_decay_s = kOffsetCycles[0];
+  choice->velocity_decay_s = 0.0;
+  choice->rhythm_weight = 0.0;
+  choice->backtest_mpjpe_mm = Mpjpe(truth, DampedBranch(m, 0.0, held));
+  double best = kBacktestMargin * choice->backtest_mpjpe_mm;
   for (double oc : kOffsetCycles) {
     const Eigen::MatrixXd rhythm = RhythmBranch(m, oc * cycle, held);
     for (double vd : kVelocityDecays) {
@@ -403,6 +416,7 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
         const double err = Mpjpe(truth, w * rhythm + (1 - w) * damped);
         if (err < best) {
           best = err;
+          choice->backtest_mpjpe_mm = err;
           choice->offset_decay_s = oc;  // in cycles until the final fit
           choice->velocity_decay_s = vd;
           choice->rhythm_weight = w;
@@ -410,7 +424,6 @@ bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* c
       }
     }
   }
-  choice->backtest_mpjpe_mm = best;
   return true;
 }
 
