@@ -129,7 +129,8 @@ double ShapeDistance(const Eigen::MatrixXd& a, int row_a, const Eigen::MatrixXd&
 }
 
 // Chooses part b's entry phases (nearest poses to a's over the switch) and
-// offset (its body continues where a's is, vertical axis excepted).
+// shifts its offset so its body continues where a's is (vertical axis
+// excepted).
 void EnterTrack(const Track& a, const SequenceOptions& options, int vertical, Track* b) {
   const GeneratorModel& m = *b->model;
   const int window = a.end - b->first;
@@ -143,7 +144,6 @@ void EnterTrack(const Track& a, const SequenceOptions& options, int vertical, Tr
   TrackPositions(a, rows_a, nullptr, &pa);
   const int count = options.align_phase ? std::min(kAlignCandidates, m.frames) : 1;
   double best = std::numeric_limits<double>::infinity();
-  b->offset = Eigen::RowVectorXd::Zero(3 * m.points);
   Eigen::MatrixXd pb;
   for (int c = 0; c < count; ++c) {
     const std::vector<double> start =
@@ -159,7 +159,20 @@ void EnterTrack(const Track& a, const SequenceOptions& options, int vertical, Tr
   for (int k = 0; k < samples; ++k) shift += Centroid(pa, k) - Centroid(pb, k);
   shift /= samples;
   shift(vertical) = 0.0;
-  for (int k = 0; k < m.points; ++k) b->offset.segment<3>(3 * k) = shift.transpose();
+  for (int k = 0; k < m.points; ++k) b->offset.segment<3>(3 * k) += shift.transpose();
+}
+
+// Where a part's body is when it plays alone: its drift line at t = 0 on
+// the horizontal axes, and on the vertical axis its mean height over the
+// source (the rhythm is relative to the body's path).
+Eigen::RowVectorXd OwnOffset(const GeneratorModel& m, int vertical) {
+  Eigen::RowVectorXd offset = StateAtFrame(m, 0).drift_mm;
+  if (offset.size() != 3 * m.points) offset = Eigen::RowVectorXd::Zero(3 * m.points);
+  if (m.path_mm.rows() > 0 && m.path_mm.cols() == 3) {
+    const double height = m.path_mm.col(vertical).mean();
+    for (int k = 0; k < m.points; ++k) offset(3 * k + vertical) = height;
+  }
+  return offset;
 }
 
 // Adds the weighted positions of `t` into *out, a block of rows at a time,
@@ -244,7 +257,7 @@ Status PlaySequence(const std::vector<SequencePart>& parts, const SequenceOption
     PlanTrack(parts, *spans, switch_w, static_cast<int>(p), options, fps, &t);
     t.drift = t.model->drift_mm_per_s;
     for (int k = 0; k < t.model->points; ++k) t.drift(3 * k + vertical) = 0.0;
-    t.offset = Eigen::RowVectorXd::Zero(3 * t.model->points);
+    t.offset = OwnOffset(*t.model, vertical);
     t.start_phase = StateAtFrame(*t.model, 0).phase_cycles;
     if (p > 0) EnterTrack(previous, options, vertical, &t);
     AddTrack(t, positions);

@@ -146,7 +146,7 @@ TEST(SequenceTest, TempoScalesTheFrequencies) {
 
 TEST(SequenceTest, SwitchIsContinuousAndWithinTheSourcesAccelerations) {
   const Motion walk = Body("walk", 0.9, 1200, false, 300);
-  const Motion hop = Body("hop", 1.5, 500, true, 300);
+  const Motion hop = Body("hop", 1.4, 500, true, 300);
   const GeneratorModel a = Fit(walk), b = Fit(hop);
   // The sources as the sequence plays them: each generator alone.
   Eigen::MatrixXd alone_a, alone_b;
