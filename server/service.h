@@ -39,7 +39,7 @@ struct ServiceOptions {
   // every core delay queries even at idle priority (docs/server.md).
   int fit_workers = 0;
   FitPriority fit_priority = FitPriority::kIdle;
-  // Streaming RPCs (Ingest, Reconstruct) in flight at once; beyond it a new
+  // Streaming RPCs (Ingest, Reconstruct, Generate) in flight at once; beyond it a new
   // stream fails with RESOURCE_EXHAUSTED. <= 0 = unlimited.
   int max_concurrent_streams = 64;
   // Non-empty: every RPC of this service needs metadata
