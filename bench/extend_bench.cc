@@ -120,6 +120,7 @@ struct ClipScores {
   // [method][horizon] MPJPE (mm).
   double mpjpe[kNumMethods][2] = {};
   double hz = 0.0;
+  double rhythm_weight = 0.0;
   std::string kind;
 };
 
@@ -138,6 +139,7 @@ Status ScoreClip(const Motion& m, double observed, int n_bfs, ClipScores* s) {
   const double period_s = hz > 0 ? 1.0 / hz : n_obs / m.fps;
   s->hz = hz;
   s->kind = GeneratorKindName(model.kind);
+  s->rhythm_weight = model.rhythm_weight;
   const Eigen::MatrixXd& x = given.positions;
   const Eigen::MatrixXd preds[kNumMethods] = {
       extended.positions.bottomRows(rows), Hold(x, rows), ConstantVelocity(x, rows),
@@ -187,7 +189,8 @@ int main(int argc, char** argv) {
   app.add_option("--observed", observed, "fraction of each clip given to the predictors")
       ->check(CLI::Range(0.1, 0.95));
   app.add_option("--dmp-basis", n_bfs, "DMP basis functions per cycle")->check(bench::Above(0));
-  app.add_flag("--per-clip", per_clip, "print every clip's numbers");
+  app.add_flag("--per-clip", per_clip,
+               "print every clip's kind, cycle, rhythm weight and numbers");
   app.add_option("files", files, "motion files (default: CMU 131 and the CMU ASF/AMC set)");
   const int parsed = bench::ParseBenchFlags(&app, argc, argv);
   if (parsed >= 0) return parsed;
@@ -206,7 +209,8 @@ int main(int argc, char** argv) {
       continue;
     }
     if (per_clip) {
-      std::printf("%-10s %-6s %5.2f Hz", m.name.c_str(), s.kind.c_str(), s.hz);
+      std::printf("%-10s %-6s %5.2f Hz w %.2f", m.name.c_str(), s.kind.c_str(), s.hz,
+                  s.rhythm_weight);
       for (int h = 0; h < 2; ++h)
         for (int i = 0; i < kNumMethods; ++i) std::printf(" %7.1f", s.mpjpe[i][h]);
       std::printf("\n");
