@@ -1,49 +1,12 @@
 // MotionDbService::Extend: a stored motion's kept recording continued past
 // its last frame by its generator (core/model/generator.h).
-#include <algorithm>
-#include <cstdint>
 #include <string>
-#include <vector>
-
-#include <Eigen/Core>
 
 #include "core/model/generator.h"
 #include "server/service.h"
 #include "server/service_internal.h"
 
 namespace motiondb {
-
-grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
-                                  const std::vector<std::string>& point_names, double fps,
-                                  const Eigen::MatrixXd& positions, int first_frame,
-                                  int frames_per_chunk,
-                                  grpc::ServerWriter<v1::ReconstructChunk>* writer) {
-  const int total = static_cast<int>(positions.rows());
-  const int cols = static_cast<int>(positions.cols());
-  if (cols > 0) {
-    const int64_t fit = std::max<int64_t>(1, kMaxChunkPayloadBytes / (int64_t{8} * cols));
-    frames_per_chunk = static_cast<int>(std::min<int64_t>(frames_per_chunk, fit));
-  }
-  // Row-major copy so each chunk is one contiguous run.
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = positions;
-  int sent = 0;
-  do {
-    if (CallEnded(ctx)) return EndedStatus(ctx);
-    const int n = std::min(frames_per_chunk, total - sent);
-    v1::ReconstructChunk chunk;
-    if (sent == 0) {
-      for (const std::string& name : point_names) chunk.add_point_names(name);
-      chunk.set_fps(fps);
-      chunk.set_total_frames(total);
-    }
-    chunk.set_first_frame(first_frame + sent);
-    const double* begin = rows.data() + static_cast<int64_t>(sent) * cols;
-    chunk.mutable_positions()->Add(begin, begin + static_cast<int64_t>(n) * cols);
-    if (!writer->Write(chunk)) return EndedStatus(ctx);
-    sent += n;
-  } while (sent < total);
-  return grpc::Status::OK;
-}
 
 grpc::Status MotionDbService::Extend(grpc::ServerContext* ctx,
                                      const v1::ExtendRequest* request,

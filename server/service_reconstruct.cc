@@ -16,6 +16,38 @@ namespace motiondb {
 
 // --- Reconstruct ------------------------------------------------------------
 
+grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
+                                  const std::vector<std::string>& point_names, double fps,
+                                  const Eigen::MatrixXd& positions, int first_frame,
+                                  int frames_per_chunk,
+                                  grpc::ServerWriter<v1::ReconstructChunk>* writer) {
+  const int total = static_cast<int>(positions.rows());
+  const int cols = static_cast<int>(positions.cols());
+  if (cols > 0) {
+    const int64_t fit = std::max<int64_t>(1, kMaxChunkPayloadBytes / (int64_t{8} * cols));
+    frames_per_chunk = static_cast<int>(std::min<int64_t>(frames_per_chunk, fit));
+  }
+  // Row-major copy so each chunk is one contiguous run.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = positions;
+  int sent = 0;
+  do {
+    if (CallEnded(ctx)) return EndedStatus(ctx);
+    const int n = std::min(frames_per_chunk, total - sent);
+    v1::ReconstructChunk chunk;
+    if (sent == 0) {
+      for (const std::string& name : point_names) chunk.add_point_names(name);
+      chunk.set_fps(fps);
+      chunk.set_total_frames(total);
+    }
+    chunk.set_first_frame(first_frame + sent);
+    const double* begin = rows.data() + static_cast<int64_t>(sent) * cols;
+    chunk.mutable_positions()->Add(begin, begin + static_cast<int64_t>(n) * cols);
+    if (!writer->Write(chunk)) return EndedStatus(ctx);
+    sent += n;
+  } while (sent < total);
+  return grpc::Status::OK;
+}
+
 grpc::Status MotionDbService::Reconstruct(
     grpc::ServerContext* ctx, const v1::ReconstructRequest* request,
     grpc::ServerWriter<v1::ReconstructChunk>* writer) {
@@ -65,35 +97,8 @@ grpc::Status MotionDbService::ReconstructImpl(
   if (!st.ok()) return ToGrpcStatus(st);
   if (CallEnded(ctx)) return EndedStatus(ctx);
 
-  const int total = static_cast<int>(positions.rows());
-  const int cols = static_cast<int>(positions.cols());
-  if (cols > 0) {
-    const int64_t bytes_per_frame = int64_t{8} * cols;
-    const int64_t fit = std::max<int64_t>(1, kMaxChunkPayloadBytes / bytes_per_frame);
-    frames_per_chunk = static_cast<int>(std::min<int64_t>(frames_per_chunk, fit));
-  }
-  // Row-major copy so each chunk is one contiguous run.
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = positions;
-
-  int sent = 0;
-  bool first = true;
-  do {
-    if (CallEnded(ctx)) return EndedStatus(ctx);
-    const int n = std::min(frames_per_chunk, total - sent);
-    v1::ReconstructChunk chunk;
-    if (first) {
-      for (const std::string& name : stored.point_names) chunk.add_point_names(name);
-      chunk.set_fps(model.fps > 0 ? model.fps : stored.fps);
-      chunk.set_total_frames(total);
-      first = false;
-    }
-    chunk.set_first_frame(first_frame + sent);
-    const double* begin = rows.data() + static_cast<int64_t>(sent) * cols;
-    chunk.mutable_positions()->Add(begin, begin + static_cast<int64_t>(n) * cols);
-    if (!writer->Write(chunk)) return EndedStatus(ctx);
-    sent += n;
-  } while (sent < total);
-  return grpc::Status::OK;
+  return StreamPositionChunks(ctx, stored.point_names, model.fps > 0 ? model.fps : stored.fps,
+                              positions, first_frame, frames_per_chunk, writer);
 }
 
 // --- Resegment --------------------------------------------------------------
