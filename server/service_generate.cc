@@ -47,10 +47,12 @@ grpc::Status CheckGenerateRequest(const v1::GenerateRequest& req, GenerateSettin
 
 // A part's source: the kept recording, or one segment's frames of it.
 grpc::Status LoadPart(MotionStore* store, const v1::GeneratePart& part, Motion* source) {
-  StoredMotion stored;
-  Status st = store->GetRecording(part.motion(), &stored, source);
+  Status st = store->GetRecording(part.motion(), source);
   if (!st.ok()) return ToGrpcStatus(st);
   if (!part.has_segment()) return grpc::Status::OK;
+  StoredMotion stored;
+  st = store->GetMotion(part.motion(), &stored);
+  if (!st.ok()) return ToGrpcStatus(st);
   const int nseg = static_cast<int>(stored.model.segments.size());
   if (part.segment() >= nseg)
     return NotFound("motion '" + part.motion() + "' has no segment " +
