@@ -26,12 +26,9 @@ grpc::Status MotionDbService::ExtendImpl(grpc::ServerContext* ctx,
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();
   if (request->motion().empty()) return Invalid("motion: a name is required");
-  int frames_per_chunk = request->frames_per_chunk();
-  if (frames_per_chunk == 0) frames_per_chunk = kDefaultFramesPerChunk;
-  if (frames_per_chunk < 1 || frames_per_chunk > kMaxFramesPerChunk) {
-    return Invalid("frames_per_chunk must be in 1.." + std::to_string(kMaxFramesPerChunk) +
-                   " (got " + std::to_string(request->frames_per_chunk()) + ")");
-  }
+  int frames_per_chunk = 0;
+  grpc::Status chunking = ResolveFramesPerChunk(request->frames_per_chunk(), &frames_per_chunk);
+  if (!chunking.ok()) return chunking;
   // Seconds first (no rate needed), then the frame limit at the motion's rate.
   Status st = CheckGenerateSeconds("seconds", request->seconds(), 1.0);
   if (!st.ok()) return ToGrpcStatus(st);
@@ -59,7 +56,10 @@ grpc::Status MotionDbService::ExtendImpl(grpc::ServerContext* ctx,
     st = ExtendMotion(recording, FitOptions(), request->seconds(), &extended);
   }
   if (!st.ok()) return ToGrpcStatus(st);
-  return StreamPositionChunks(ctx, extended.point_names, extended.fps, extended.positions, 0,
+  v1::ReconstructChunk first;
+  for (const std::string& name : extended.point_names) first.add_point_names(name);
+  first.set_fps(extended.fps);
+  return StreamPositionChunks(ctx, std::move(first), extended.positions, 0,
                               frames_per_chunk, writer);
 }
 

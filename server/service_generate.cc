@@ -35,9 +35,9 @@ grpc::Status CheckGenerateRequest(const v1::GenerateRequest& req, GenerateSettin
     if (part.has_segment() && part.segment() < 0)
       return Invalid("parts[" + std::to_string(p) + "].segment must be >= 0");
   }
-  if (req.frames_per_chunk() < 0 || req.frames_per_chunk() > kMaxFramesPerChunk)
-    return Invalid("frames_per_chunk must be in 1.." + std::to_string(kMaxFramesPerChunk) +
-                   " (got " + std::to_string(req.frames_per_chunk()) + ")");
+  int frames_per_chunk = 0;
+  grpc::Status chunking = ResolveFramesPerChunk(req.frames_per_chunk(), &frames_per_chunk);
+  if (!chunking.ok()) return chunking;
   if (req.has_tempo()) settings->tempo = req.tempo();
   if (req.has_seconds()) settings->seconds = req.seconds();
   if (req.has_transition_s()) settings->transition_s = req.transition_s();
@@ -119,33 +119,6 @@ void FillGeneratedParts(const v1::GenerateRequest& req, const std::vector<Genera
   }
 }
 
-// Streams `positions` (frames x 3P) from frame 0; `header` (point names,
-// fps, generated parts) goes out with the first chunk.
-grpc::Status StreamPositions(grpc::ServerContext* ctx, const Eigen::MatrixXd& positions,
-                             int frames_per_chunk, v1::ReconstructChunk* header,
-                             grpc::ServerWriter<v1::ReconstructChunk>* writer) {
-  if (frames_per_chunk == 0) frames_per_chunk = kDefaultFramesPerChunk;
-  const int total = static_cast<int>(positions.rows());
-  const int cols = static_cast<int>(positions.cols());
-  const int64_t fit = std::max<int64_t>(1, kMaxChunkPayloadBytes / (int64_t{8} * std::max(cols, 1)));
-  frames_per_chunk = static_cast<int>(std::min<int64_t>(frames_per_chunk, fit));
-  header->set_total_frames(total);
-  int sent = 0;
-  do {
-    if (CallEnded(ctx)) return EndedStatus(ctx);
-    const int n = std::min(frames_per_chunk, total - sent);
-    v1::ReconstructChunk chunk;
-    if (sent == 0) chunk = std::move(*header);
-    chunk.set_first_frame(sent);
-    chunk.mutable_positions()->Reserve(n * cols);
-    for (int r = sent; r < sent + n; ++r)
-      for (int c = 0; c < cols; ++c) chunk.add_positions(positions(r, c));
-    if (!writer->Write(chunk)) return EndedStatus(ctx);
-    sent += n;
-  } while (sent < total);
-  return grpc::Status::OK;
-}
-
 }  // namespace
 
 grpc::Status MotionDbService::Generate(grpc::ServerContext* ctx,
@@ -214,7 +187,10 @@ grpc::Status MotionDbService::GenerateImpl(grpc::ServerContext* ctx,
   for (const std::string& name : sources.front().point_names) header.add_point_names(name);
   header.set_fps(sources.front().fps);
   FillGeneratedParts(*request, models, spans, tempo, &header);
-  return StreamPositions(ctx, positions, request->frames_per_chunk(), &header, writer);
+  int frames_per_chunk = 0;
+  grpc::Status chunking = ResolveFramesPerChunk(request->frames_per_chunk(), &frames_per_chunk);
+  if (!chunking.ok()) return chunking;
+  return StreamPositionChunks(ctx, std::move(header), positions, 0, frames_per_chunk, writer);
 }
 
 }  // namespace motiondb

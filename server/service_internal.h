@@ -101,13 +101,18 @@ class MotionDbService::StreamSlot {
 grpc::Status ReadIngestHeader(grpc::ServerContext* ctx, IngestReader* reader,
                               v1::IngestHeader* header);
 // Streams `positions` (frames x 3 * points) as ReconstructChunks of at most
-// frames_per_chunk frames (fewer to stay under kMaxChunkPayloadBytes), the
-// names, fps and total on the first; first_frame numbers the first row.
-grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
-                                  const std::vector<std::string>& point_names, double fps,
+// frames_per_chunk frames (fewer to stay under kMaxChunkPayloadBytes).
+// `first` holds what only the first chunk carries (point names, fps,
+// Generate's parts); total_frames is set here, and first_frame numbers the
+// first row.
+grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx, v1::ReconstructChunk first,
                                   const Eigen::MatrixXd& positions, int first_frame,
                                   int frames_per_chunk,
                                   grpc::ServerWriter<v1::ReconstructChunk>* writer);
+
+// A request's frames_per_chunk (0 = kDefaultFramesPerChunk) in *resolved;
+// INVALID_ARGUMENT outside 1..kMaxFramesPerChunk.
+grpc::Status ResolveFramesPerChunk(int requested, int* resolved);
 
 }  // namespace motiondb
 

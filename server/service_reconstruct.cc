@@ -16,8 +16,16 @@ namespace motiondb {
 
 // --- Reconstruct ------------------------------------------------------------
 
-grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
-                                  const std::vector<std::string>& point_names, double fps,
+grpc::Status ResolveFramesPerChunk(int requested, int* resolved) {
+  *resolved = requested == 0 ? kDefaultFramesPerChunk : requested;
+  if (*resolved < 1 || *resolved > kMaxFramesPerChunk) {
+    return Invalid("frames_per_chunk must be in 1.." + std::to_string(kMaxFramesPerChunk) +
+                   " (got " + std::to_string(requested) + ")");
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx, v1::ReconstructChunk first,
                                   const Eigen::MatrixXd& positions, int first_frame,
                                   int frames_per_chunk,
                                   grpc::ServerWriter<v1::ReconstructChunk>* writer) {
@@ -35,8 +43,7 @@ grpc::Status StreamPositionChunks(grpc::ServerContextBase* ctx,
     const int n = std::min(frames_per_chunk, total - sent);
     v1::ReconstructChunk chunk;
     if (sent == 0) {
-      for (const std::string& name : point_names) chunk.add_point_names(name);
-      chunk.set_fps(fps);
+      chunk = std::move(first);
       chunk.set_total_frames(total);
     }
     chunk.set_first_frame(first_frame + sent);
@@ -63,13 +70,9 @@ grpc::Status MotionDbService::ReconstructImpl(
   if (!slot.status().ok()) return slot.status();
 
   if (request->motion().empty()) return Invalid("motion: a name is required");
-  int frames_per_chunk = request->frames_per_chunk();
-  if (frames_per_chunk == 0) frames_per_chunk = kDefaultFramesPerChunk;
-  if (frames_per_chunk < 1 || frames_per_chunk > kMaxFramesPerChunk) {
-    return Invalid("frames_per_chunk must be in 1.." +
-                   std::to_string(kMaxFramesPerChunk) + " (got " +
-                   std::to_string(request->frames_per_chunk()) + ")");
-  }
+  int frames_per_chunk = 0;
+  grpc::Status chunking = ResolveFramesPerChunk(request->frames_per_chunk(), &frames_per_chunk);
+  if (!chunking.ok()) return chunking;
   StoredMotion stored;
   Status st = store_->GetMotion(request->motion(), &stored);
   if (!st.ok()) return ToGrpcStatus(st);
@@ -97,8 +100,11 @@ grpc::Status MotionDbService::ReconstructImpl(
   if (!st.ok()) return ToGrpcStatus(st);
   if (CallEnded(ctx)) return EndedStatus(ctx);
 
-  return StreamPositionChunks(ctx, stored.point_names, model.fps > 0 ? model.fps : stored.fps,
-                              positions, first_frame, frames_per_chunk, writer);
+  v1::ReconstructChunk first;
+  for (const std::string& name : stored.point_names) first.add_point_names(name);
+  first.set_fps(model.fps > 0 ? model.fps : stored.fps);
+  return StreamPositionChunks(ctx, std::move(first), positions, first_frame, frames_per_chunk,
+                              writer);
 }
 
 // --- Resegment --------------------------------------------------------------
