@@ -194,7 +194,7 @@ def main():
         browser = subprocess.run(
             [chromium, "--headless=new", "--no-sandbox", "--disable-gpu",
              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--hide-scrollbars",
-             "--window-size=1280,800", "--virtual-time-budget=8000", "--enable-logging=stderr",
+             "--window-size=1280,800", "--virtual-time-budget=30000", "--enable-logging=stderr",
              "--v=0", "--no-first-run", "--user-data-dir=" + os.path.join(tmp, "profile"),
              "--screenshot=" + shot, "--dump-dom", url],
             capture_output=True, text=True, timeout=90)

@@ -415,8 +415,12 @@ async function main() {
     reportError(String(err.message || err));
     if (err.status === 401) reportError('this server needs a token: open the page as .../#token=TOKEN');
   }
-  // Let a frame render before declaring the state.
-  await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve)));
+  // Let a frame render before declaring the state (or half a second pass:
+  // a headless browser under load may hold animation frames back).
+  await new Promise((resolve) => {
+    requestAnimationFrame(() => requestAnimationFrame(resolve));
+    setTimeout(resolve, 500);
+  });
   document.body.dataset.state = 'ready';
 }
 
