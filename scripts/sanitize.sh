@@ -4,7 +4,7 @@
 #   asan: the whole ctest suite built with -DMOTIONDB_SANITIZE=ON
 #         (AddressSanitizer + LeakSanitizer + UBSan, no benchmarks) in
 #         $MOTIONDB_ASAN_BUILD_DIR (default build-asan/);
-#   tsan: server_tests built with -DMOTIONDB_TSAN=ON in
+#   tsan: server_tests (all but the HTTP gateway's) built with -DMOTIONDB_TSAN=ON in
 #         $MOTIONDB_TSAN_BUILD_DIR (default build-tsan/).
 # Any report fails the run: ASan and UBSan halt on the first error (the
 # build has -fno-sanitize-recover=all), TSan exits non-zero on a race.
@@ -50,7 +50,12 @@ run_tsan() {
   local t1=$SECONDS
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tsan.supp"
   # The binary itself, not ctest: the other test binaries are not built here.
-  timeout "$TIMEOUT" "$TSAN_DIR/server_tests" --gtest_brief=1
+  # Not the --http gateway's tests: the gateway calls the service over
+  # gRPC's in-process transport, which hands message bytes between threads
+  # inside uninstrumented gRPC core with no socket between them, so TSan
+  # reports the parse of every reply (measured: ReadTag/VarintParse in the
+  # generated protobuf code). They run under ASan and in the normal suite.
+  timeout "$TIMEOUT" "$TSAN_DIR/server_tests" --gtest_brief=1 --gtest_filter='-HttpGatewayTest.*'
   echo "sanitize.sh: tsan build $((t1 - t0)) s, tests $((SECONDS - t1)) s"
 }
 
