@@ -259,6 +259,9 @@ if(MOTIONDB_BUILD_BENCH)
     target_link_libraries(${bname} PRIVATE motiondb_index motiondb_core CLI11::CLI11)
     target_compile_options(${bname} PRIVATE ${MOTIONDB_WARNINGS})
   endforeach()
+  if(TARGET retrieval_bench)
+    target_sources(retrieval_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench/retrieval_baselines.cc)
+  endif()
   # The load run is a gRPC client of the real server binary; its helpers
   # are named load_*.cc so the glob above does not make them executables.
   if(TARGET load_bench)
