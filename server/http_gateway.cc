@@ -9,7 +9,9 @@
 #include <climits>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -86,25 +88,28 @@ grpc::Status DoubleParam(const httplib::Request& req, const char* name, double* 
   return grpc::Status::OK;
 }
 
-// A positions stream (Reconstruct, Extend, Generate) as one FramesToJson
-// object; *head gets the first chunk.
-grpc::Status ReadFramesJson(grpc::ClientReader<v1::ReconstructChunk>* reader,
-                            nlohmann::json* out, v1::ReconstructChunk* head) {
-  v1::ReconstructChunk chunk;
+// A positions stream (Reconstruct, Extend, Generate) answered as one
+// FramesToJson object, or as its error; `decorate` may add keys from the
+// stream's first chunk.
+void SendFramesStream(
+    std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader, httplib::Response& res,
+    const std::function<void(const v1::ReconstructChunk& head, json* out)>& decorate = nullptr) {
+  v1::ReconstructChunk chunk, head;
   bool first = true;
   std::vector<double> positions;
   while (reader->Read(&chunk)) {
-    if (first) *head = chunk;
+    if (first) head = chunk;
     first = false;
     positions.insert(positions.end(), chunk.positions().begin(), chunk.positions().end());
   }
-  grpc::Status st = reader->Finish();
-  if (!st.ok()) return st;
-  const std::vector<std::string> names(head->point_names().begin(), head->point_names().end());
+  const grpc::Status st = reader->Finish();
+  if (!st.ok()) return SendError(res, st);
+  const std::vector<std::string> names(head.point_names().begin(), head.point_names().end());
   const size_t per_frame = names.size() * 3;
   const int frames = per_frame == 0 ? 0 : static_cast<int>(positions.size() / per_frame);
-  *out = FramesToJson(names, head->fps(), head->first_frame(), frames, positions.data());
-  return grpc::Status::OK;
+  json out = FramesToJson(names, head.fps(), head.first_frame(), frames, positions.data());
+  if (decorate) decorate(head, &out);
+  SendJson(res, out);
 }
 
 // "NAME" or "NAME:SEGMENT" as a part of a Generate sequence.
@@ -334,13 +339,7 @@ void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& r
     request.set_has_segment(true);
   }
   if (!st.ok()) return SendError(res, st);
-  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
-      stub_->Reconstruct(&ctx, request);
-  nlohmann::json out;
-  v1::ReconstructChunk head;
-  st = ReadFramesJson(reader.get(), &out, &head);
-  if (!st.ok()) return SendError(res, st);
-  SendJson(res, out);
+  SendFramesStream(stub_->Reconstruct(&ctx, request), res);
 }
 
 void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& res) {
@@ -357,13 +356,7 @@ void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& r
     request.set_from_frame(from_frame);
   }
   if (!st.ok()) return SendError(res, st);
-  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
-      stub_->Extend(&ctx, request);
-  nlohmann::json out;
-  v1::ReconstructChunk head;
-  st = ReadFramesJson(reader.get(), &out, &head);
-  if (!st.ok()) return SendError(res, st);
-  SendJson(res, out);
+  SendFramesStream(stub_->Extend(&ctx, request), res);
 }
 
 void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response& res) {
@@ -393,22 +386,20 @@ void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response&
     if (!item.empty()) AddGeneratePart(item, &request);
   }
   if (!st.ok()) return SendError(res, st);
-  std::unique_ptr<grpc::ClientReader<v1::ReconstructChunk>> reader =
-      stub_->Generate(&ctx, request);
-  nlohmann::json out;
-  v1::ReconstructChunk head;
-  st = ReadFramesJson(reader.get(), &out, &head);
-  if (!st.ok()) return SendError(res, st);
-  nlohmann::json parts = nlohmann::json::array();
-  for (const v1::GeneratedPart& p : head.generated()) {
-    parts.push_back({{"motion", p.motion()}, {"segment", p.segment()},
-                     {"frequencies_hz", p.frequencies_hz()},
-                     {"stored_frequencies_hz", p.stored_frequencies_hz()},
-                     {"first_frame", p.first_frame()}, {"end_frame", p.end_frame()},
-                     {"switch_start", p.switch_start()}, {"switch_end", p.switch_end()}});
-  }
-  out["generated"] = std::move(parts);
-  SendJson(res, out);
+  SendFramesStream(stub_->Generate(&ctx, request), res,
+                   [](const v1::ReconstructChunk& head, json* out) {
+                     json parts = json::array();
+                     for (const v1::GeneratedPart& p : head.generated()) {
+                       parts.push_back({{"motion", p.motion()}, {"segment", p.segment()},
+                                        {"frequencies_hz", p.frequencies_hz()},
+                                        {"stored_frequencies_hz", p.stored_frequencies_hz()},
+                                        {"first_frame", p.first_frame()},
+                                        {"end_frame", p.end_frame()},
+                                        {"switch_start", p.switch_start()},
+                                        {"switch_end", p.switch_end()}});
+                     }
+                     (*out)["generated"] = std::move(parts);
+                   });
 }
 
 void HttpGateway::HandleRecording(const httplib::Request& req, httplib::Response& res) {
