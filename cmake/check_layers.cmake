@@ -1,7 +1,8 @@
 # Fails when a source includes a header from a layer above its own:
 #   core/base <- core/io, core/model, core/synth <- core/features (model too)
 #   <- index <- server; clients/cli uses core only; benches core and index.
-# Tests (*_test.cc, *_fuzz.cc) may also use tests/, core/io and core/synth.
+# Tests (*_test.cc, *_fuzz.cc, test-only *_test_*.h) may also use tests/,
+# core/io and core/synth.
 # Run as: cmake -DSOURCE_DIR=... -DSTAMP=... -P check_layers.cmake
 cmake_policy(SET CMP0057 NEW)
 set(core_all core/base core/io core/model core/features core/synth)
@@ -23,7 +24,7 @@ foreach(layer core/base core/io core/model core/features core/synth index
   file(GLOB files ${SOURCE_DIR}/${layer}/*.cc ${SOURCE_DIR}/${layer}/*.h)
   foreach(file ${files})
     set(allowed ${layer} ${allowed_${layer}})
-    if(file MATCHES "_(test|fuzz)\\.cc$")
+    if(file MATCHES "_(test|fuzz)\\.cc$|_test_[a-z_]+\\.h$")
       list(APPEND allowed ${test_extra})
     endif()
     file(STRINGS ${file} includes REGEX "^#include \"[a-z_]+/")

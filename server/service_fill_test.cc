@@ -14,6 +14,7 @@
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
 #include "server/service.h"
+#include "server/service_test_fixture.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -39,32 +40,11 @@ std::vector<double> Recording() {
   return v;
 }
 
-class FillTest : public ::testing::Test {
+class FillTest : public ServiceFixture {
  protected:
   void SetUp() override {
-    dir_ = testing_util::MakeTempDir("motiondb-fill-test");
-    ASSERT_TRUE(MotionStore::Open(dir_ + "/db.sqlite", &store_).ok());
-    ServiceOptions options;
-    options.fit_workers = 1;
-    service_ = std::make_unique<MotionDbService>(store_.get(), options);
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();
-    ASSERT_NE(server_, nullptr);
-    stub_ = v1::MotionDb::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
-                                                      grpc::InsecureChannelCredentials()));
-  }
-
-  void TearDown() override {
-    stub_.reset();
-    if (server_ != nullptr) server_->Shutdown(std::chrono::system_clock::now());
-    server_.reset();
-    service_.reset();
-    store_.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
+    OpenStore("motiondb-fill-test");
+    StartServer();
   }
 
   // Sends `messages` and reads every chunk back.
@@ -92,12 +72,6 @@ class FillTest : public ::testing::Test {
     }
     return messages;
   }
-
-  std::string dir_;
-  std::unique_ptr<MotionStore> store_;
-  std::unique_ptr<MotionDbService> service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::unique_ptr<v1::MotionDb::Stub> stub_;
 };
 
 TEST_F(FillTest, StreamsTheRecordingWithItsGapsFilled) {

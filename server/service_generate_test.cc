@@ -15,6 +15,7 @@
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
 #include "server/service.h"
+#include "server/service_test_fixture.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -43,35 +44,14 @@ Motion Body(const std::string& name, double hz, double speed, int frames,
   return m;
 }
 
-class GenerateTest : public ::testing::Test {
+class GenerateTest : public ServiceFixture {
  protected:
   void SetUp() override {
-    dir_ = testing_util::MakeTempDir("motiondb-generate-test");
-    ASSERT_TRUE(MotionStore::Open(dir_ + "/db.sqlite", &store_).ok());
+    OpenStore("motiondb-generate-test");
     Put(Body("walk", 1.0, 1200, 300), {});
     Put(Body("hop", 1.6, 300, 300), {150});
     Put(Body("robot", 1.0, 0, 300, {"x", "y", "z"}), {});
-    ServiceOptions options;
-    options.fit_workers = 1;
-    service_ = std::make_unique<MotionDbService>(store_.get(), options);
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();
-    ASSERT_NE(server_, nullptr);
-    stub_ = v1::MotionDb::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
-                                                      grpc::InsecureChannelCredentials()));
-  }
-
-  void TearDown() override {
-    stub_.reset();
-    if (server_ != nullptr) server_->Shutdown(std::chrono::system_clock::now());
-    server_.reset();
-    service_.reset();
-    store_.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
+    StartServer();
   }
 
   void Put(const Motion& m, std::vector<int> cuts) {
@@ -97,12 +77,6 @@ class GenerateTest : public ::testing::Test {
     req.add_parts()->set_motion(motion);
     return req;
   }
-
-  std::string dir_;
-  std::unique_ptr<MotionStore> store_;
-  std::unique_ptr<MotionDbService> service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::unique_ptr<v1::MotionDb::Stub> stub_;
 };
 
 TEST_F(GenerateTest, StreamsTheRequestedLengthAtTheTempo) {
