@@ -146,7 +146,9 @@ add_custom_command(
        ${PROTO_SRC}
   DEPENDS ${PROTO_SRC})
 add_library(motiondb_proto STATIC
-  ${PROTO_OUT}/motiondb.pb.cc ${PROTO_OUT}/motiondb.grpc.pb.cc)
+  ${PROTO_OUT}/motiondb.pb.cc ${PROTO_OUT}/motiondb.grpc.pb.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/proto/grpc_code_name.cc)
+target_include_directories(motiondb_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(motiondb_proto SYSTEM PUBLIC ${PROTO_OUT})
 target_link_libraries(motiondb_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 

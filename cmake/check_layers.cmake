@@ -1,6 +1,7 @@
 # Fails when a source includes a header from a layer above its own:
 #   core/base <- core/io, core/model, core/synth <- core/features (model too)
-#   <- index <- server; clients/cli uses core only; benches core and index.
+#   <- index <- server; clients/cli uses core only; benches core and index;
+#   proto/ (the wire API and its helpers) server, clients, benches and tests.
 # Tests (*_test.cc, *_fuzz.cc, test-only *_test_*.h) may also use tests/,
 # core/io and core/synth.
 # Run as: cmake -DSOURCE_DIR=... -DSTAMP=... -P check_layers.cmake
@@ -12,15 +13,15 @@ set(allowed_core/model core/base)
 set(allowed_core/synth core/base)
 set(allowed_core/features core/base core/model)
 set(allowed_index ${core_all})
-set(allowed_server ${core_all} index)
-set(allowed_clients/cli ${core_all})
-set(allowed_bench ${core_all} index bench)
-set(allowed_tests ${core_all} index server clients/cli bench tests)
+set(allowed_server ${core_all} index proto)
+set(allowed_clients/cli ${core_all} proto)
+set(allowed_bench ${core_all} index bench proto)
+set(allowed_tests ${core_all} index server clients/cli bench tests proto)
 set(test_extra tests core/io core/synth)
 
 set(errors "")
 foreach(layer core/base core/io core/model core/features core/synth index
-              server clients/cli bench tests)
+              proto server clients/cli bench tests)
   file(GLOB files ${SOURCE_DIR}/${layer}/*.cc ${SOURCE_DIR}/${layer}/*.h)
   foreach(file ${files})
     set(allowed ${layer} ${allowed_${layer}})

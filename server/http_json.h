@@ -11,11 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "motiondb.pb.h"
+#include "proto/grpc_code_name.h"
 
 namespace motiondb {
 
-// The name of a gRPC code as in the gRPC docs ("NOT_FOUND").
-const char* GrpcCodeName(grpc::StatusCode code);
 // The HTTP status that fits a gRPC error: 400 bad request, 401 token,
 // 404 unknown motion, 413 oversize, 409/412 state, 503/504, 500 otherwise.
 int HttpStatusFor(const grpc::Status& status);

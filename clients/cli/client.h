@@ -12,6 +12,7 @@
 
 #include "clients/cli/command_line.h"
 #include "motiondb.grpc.pb.h"
+#include "proto/grpc_code_name.h"
 
 namespace motiondb {
 namespace cli {
@@ -31,9 +32,6 @@ struct ClientFlags {
 
 // Adds --server, --token, --tls-ca and --timeout to `app`.
 void AddClientFlags(CLI::App* app, ClientFlags* flags);
-
-// "NOT_FOUND", "UNAVAILABLE", ... for a gRPC status code.
-const char* GrpcCodeName(grpc::StatusCode code);
 
 // Prints "motiondb: <CODE>: <message>" on stderr; returns kExitUsage for
 // INVALID_ARGUMENT (bad input), else kExitRuntime.
