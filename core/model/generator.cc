@@ -4,9 +4,11 @@
 #include <chrono>
 #include <cstdio>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <string>
 
+#include "core/base/body_frame.h"
 #include "core/model/basis.h"
 #include "core/model/fit_segment.h"
 
@@ -216,6 +218,27 @@ void Reconstruct(const GeneratorModel& model, Eigen::MatrixXd* positions) {
     positions->row(r) += PerPoint(model.path_mm.row(r), model.points);
 }
 
+// The body extrapolation's state at the end of the source (needs
+// end_pose_mm): the root's horizontal velocity, the relative pose's
+// velocity over the last kVelocitySeconds and its mean over the source.
+void FitBodyEnd(const Motion& source, GeneratorModel* model) {
+  const int n = source.frames();
+  const int points = source.points();
+  const BodyFrame frame = EstimateBodyFrame(source);
+  const int last = std::min(n, std::max(3, static_cast<int>(std::lround(kVelocitySeconds * source.fps))));
+  Eigen::RowVector3d v = FitLines(frame.root, n - last, last, source.fps).slope;
+  v -= v.dot(frame.up.transpose()) * frame.up.transpose();
+  model->root_velocity_mm_per_s = v;
+  model->end_root_mm = frame.root.row(n - 1);
+  Eigen::MatrixXd relative = source.positions;
+  for (int r = 0; r < n; ++r) relative.row(r) -= PerPoint(frame.root.row(r), points);
+  model->relative_velocity_mm_per_s = FitLines(relative, n - last, last, source.fps).slope;
+  const Eigen::RowVectorXd end_relative = model->end_pose_mm - PerPoint(model->end_root_mm, points);
+  model->mean_relative_mm = MeanRows(relative, 0, n);
+  for (int c = 0; c < relative.cols(); ++c)
+    if (relative.col(c).array().isNaN().all()) model->mean_relative_mm(c) = end_relative(c);
+}
+
 // Rhythm, path and the end state; the continuation's blend is left at its
 // defaults (rhythm only, offset decaying over half a cycle).
 Status FitCore(const Motion& source, const FitOptions& options, GeneratorModel* model) {
@@ -239,8 +262,7 @@ Status FitCore(const Motion& source, const FitOptions& options, GeneratorModel* 
     model->end_offset_mm(c) = 0.0;
     model->end_pose_mm(c) = fit(n - 1, c);
   }
-  const int last = std::min(n, std::max(3, static_cast<int>(std::lround(kVelocitySeconds * source.fps))));
-  model->end_velocity_mm_per_s = FitLines(source.positions, n - last, last, source.fps).slope;
+  FitBodyEnd(source, model);
   return Status::OK();
 }
 
@@ -337,13 +359,8 @@ Status PlayGenerator(const GeneratorModel& model, double tempo, int frames,
 
 namespace {
 
-// The two branches of the continuation over `rows` frames after the last
+// The branches of the continuation over `rows` frames after the last
 // source frame (row 0 is one frame after it).
-struct Branches {
-  std::vector<Eigen::MatrixXd> rhythm;  // one per offset decay candidate
-  std::vector<Eigen::MatrixXd> damped;  // one per velocity decay candidate
-};
-
 Eigen::MatrixXd RhythmBranch(const GeneratorModel& model, double offset_decay_s, int rows) {
   GeneratorState state = StateAtFrame(model, model.frames);
   Eigen::MatrixXd out;
@@ -355,73 +372,114 @@ Eigen::MatrixXd RhythmBranch(const GeneratorModel& model, double offset_decay_s,
   return out;
 }
 
-Eigen::MatrixXd DampedBranch(const GeneratorModel& model, double velocity_decay_s, int rows) {
+// The body extrapolation's time constants (s), chosen on bench/extend_bench
+// (bench/README.md): the root's velocity decays with kRootGlide, the
+// relative pose's with kPoseGlide, and the pose relaxes towards its mean
+// with kPoseRelax.
+constexpr double kRootGlide = 0.5;
+constexpr double kPoseGlide = 0.1;
+constexpr double kPoseRelax = 0.5;
+
+// How far a velocity decaying with time constant tau carries in s seconds.
+double Reach(double s, double tau) { return tau * (1 - std::exp(-s / tau)); }
+
+Eigen::MatrixXd BodyBranch(const GeneratorModel& model, int rows) {
+  const int points = model.points;
+  const Eigen::RowVectorXd end_relative = model.end_pose_mm - PerPoint(model.end_root_mm, points);
   Eigen::MatrixXd out(rows, model.end_pose_mm.size());
   for (int r = 0; r < rows; ++r) {
     const double s = (r + 1) / model.fps;
-    const double reach =
-        velocity_decay_s > 0 ? velocity_decay_s * (1 - std::exp(-s / velocity_decay_s)) : 0.0;
-    out.row(r) = model.end_pose_mm + model.end_velocity_mm_per_s * reach;
+    const Eigen::RowVector3d root =
+        model.end_root_mm + model.root_velocity_mm_per_s * Reach(s, kRootGlide);
+    const Eigen::RowVectorXd moved =
+        end_relative + model.relative_velocity_mm_per_s * Reach(s, kPoseGlide);
+    out.row(r) = PerPoint(root, points) + model.mean_relative_mm +
+                 (moved - model.mean_relative_mm) * std::exp(-s / kPoseRelax);
   }
   return out;
 }
 
 Eigen::MatrixXd Continue(const GeneratorModel& model, int rows) {
-  const Eigen::MatrixXd damped = DampedBranch(model, model.velocity_decay_s, rows);
-  if (model.rhythm_weight <= 0) return damped;
+  const Eigen::MatrixXd body = BodyBranch(model, rows);
+  if (model.rhythm_weight <= 0) return body;
   const Eigen::MatrixXd rhythm = RhythmBranch(model, model.offset_decay_s, rows);
-  return model.rhythm_weight * rhythm + (1 - model.rhythm_weight) * damped;
+  return model.rhythm_weight * rhythm + (1 - model.rhythm_weight) * body;
 }
 
-// Candidates of the backtest: offset decays in cycles of the rhythm,
-// velocity decays in seconds (0 holds), rhythm weights.
+// Candidates of the backtest: offset decays in cycles of the rhythm, and
+// rhythm weights.
 constexpr double kOffsetCycles[] = {0.25, 0.5, 1.0};
-constexpr double kVelocityDecays[] = {0.0, 0.1, 0.2, 0.3};
-constexpr double kRhythmWeights[] = {0.0, 0.25, 0.5, 0.75, 1.0};
+constexpr double kRhythmWeights[] = {0.25, 0.5, 0.75, 1.0};
 // The backtest holds out this fraction of the source (at most kBacktestSeconds).
 constexpr double kBacktestFraction = 0.2;
 constexpr double kBacktestSeconds = 1.0;
 constexpr double kBacktestMargin = 0.9;
+// Held-out windows, each half a window before the next.
+constexpr int kBacktestWindows = 3;
 
 double Mpjpe(const Eigen::MatrixXd& recorded, const Eigen::MatrixXd& predicted) {
   return ComputeAbsoluteErrors(recorded, predicted).mpjpe_mm;
 }
 
-// Fits the core on all but the source's last part, then picks the blend
-// and time constants that predict that part best. False when too short.
+// The backtest's errors on one held-out window: the body extrapolation's
+// and every blend's, [offset cycle][rhythm weight], added to *errors.
+struct BacktestErrors {
+  double body = 0.0;
+  double blend[std::size(kOffsetCycles)][std::size(kRhythmWeights)] = {};
+  int windows = 0;
+};
+
+// Fits the core on source frames [0, end) and scores the continuation on
+// the next `held`. False when that prefix cannot be fitted or has no cycle.
+bool ScoreWindow(const Motion& source, const FitOptions& options, int end, int held,
+                 BacktestErrors* errors) {
+  Motion part = source;
+  part.positions = source.positions.topRows(end);
+  GeneratorModel m;
+  if (!FitCore(part, options, &m).ok() || m.rhythm.frequencies_hz.empty()) return false;
+  const Eigen::MatrixXd truth = source.positions.middleRows(end, held);
+  const double cycle = 1.0 / m.rhythm.frequencies_hz[0];
+  const Eigen::MatrixXd body = BodyBranch(m, held);
+  errors->body += Mpjpe(truth, body);
+  for (size_t o = 0; o < std::size(kOffsetCycles); ++o) {
+    const Eigen::MatrixXd rhythm = RhythmBranch(m, kOffsetCycles[o] * cycle, held);
+    for (size_t i = 0; i < std::size(kRhythmWeights); ++i) {
+      const double w = kRhythmWeights[i];
+      errors->blend[o][i] += Mpjpe(truth, w * rhythm + (1 - w) * body);
+    }
+  }
+  ++errors->windows;
+  return true;
+}
+
+// Scores the continuation on the last kBacktestWindows windows of the
+// source (each fitted on the frames before it) and picks the blend and
+// offset decay with the least total error. False when too short.
 bool Backtest(const Motion& source, const FitOptions& options, GeneratorModel* choice) {
   const int n = source.frames();
   const int held = std::min(static_cast<int>(std::lround(kBacktestFraction * n)),
                             static_cast<int>(std::lround(kBacktestSeconds * source.fps)));
   if (held < 4 || n - held < 2 * kMinSegmentFrames) return false;
-  Motion part = source;
-  part.positions = source.positions.topRows(n - held);
-  GeneratorModel m;
-  if (!FitCore(part, options, &m).ok()) return false;
-  const Eigen::MatrixXd truth = source.positions.bottomRows(held);
-  const double cycle = m.rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / m.rhythm.frequencies_hz[0];
-  // Holding the last pose is the default; another choice must beat it by
-  // kBacktestMargin on the one held-out window to be trusted.
+  BacktestErrors errors;
+  for (int k = 0; k < kBacktestWindows; ++k) {
+    const int end = n - held - k * (held / 2);
+    if (end < 2 * kMinSegmentFrames) break;
+    if (!ScoreWindow(source, options, end, held, &errors)) break;
+  }
+  // The body extrapolation alone is the default; a share of the rhythm must
+  // beat it by kBacktestMargin over the windows to be trusted.
   choice->offset_decay_s = kOffsetCycles[0];
-  choice->velocity_decay_s = 0.0;
   choice->rhythm_weight = 0.0;
-  choice->backtest_mpjpe_mm = Mpjpe(truth, DampedBranch(m, 0.0, held));
-  double best = kBacktestMargin * choice->backtest_mpjpe_mm;
-  for (double oc : kOffsetCycles) {
-    const Eigen::MatrixXd rhythm = RhythmBranch(m, oc * cycle, held);
-    for (double vd : kVelocityDecays) {
-      const Eigen::MatrixXd damped = DampedBranch(m, vd, held);
-      for (double w : kRhythmWeights) {
-        if (cycle == 0 && w > 0) continue;
-        const double err = Mpjpe(truth, w * rhythm + (1 - w) * damped);
-        if (err < best) {
-          best = err;
-          choice->backtest_mpjpe_mm = err;
-          choice->offset_decay_s = oc;  // in cycles until the final fit
-          choice->velocity_decay_s = vd;
-          choice->rhythm_weight = w;
-        }
-      }
+  if (errors.windows == 0) return true;
+  choice->backtest_mpjpe_mm = errors.body / errors.windows;
+  double best = kBacktestMargin * errors.body;
+  for (size_t o = 0; o < std::size(kOffsetCycles); ++o) {
+    for (size_t i = 0; i < std::size(kRhythmWeights); ++i) {
+      if (errors.blend[o][i] >= best) continue;
+      best = errors.blend[o][i];
+      choice->backtest_mpjpe_mm = best / errors.windows;
+      choice->offset_decay_s = kOffsetCycles[o];  // in cycles until the final fit
+      choice->rhythm_weight = kRhythmWeights[i];
     }
   }
   return true;
@@ -445,7 +503,6 @@ Status FitGenerator(const Motion& source, const FitOptions& options, GeneratorMo
     const double cycle =
         model->rhythm.frequencies_hz.empty() ? 0.0 : 1.0 / model->rhythm.frequencies_hz[0];
     model->offset_decay_s = choice.offset_decay_s * cycle;
-    model->velocity_decay_s = choice.velocity_decay_s;
     model->rhythm_weight = cycle > 0 ? choice.rhythm_weight : 0.0;
     model->backtest_mpjpe_mm = choice.backtest_mpjpe_mm;
   } else if (model->kind == GeneratorKind::kHold) {

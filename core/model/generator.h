@@ -8,7 +8,7 @@
 //
 // t = 0 at source frame 0. ExtendMotion adds a continuity correction (the
 // recorded - model offset at the last frame, decaying away from it) and
-// blends the continuation with a damped-velocity extrapolation.
+// blends the continuation with an extrapolation of the body (root and pose).
 #ifndef MOTIONDB_CORE_MODEL_GENERATOR_H_
 #define MOTIONDB_CORE_MODEL_GENERATOR_H_
 
@@ -52,16 +52,23 @@ struct GeneratorModel {
   Eigen::RowVectorXd drift_origin_mm;
 
   // The continuation past the last frame (ExtendMotion) blends the rhythm
-  // with a damped-velocity extrapolation; the blend and the time constants
-  // are chosen by a backtest on the source's last part.
-  Eigen::RowVectorXd end_pose_mm;            // the last source pose (model where NaN)
-  Eigen::RowVectorXd end_velocity_mm_per_s;  // its velocity over the last frames
+  // with a body extrapolation: the root (the trunk's centroid, else every
+  // point's) glides on at its horizontal end velocity, which decays, and the
+  // pose relative to the root moves on at its end velocity for a moment and
+  // relaxes towards the source's mean relative pose. The blend is chosen by
+  // a backtest on the source's last part.
+  Eigen::RowVectorXd end_pose_mm;  // the last source pose (model where NaN)
+  Eigen::RowVector3d end_root_mm = Eigen::RowVector3d::Zero();
+  Eigen::RowVector3d root_velocity_mm_per_s = Eigen::RowVector3d::Zero();  // horizontal
+  // 3 * points: the pose minus the root, its velocity over the last frames
+  // and its mean over the source (the end pose's where a coordinate has none).
+  Eigen::RowVectorXd relative_velocity_mm_per_s;
+  Eigen::RowVectorXd mean_relative_mm;
   // Recorded - model at the last source frame (0 where it has no data),
   // decaying exponentially with offset_decay_s on either side of it.
   Eigen::RowVectorXd end_offset_mm;
   double offset_decay_s = 0.0;
-  double velocity_decay_s = 0.0;  // 0: the extrapolation holds the last pose
-  double rhythm_weight = 1.0;     // 1: rhythm only, 0: extrapolation only
+  double rhythm_weight = 1.0;     // 1: rhythm only, 0: body extrapolation only
   double backtest_mpjpe_mm = 0.0;  // of the chosen blend on the held-out part
   double fit_seconds = 0.0;        // wall time of FitGenerator
 };
