@@ -219,17 +219,19 @@ void Reconstruct(const GeneratorModel& model, Eigen::MatrixXd* positions) {
 }
 
 // The body extrapolation's state at the end of the source (needs
-// end_pose_mm): the root's horizontal velocity, the relative pose's
-// velocity over the last kVelocitySeconds and its mean over the source.
+// end_pose_mm): the root's horizontal velocity and mean height, the
+// relative pose's velocity over the last kVelocitySeconds and its mean.
 void FitBodyEnd(const Motion& source, GeneratorModel* model) {
   const int n = source.frames();
   const int points = source.points();
   const BodyFrame frame = EstimateBodyFrame(source);
   const int last = std::min(n, std::max(3, static_cast<int>(std::lround(kVelocitySeconds * source.fps))));
   Eigen::RowVector3d v = FitLines(frame.root, n - last, last, source.fps).slope;
-  v -= v.dot(frame.up.transpose()) * frame.up.transpose();
+  model->up = frame.up.transpose();
+  v -= v.dot(model->up) * model->up;
   model->root_velocity_mm_per_s = v;
   model->end_root_mm = frame.root.row(n - 1);
+  model->mean_root_height_mm = (frame.root * frame.up).mean();
   Eigen::MatrixXd relative = source.positions;
   for (int r = 0; r < n; ++r) relative.row(r) -= PerPoint(frame.root.row(r), points);
   model->relative_velocity_mm_per_s = FitLines(relative, n - last, last, source.fps).slope;
@@ -374,8 +376,8 @@ Eigen::MatrixXd RhythmBranch(const GeneratorModel& model, double offset_decay_s,
 
 // The body extrapolation's time constants (s), chosen on bench/extend_bench
 // (bench/README.md): the root's velocity decays with kRootGlide, the
-// relative pose's with kPoseGlide, and the pose relaxes towards its mean
-// with kPoseRelax.
+// relative pose's with kPoseGlide; the pose and the root's height relax
+// towards their means with kPoseRelax.
 constexpr double kRootGlide = 0.5;
 constexpr double kPoseGlide = 0.1;
 constexpr double kPoseRelax = 0.5;
@@ -389,12 +391,14 @@ Eigen::MatrixXd BodyBranch(const GeneratorModel& model, int rows) {
   Eigen::MatrixXd out(rows, model.end_pose_mm.size());
   for (int r = 0; r < rows; ++r) {
     const double s = (r + 1) / model.fps;
+    const double settle = 1 - std::exp(-s / kPoseRelax);
     const Eigen::RowVector3d root =
-        model.end_root_mm + model.root_velocity_mm_per_s * Reach(s, kRootGlide);
+        model.end_root_mm + model.root_velocity_mm_per_s * Reach(s, kRootGlide) +
+        model.up * ((model.mean_root_height_mm - model.end_root_mm.dot(model.up)) * settle);
     const Eigen::RowVectorXd moved =
         end_relative + model.relative_velocity_mm_per_s * Reach(s, kPoseGlide);
     out.row(r) = PerPoint(root, points) + model.mean_relative_mm +
-                 (moved - model.mean_relative_mm) * std::exp(-s / kPoseRelax);
+                 (moved - model.mean_relative_mm) * (1 - settle);
   }
   return out;
 }

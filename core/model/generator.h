@@ -53,13 +53,16 @@ struct GeneratorModel {
 
   // The continuation past the last frame (ExtendMotion) blends the rhythm
   // with a body extrapolation: the root (the trunk's centroid, else every
-  // point's) glides on at its horizontal end velocity, which decays, and the
-  // pose relative to the root moves on at its end velocity for a moment and
-  // relaxes towards the source's mean relative pose. The blend is chosen by
-  // a backtest on the source's last part.
+  // point's) glides on at its horizontal end velocity, which decays, and
+  // its height relaxes towards its mean; the pose relative to the root
+  // moves on at its end velocity for a moment and relaxes towards the
+  // source's mean relative pose. The blend is chosen by a backtest on the
+  // source's last part.
   Eigen::RowVectorXd end_pose_mm;  // the last source pose (model where NaN)
   Eigen::RowVector3d end_root_mm = Eigen::RowVector3d::Zero();
   Eigen::RowVector3d root_velocity_mm_per_s = Eigen::RowVector3d::Zero();  // horizontal
+  Eigen::RowVector3d up = Eigen::RowVector3d::UnitY();  // the body's up (unit)
+  double mean_root_height_mm = 0.0;  // of the root along `up` over the source
   // 3 * points: the pose minus the root, its velocity over the last frames
   // and its mean over the source (the end pose's where a coordinate has none).
   Eigen::RowVectorXd relative_velocity_mm_per_s;

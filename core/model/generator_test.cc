@@ -146,5 +146,47 @@ TEST(GeneratorTest, ShortClipExtrapolatesTheLastPose) {
   EXPECT_LT((out.positions.row(30) - m.positions.row(29)).cwiseAbs().maxCoeff(), 50.0);
 }
 
+// A body walking straight at a steady speed, raising its hand over the
+// last half of the clip at 1200 mm/s.
+Motion GlideAndReach(double fps, int frames) {
+  Motion m;
+  m.name = "reach";
+  m.fps = fps;
+  m.point_names = {"root", "lfoot", "rfoot", "lhand"};
+  m.point_parts = {1, 4, 5, 2};
+  const double offsets[4][3] = {{0, 0, 0}, {0, -900, 100}, {0, -900, -100}, {0, 200, 250}};
+  const double half_s = 0.5 * frames / fps;
+  m.positions.resize(frames, 12);
+  for (int f = 0; f < frames; ++f) {
+    const double t = f / fps;
+    for (int k = 0; k < 4; ++k) {
+      m.positions(f, 3 * k) = 800 * t + offsets[k][0];
+      m.positions(f, 3 * k + 1) = 1000 + offsets[k][1];
+      m.positions(f, 3 * k + 2) = offsets[k][2];
+    }
+    m.positions(f, 10) += 1200 * std::max(0.0, t - half_s);
+  }
+  return m;
+}
+
+TEST(GeneratorTest, WithoutACycleTheBodyCarriesOnAndThePoseSettles) {
+  const int frames = 60;  // 0.5 s at 120 fps: too short for two cycles
+  const Motion m = GlideAndReach(120, frames);
+  Motion out;
+  GeneratorModel g;
+  ASSERT_TRUE(ExtendMotion(m, Options(), 1.0, &out, &g).ok());
+  EXPECT_EQ(g.rhythm_weight, 0.0);
+  const Eigen::RowVectorXd last = m.positions.row(frames - 1);
+  const Eigen::RowVectorXd end = out.positions.row(out.frames() - 1);
+  // The root goes on forward, slowing, and stays at its height.
+  EXPECT_GT(end(0), last(0) + 200);
+  EXPECT_LT(end(0), last(0) + 800);
+  EXPECT_NEAR(end(1), last(1), 5.0);
+  // The raised hand comes back down towards the pose the clip mostly held.
+  const double raised = last(10) - last(1), settled = end(10) - end(1);
+  EXPECT_LT(settled, raised - 100);
+  EXPECT_GT(settled, 200 - 10);
+}
+
 }  // namespace
 }  // namespace motiondb
