@@ -67,6 +67,9 @@ namespace {
 
 using feature_internal::TopK;
 using feature_internal::WeightedDistance;
+using kdtree_internal::kBlock;
+using kdtree_internal::LeafFilter;
+using kdtree_internal::V8;
 
 // Leaf size: a node with more rows than this is split. The search is bound
 // by cache misses per leaf visited, and the code filter makes a leaf's rows
@@ -75,9 +78,6 @@ constexpr size_t kLeafMaxSize = 192;
 // Slack on the k-th distance in the pruning test (see top).
 constexpr double kBoundRelativeSlack = 1e-9;
 constexpr double kBoundAbsoluteSlack = 1e-300;
-
-// Rows per code block of a leaf: one 8-lane vector.
-constexpr uint32_t kBlock = 8;
 
 // One immutable kd-tree and the rows it indexes, stored in tree order:
 // every node covers a contiguous range of rows, so a leaf is a contiguous
@@ -284,125 +284,6 @@ std::unique_ptr<Level> BuildLevel(std::vector<float> feats,
   return level;
 }
 
-// A cheap float lower bound of WeightedDistance from a leaf's codes, to
-// skip most leaf rows without reading their floats. Per dimension the
-// bound is the distance from the query to the code's interval, shrunk by
-// a margin e (2^-19 of the magnitudes involved, far above the float
-// rounding of encoding and of the interval arithmetic), so it never
-// exceeds |q - x|. With weights scaled by 1 / max weight (rounded down),
-// the float sum of weighted squared bounds is within a relative 2e-6 of
-// its exact value / max weight, plus ~1e-37 absolute from underflow; so a
-// row whose sum exceeds Threshold(worst) (the k-th distance grown by
-// kFilterRelative and kFilterAbsolute, then scaled) is farther than it.
-// Sums over a subset of the parts are lower bounds too, so a block is
-// dropped as soon as every row in it is over the threshold, parts taken by
-// descending weight; zero-weight parts add exactly nothing and are never
-// read. Every row not dropped gets the exact distance from its floats, so
-// results stay bit-identical to brute force. A non-finite float sum (huge
-// features) drops nothing.
-constexpr double kFilterRelative = 1e-5;
-constexpr double kFilterAbsolute = 1e-35;
-
-using kdtree_internal::LoadCodes;
-using kdtree_internal::V8;
-using kdtree_internal::V8i;
-
-class LeafFilter {
- public:
-  explicit LeafFilter(const feature_internal::PreparedQuery& pq) : pq_(pq) {
-    double wmax = 0.0;
-    for (int d = 0; d < kFeatureDims; ++d) wmax = std::max(wmax, pq.dim_weight[d]);
-    for (int d = 0; d < kFeatureDims; ++d) {
-      q_[d] = static_cast<float>(pq.q[d]);  // exact: the query is float
-      w_[d] = 0.f;
-      if (wmax > 0) {
-        const double exact = pq.dim_weight[d] / wmax;
-        float f = static_cast<float>(exact);
-        if (static_cast<double>(f) > exact) f = std::nextafter(f, 0.f);
-        w_[d] = f;
-      }
-    }
-    scale_ = wmax * (1.0 - kFilterRelative);
-    slack_ = wmax * kFilterAbsolute;
-  }
-
-  // The float sum above which a row is certainly farther than `worst`:
-  // sum > t implies sum * scale_ - slack_ > worst. +inf (drop nothing)
-  // while fewer than k rows are held or without any weight.
-  float Threshold(double worst) const {
-    if (!(scale_ > 0) || !(worst < std::numeric_limits<double>::infinity()))
-      return std::numeric_limits<float>::infinity();
-    const double t = (worst + slack_) / scale_ * (1.0 + 1e-9);
-    if (!(t < std::numeric_limits<float>::max()))
-      return std::numeric_limits<float>::infinity();
-    float f = static_cast<float>(t);
-    if (static_cast<double>(f) < t) f = std::nextafter(f, std::numeric_limits<float>::infinity());
-    return f;
-  }
-
-  // Per-leaf constants: with xl = lo + c step the code's low end, the
-  // bound is max(xl - qa, qb - xl, 0) where qa = q + e, qb = q - step - e.
-  void PrepareLeaf(const Level::Leaf& leaf) {
-    for (int a = 0; a < pq_.num_active; ++a) {
-      for (int j = 0; j < kFeaturesPerPart; ++j) {
-        const int d = pq_.active[a] * kFeaturesPerPart + j;
-        const float lo = leaf.lo[d], step = leaf.step[d], q = q_[d];
-        const float m = std::max(std::max(std::fabs(lo), std::fabs(lo) + 256.f * step),
-                                 std::fabs(q));
-        const float e = m * 0x1p-19f + std::numeric_limits<float>::min() * 16.f;
-        lo_[d] = lo;
-        step_[d] = step;
-        qa_[d] = q + e;
-        qb_[d] = (q - step) - e;
-      }
-    }
-  }
-
-  // Bounds of the block of kBlock rows whose codes start at `codes` (column
-  // stride `stride`) over the active parts in order, until every lane
-  // exceeds `threshold`. Returns true if the whole block can be dropped;
-  // else *sums holds the bounds summed over all active parts. Always
-  // inlined, so that it takes the instruction set of its caller.
-  template <bool kAvx2>
-  MOTIONDB_ALWAYS_INLINE bool DropBlock(const uint8_t* codes, uint32_t stride, float threshold, V8* sums) const {
-    const V8 zero = {0, 0, 0, 0, 0, 0, 0, 0};
-    V8 acc = zero;
-    const V8 thr = zero + threshold;
-    const V8 inf = zero + std::numeric_limits<float>::infinity();
-    for (int a = 0; a < pq_.num_active; ++a) {
-      const int base = pq_.active[a] * kFeaturesPerPart;
-      for (int j = 0; j < kFeaturesPerPart; ++j) {
-        const int d = base + j;
-        V8 c;
-        LoadCodes<kAvx2>(codes + static_cast<size_t>(d) * stride, &c);
-        const V8 xl = lo_[d] + c * step_[d];
-        const V8 da = xl - qa_[d];
-        const V8 db = qb_[d] - xl;
-        V8 diff = da > db ? da : db;
-        diff = diff > zero ? diff : zero;
-        acc += w_[d] * (diff * diff);
-      }
-      const V8i far = (acc > thr) & (acc < inf);
-      if (AllSet(far)) return true;
-    }
-    *sums = acc;
-    return false;
-  }
-
- private:
-  MOTIONDB_ALWAYS_INLINE static bool AllSet(const V8i& m) {
-    int32_t all = -1;
-    for (int i = 0; i < static_cast<int>(kBlock); ++i) all &= m[i];
-    return all != 0;
-  }
-
-  const feature_internal::PreparedQuery& pq_;
-  float q_[kFeatureDims];
-  float w_[kFeatureDims];
-  float lo_[kFeatureDims], step_[kFeatureDims], qa_[kFeatureDims], qb_[kFeatureDims];
-  double scale_ = 0.0, slack_ = 0.0;
-};
-
 // One search over the levels: the prepared query, the result set and the
 // row filter (dead rows, the excluded motion).
 class LevelSearch {
@@ -500,7 +381,7 @@ class LevelSearch {
 
   template <bool kAvx2>
   MOTIONDB_ALWAYS_INLINE void ScanCodes(const Level::Node& node, const Level::Leaf& leaf) {
-    filter_.PrepareLeaf(leaf);
+    filter_.PrepareLeaf(leaf.lo, leaf.step);
     const uint8_t* codes = &level_->codes[leaf.codes];
     const uint32_t stride = Level::Stride(node);
     const uint32_t n = node.end - node.begin;
