@@ -24,9 +24,11 @@
 // per-point index indirection. Leaves also hold their rows as one-byte
 // codes (see Level), which bound the distance of 8 rows per vector
 // operation; a row's floats are read only when its bound cannot drop it.
-// Nodes carry no bounding boxes: the incremental cell bound (Search) prunes
-// nearly as well without a box read per node. Timings of these choices are
-// in bench/README.md (index_bench).
+// Internal nodes carry no bounding boxes: the incremental cell bound
+// (Search) prunes nearly as well without a box read per node. A leaf's
+// box, read with its code ranges, drops about half the leaves that the
+// cell bound lets through. Timings of these choices are in bench/README.md
+// (index_bench).
 // Each level owns its rows and is never modified while searchable except
 // for its tombstones; levels are replaced whole, never edited in place.
 //
@@ -38,11 +40,12 @@
 // with different weights are safe. Leaf distances come from the same
 // WeightedDistance() as brute force, so candidate distances are bit-equal
 // to the reference, and TopK orders them exactly (distance, then key). The
-// only rounding added is in the incremental lower bound of a cell (a sum
-// of ~depth doubles); the pruning test therefore inflates the k-th
-// distance by a relative 1e-9 (plus an absolute 1e-300 for underflow), so
-// no cell holding a point at or below the true k-th distance is ever
-// pruned and ties at the k-th boundary are resolved by key exactly as the
+// only rounding added is in the incremental lower bound of a cell and in
+// the distance to a leaf's box (sums of ~depth and of kFeatureDims
+// doubles, their squares rounded as in WeightedDistance); the pruning test
+// therefore inflates the k-th distance by a relative 1e-9 (plus an
+// absolute 1e-300 for underflow), so no cell or leaf holding a point at or
+// below the true k-th distance is ever pruned and ties at the k-th boundary are resolved by key exactly as the
 // linear scan does. Excluded and dead rows are simply not offered.
 #include <algorithm>
 #include <cmath>
@@ -101,9 +104,11 @@ struct Level {
   };
   struct Leaf {
     size_t codes;  // offset of its first column in `codes`
-    // Per dimension: the range's low end and the step of one code; a leaf
-    // whose range does not fit a float has quantised = false (no codes).
+    // Per dimension: the rows' range [lo, hi] (the leaf's bounding box)
+    // and the step of one code; a leaf whose range does not fit a float
+    // has quantised = false (no codes).
     float lo[kFeatureDims];
+    float hi[kFeatureDims];
     float step[kFeatureDims];
     bool quantised;
   };
@@ -139,6 +144,7 @@ void QuantiseLeaf(Level* level, Level::Node* node) {
     const float range = hi - lo;
     if (!(range < std::numeric_limits<float>::infinity())) leaf.quantised = false;
     leaf.lo[d] = lo;
+    leaf.hi[d] = hi;
     // 255 steps span the range; the top code holds hi.
     leaf.step[d] = range / 255.f;
   }
@@ -351,9 +357,26 @@ class LevelSearch {
     }
   }
 
-  // Offers the leaf's rows that the filter cannot drop.
+  // Weighted distance from the query to a leaf's box, its terms computed
+  // as Cut() computes them: no row of the leaf is nearer, but for rounding
+  // that the pruning bound's slack covers (see top).
+  double BoxDistance(const Level::Leaf& leaf) const {
+    double sum = 0.0;
+    for (int a = 0; a < pq_.num_active; ++a) {
+      for (int j = 0; j < kFeaturesPerPart; ++j) {
+        const int d = pq_.active[a] * kFeaturesPerPart + j;
+        if (pq_.q[d] < leaf.lo[d]) sum += Cut(d, leaf.lo[d]);
+        if (pq_.q[d] > leaf.hi[d]) sum += Cut(d, leaf.hi[d]);
+      }
+    }
+    return sum;
+  }
+
+  // Offers the leaf's rows that neither its box nor the code filter can
+  // drop.
   void ScanLeaf(const Level::Node& node) {
     const Level::Leaf& leaf = level_->leaves[node.right];
+    if (BoxDistance(leaf) > Bound()) return;
     if (!leaf.quantised) {
       for (uint32_t r = node.begin; r < node.end; ++r) OfferRow(r);
       return;
