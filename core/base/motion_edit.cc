@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/base/body_frame.h"
 
@@ -79,6 +80,58 @@ Status ConcatenateMotions(const std::vector<Motion>& clips,
     at += static_cast<int>(x.rows());
     last_pose = x.row(x.rows() - 1);
     last_root = frame.root.row(frame.root.rows() - 1) + d.transpose();
+  }
+  *out = std::move(m);
+  return Status::OK();
+}
+
+Status MirrorMotion(const Motion& motion, Motion* out) {
+  if (static_cast<int>(motion.point_parts.size()) != motion.points())
+    return Status::InvalidArgument(motion.name + ": body-part map does not match the points");
+  // The recording axis nearest the subject's left (at the first frame with
+  // one), other than the one nearest up: negating it is exact.
+  const BodyFrame frame = EstimateBodyFrame(motion);
+  Eigen::Vector3d left = Eigen::Vector3d::UnitX();
+  for (Eigen::Index f = 0; f < frame.left.rows(); ++f) {
+    if (frame.left.row(f).allFinite() && frame.left.row(f).norm() > 0.5) {
+      left = frame.left.row(f).transpose();
+      break;
+    }
+  }
+  int up_axis = 0, lateral = -1;
+  frame.up.cwiseAbs().maxCoeff(&up_axis);
+  for (int a = 0; a < 3; ++a)
+    if (a != up_axis && (lateral < 0 || std::fabs(left(a)) > std::fabs(left(lateral)))) lateral = a;
+  Motion m = motion;
+  for (int k = 0; k < m.points(); ++k) {
+    m.positions.col(3 * k + lateral) *= -1.0;
+    int& part = m.point_parts[k];
+    if (part == static_cast<int>(BodyPart::kLeftArm)) part = static_cast<int>(BodyPart::kRightArm);
+    else if (part == static_cast<int>(BodyPart::kRightArm)) part = static_cast<int>(BodyPart::kLeftArm);
+    else if (part == static_cast<int>(BodyPart::kLeftLeg)) part = static_cast<int>(BodyPart::kRightLeg);
+    else if (part == static_cast<int>(BodyPart::kRightLeg)) part = static_cast<int>(BodyPart::kLeftLeg);
+  }
+  *out = std::move(m);
+  return Status::OK();
+}
+
+Status RetimeMotion(const Motion& motion, double speed, Motion* out) {
+  if (!std::isfinite(speed) || speed <= 0)
+    return Status::InvalidArgument("speed must be a finite number > 0");
+  if (motion.frames() < 1) return Status::InvalidArgument(motion.name + ": no frames");
+  const int last = motion.frames() - 1;
+  const int frames = static_cast<int>(std::lround(last / speed)) + 1;
+  Motion m = motion;
+  m.positions.resize(frames, motion.positions.cols());
+  for (int i = 0; i < frames; ++i) {
+    const double t = std::min(static_cast<double>(last), i * speed);
+    const int a = static_cast<int>(std::floor(t));
+    const double u = t - a;
+    if (u == 0.0 || a == last) {
+      m.positions.row(i) = motion.positions.row(a);
+    } else {
+      m.positions.row(i) = (1.0 - u) * motion.positions.row(a) + u * motion.positions.row(a + 1);
+    }
   }
   *out = std::move(m);
   return Status::OK();

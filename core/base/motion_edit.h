@@ -29,6 +29,21 @@ Status ConcatenateMotions(const std::vector<Motion>& clips,
                           const ConcatOptions& options, Motion* out,
                           std::vector<int>* joins);
 
+// The left/right mirror image of `motion`: the recording axis nearest the
+// subject's left at the first frame with one (core/base/body_frame.h; x
+// without left/right parts), other than the axis nearest up, negated in
+// every position (exact: no coordinate is rounded), and every left part's
+// point assigned to the right one and back. Names stay as recorded, so a name-based guess of
+// parts (AssignBodyParts) would undo the swap: keep the out's point_parts.
+Status MirrorMotion(const Motion& motion, Motion* out);
+
+// `motion` played `speed` times as fast at its own fps: frame i of the out
+// is source frame i * speed, interpolated linearly between the two nearest
+// (NaN where either is missing), over round((frames - 1) / speed) + 1
+// frames. InvalidArgument unless speed is finite and positive and the
+// motion has frames.
+Status RetimeMotion(const Motion& motion, double speed, Motion* out);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_BASE_MOTION_EDIT_H_

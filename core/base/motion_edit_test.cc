@@ -74,5 +74,61 @@ TEST(MotionEditTest, ConcatenationRefusesMismatchedClips) {
             Status::Code::kInvalidArgument);
 }
 
+TEST(MotionEditTest, MirrorReflectsPositionsAndSwapsSides) {
+  const Motion m = SynthMotion("walk", 2.0, 3, "walk");
+  Motion mirrored;
+  ASSERT_TRUE(MirrorMotion(m, &mirrored).ok());
+  ASSERT_EQ(mirrored.frames(), m.frames());
+  EXPECT_EQ(mirrored.point_names, m.point_names);
+  const int swap[kNumBodyParts] = {0, 1, 3, 2, 5, 4};
+  for (int k = 0; k < m.points(); ++k)
+    EXPECT_EQ(mirrored.point_parts[k], m.point_parts[k] < 0 ? -1 : swap[m.point_parts[k]]);
+  // One recording axis, horizontal, is negated; the others are as recorded.
+  const BodyFrame frame = EstimateBodyFrame(m);
+  int negated = -1;
+  for (int a = 0; a < 3; ++a) {
+    if (mirrored.positions.col(a) == -m.positions.col(a)) {
+      EXPECT_EQ(negated, -1);
+      negated = a;
+    } else {
+      EXPECT_EQ(mirrored.positions.col(a), m.positions.col(a)) << "axis " << a;
+    }
+  }
+  ASSERT_GE(negated, 0);
+  EXPECT_LT(std::fabs(frame.up(negated)), 0.5);
+  // The mirror's own left (from its new right hip to its new left hip) is
+  // the reflected left turned round.
+  const BodyFrame mframe = EstimateBodyFrame(mirrored);
+  Eigen::Vector3d want = frame.left.row(0).transpose();
+  want(negated) = -want(negated);
+  EXPECT_LT((mframe.left.row(0).transpose() + want).norm(), 1e-6);
+  // Mirroring twice gives the recording back.
+  Motion twice;
+  ASSERT_TRUE(MirrorMotion(mirrored, &twice).ok());
+  EXPECT_EQ(twice.point_parts, m.point_parts);
+  EXPECT_LT((twice.positions - m.positions).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(MotionEditTest, RetimeInterpolatesAtTheNewSpeed) {
+  const Motion m = SynthMotion("walk", 2.0, 1, "walk");
+  ASSERT_EQ(m.frames(), 120);
+  Motion fast;
+  ASSERT_TRUE(RetimeMotion(m, 1.5, &fast).ok());
+  EXPECT_EQ(fast.frames(), 80);  // round(119 / 1.5) + 1
+  EXPECT_EQ(fast.fps, m.fps);
+  EXPECT_EQ(fast.point_parts, m.point_parts);
+  EXPECT_EQ(fast.positions.row(2), m.positions.row(3));
+  const Eigen::RowVectorXd mid = 0.5 * (m.positions.row(1) + m.positions.row(2));
+  EXPECT_LT((fast.positions.row(1) - mid).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(fast.positions.row(78), m.positions.row(117));
+  const Eigen::RowVectorXd last = 0.5 * (m.positions.row(118) + m.positions.row(119));
+  EXPECT_LT((fast.positions.row(79) - last).cwiseAbs().maxCoeff(), 1e-9);
+  Motion same;
+  ASSERT_TRUE(RetimeMotion(m, 1.0, &same).ok());
+  EXPECT_EQ(same.positions, m.positions);
+  for (double bad : {0.0, -1.0, std::nan("")})
+    EXPECT_EQ(RetimeMotion(m, bad, &same).code(), Status::Code::kInvalidArgument) << bad;
+}
+
 }  // namespace
 }  // namespace motiondb
