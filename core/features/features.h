@@ -35,6 +35,27 @@ constexpr int kFeaturesVersion = 3;
 // The body part (0..5) that feature dimension `dim` belongs to.
 inline int FeaturePart(int dim) { return dim / kFeaturesPerPart; }
 
+// The features of the left/right mirror image of the motion a vector was
+// computed from: the left and right arms' blocks swap, as do the legs';
+// head and trunk stay. A feature that is signed along the body's lateral
+// axis changes sign (kLateralFeature; none is today). Every mirrored
+// query goes through this function, so a lateral feature added later
+// needs only its flag set here. `features` has kFeatureDims values.
+constexpr std::array<bool, kFeaturesPerPart> kLateralFeature{{false, false, false}};
+int MirrorPart(int part);
+std::vector<float> MirrorFeatures(const std::vector<float>& features);
+
+// The tempo-free form of a vector: every present part's rhythm (dim 0 of
+// its block) minus the unweighted mean rhythm over the present parts,
+// computed in double and rounded once (clamped to the float range so it
+// stays finite); amplitude and posture as they are.
+// A part is present when any of its three values is not zero (an absent
+// part has zeros, core/features/window_features.h). A common change of
+// tempo adds one constant to every present part's rhythm, so it leaves
+// this form unchanged (to float rounding) while differences between
+// parts, the ratios of their frequencies, stay.
+std::vector<float> TempoFreeFeatures(const std::vector<float>& features);
+
 // What a per-part oscillator search finds in one segment (the part's own
 // two centers; bench/retrieval_bench compares them as features alone).
 struct PartRhythms {
