@@ -113,8 +113,8 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
     return Status::InvalidArgument("index: unknown index '" + options.index +
                                    "' (expected flann or kdtree)");
   std::unique_ptr<MotionStore> store(new MotionStore());
-  for (auto& index : store->index_)
-    index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
+  for (IndexSet* set : {&store->index_, &store->tempo_index_})
+    for (auto& index : *set) index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
   MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
   Status add_status;
@@ -125,7 +125,8 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
     return Status::Corruption("rebuilding the index from " + db_path + ": " +
                               add_status.message());
   // From here on searches run concurrently: trees are built off the lock.
-  for (auto& index : store->index_) index->SetDeferredMaintenance(true);
+  for (IndexSet* set : {&store->index_, &store->tempo_index_})
+    for (auto& index : *set) index->SetDeferredMaintenance(true);
   *out = std::move(store);
   return Status::OK();
 }
@@ -157,7 +158,9 @@ Status MotionStore::AddToIndex(const MotionIndexEntry& e) {
     for (size_t i = 0; i * kFeatureDims < all.size(); ++i) {
       const std::vector<float> one(all.begin() + i * kFeatureDims,
                                    all.begin() + (i + 1) * kFeatureDims);
-      Status st = index_[s]->Add(SegmentKey{e.id, static_cast<int>(i)}, one);
+      const SegmentKey key{e.id, static_cast<int>(i)};
+      Status st = index_[s]->Add(key, one);
+      if (st.ok()) st = tempo_index_[s]->Add(key, TempoFreeFeatures(one));
       if (!st.ok()) {
         RemoveFromIndex(e.id);
         return st;
@@ -180,6 +183,7 @@ Status MotionStore::AddToIndex(const MotionIndexEntry& e) {
 
 void MotionStore::RemoveFromIndex(int64_t id) {
   for (auto& index : index_) index->RemoveMotion(id);
+  for (auto& index : tempo_index_) index->RemoveMotion(id);
   auto it = motions_.find(id);
   if (it == motions_.end()) return;
   ids_by_name_.erase(it->second.name);
@@ -339,13 +343,15 @@ void MotionStore::MaintainIndex() {
   // Only the writer (holding write_mu_) changes the indexes and searches
   // only read them, so planning (the tree build, up to seconds at 1M
   // entries) needs no index lock; queries wait only for the swap.
-  for (auto& index : index_) {
-    while (std::unique_ptr<FeatureIndex::Maintenance> plan = index->PlanMaintenance()) {
-      {
-        std::unique_lock<std::shared_mutex> lock(index_mu_);
-        index->CommitMaintenance(plan.get());
+  for (IndexSet* set : {&index_, &tempo_index_}) {
+    for (auto& index : *set) {
+      while (std::unique_ptr<FeatureIndex::Maintenance> plan = index->PlanMaintenance()) {
+        {
+          std::unique_lock<std::shared_mutex> lock(index_mu_);
+          index->CommitMaintenance(plan.get());
+        }
+        plan.reset();  // frees the replaced trees while queries run
       }
-      plan.reset();  // frees the replaced trees while queries run
     }
   }
 }

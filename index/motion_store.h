@@ -58,6 +58,14 @@ struct QueryOptions {
   std::array<double, kNumBodyParts> part_weights{{1, 1, 1, 1, 1, 1}};
   std::string label_filter;  // only motions with exactly this label
   int offset = 0;            // pagination: skip this many hits
+  // Also match the query's mirror image (core/features MirrorFeatures):
+  // each window scores the smaller of the plain and the mirrored distance
+  // (the plain one on a tie). Weights apply to the parts as stored.
+  bool mirror = false;
+  // Compare tempo-free vectors (core/features TempoFreeFeatures): the
+  // part-weighted distance between the query's and each window's vector
+  // with their rhythms centred on the mean over their present parts.
+  bool tempo_invariant = false;
 };
 
 struct QueryHit {
@@ -71,6 +79,7 @@ struct QueryHit {
   int end = 0;
   double start_s = 0.0;
   double end_s = 0.0;
+  bool mirrored = false;  // matched the query's mirror image
 };
 
 struct StoreStats {
@@ -153,6 +162,11 @@ class MotionStore {
     return catalog_->FindByHash(hash, name);
   }
 
+  // Internal to motion_store_query.cc (opaque elsewhere): one window hit
+  // before merging, and how far the fetched lists reach.
+  struct Candidate;
+  struct ListBound;
+
  private:
   // What a hit needs to be reported, and what a query by this motion
   // searches with, by motion id (copies of the catalog's, so queries never
@@ -181,10 +195,23 @@ class MotionStore {
   Status SearchWindows(const std::vector<float>& query, const std::vector<int>& scales,
                        int64_t exclude_id, const QueryOptions& options,
                        std::vector<QueryHit>* hits);
+  using IndexSet = std::array<std::unique_ptr<FeatureIndex>, kWindowScales>;
+  // Appends the `request` nearest windows of `query` in each of `indexes`
+  // over `scales` to `found`, tagged `mirrored`, and narrows `bound`.
+  // The caller holds index_mu_.
+  Status FetchCandidates(const IndexSet& indexes, const std::vector<float>& query,
+                         bool mirrored, const std::vector<int>& scales, int64_t request,
+                         int64_t exclude_id, const QueryOptions& options,
+                         std::vector<Candidate>* found, ListBound* bound) const;
+  QueryHit HitFor(const Candidate& c) const;
 
   std::unique_ptr<Catalog> catalog_;  // internally serialised (SQLite)
   std::string index_kind_;
-  std::array<std::unique_ptr<FeatureIndex>, kWindowScales> index_;
+  IndexSet index_;
+  // The same windows as TempoFreeFeatures, for tempo-invariant queries:
+  // built with index_ (at Open from the stored features, at ingest), so
+  // it doubles the index's memory; see bench/README.md.
+  IndexSet tempo_index_;
   std::unordered_map<int64_t, IndexedMotion> motions_;
   std::unordered_map<std::string, int64_t> ids_by_name_;  // of motions_
   std::mutex write_mu_;  // one writer at a time
