@@ -144,6 +144,8 @@ Status QueryOptionsFromProto(const v1::QueryRequest& request, int max_k,
     options.part_weights[part] = weight;
   }
   options.label_filter = request.label_filter();
+  options.mirror = request.mirror();
+  options.tempo_invariant = request.tempo_invariant();
   *out = std::move(options);
   return Status::OK();
 }
@@ -232,6 +234,7 @@ void HitToProto(const QueryHit& hit, v1::QueryHit* out) {
   out->set_end(hit.end);
   out->set_start_s(hit.start_s);
   out->set_end_s(hit.end_s);
+  out->set_mirrored(hit.mirrored);
 }
 
 namespace {

@@ -161,6 +161,8 @@ TEST_F(HttpGatewayTest, ErrorsCarryTheGrpcCodeAndAFittingStatus) {
   ExpectError(query(R"({"motion": "walk", "k": 0})"), 400, "INVALID_ARGUMENT");
   ExpectError(query(R"({"motion": "walk", "k": 1.5})"), 400, "INVALID_ARGUMENT");
   ExpectError(query(R"({"motion": "walk", "colour": 1})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "mirror": 1})"), 400, "INVALID_ARGUMENT");
+  ExpectError(query(R"({"motion": "walk", "tempo_invariant": "yes"})"), 400, "INVALID_ARGUMENT");
   ExpectError(query(R"({"k": 3})"), 400, "INVALID_ARGUMENT");
   ExpectError(query("not json"), 400, "INVALID_ARGUMENT");
   ExpectError(query(R"({"motion": "nope"})"), 404, "NOT_FOUND");
@@ -208,6 +210,26 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
     EXPECT_EQ(hits[i]["end"], reply.hits(i).end());
     EXPECT_DOUBLE_EQ(hits[i]["distance"].get<double>(), reply.hits(i).distance());
     EXPECT_EQ(hits[i]["part_distances"].size(), 6u);
+    EXPECT_EQ(hits[i]["mirrored"], false);
+  }
+  // mirror and tempo_invariant pass through as the proto's fields.
+  res = client_->Post("/api/query",
+                      R"({"motion": "walk", "k": 5, "mirror": true, "tempo_invariant": true})",
+                      "application/json");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const json variant_hits = json::parse(res->body)["hits"];
+  request.clear_weights();
+  request.set_mirror(true);
+  request.set_tempo_invariant(true);
+  v1::QueryReply variant_reply;
+  grpc::ClientContext variant_ctx;
+  ASSERT_TRUE(stub_->Query(&variant_ctx, request, &variant_reply).ok());
+  ASSERT_EQ(variant_hits.size(), static_cast<size_t>(variant_reply.hits_size()));
+  for (int i = 0; i < variant_reply.hits_size(); ++i) {
+    EXPECT_EQ(variant_hits[i]["motion"], variant_reply.hits(i).motion());
+    EXPECT_EQ(variant_hits[i]["mirrored"], variant_reply.hits(i).mirrored());
+    EXPECT_DOUBLE_EQ(variant_hits[i]["distance"].get<double>(), variant_reply.hits(i).distance());
   }
 
   res = client_->Get("/api/motions?page_size=2");

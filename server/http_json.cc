@@ -148,7 +148,8 @@ json QueryReplyToJson(const v1::QueryReply& reply) {
                         {"start", hit.start()},
                         {"end", hit.end()},
                         {"start_s", hit.start_s()},
-                        {"end_s", hit.end_s()}});
+                        {"end_s", hit.end_s()},
+                        {"mirrored", hit.mirrored()}});
   }
   return json{{"hits", std::move(hits)}};
 }
@@ -175,6 +176,13 @@ grpc::Status QueryRequestFromJson(const std::string& body, v1::QueryRequest* req
       request->set_label_filter(value.get<std::string>());
     } else if (key == "weights") {
       st = WeightsFromJson(value, request);
+    } else if (key == "mirror" || key == "tempo_invariant") {
+      if (!value.is_boolean()) return Bad(key + ": must be true or false");
+      if (key == "mirror") {
+        request->set_mirror(value.get<bool>());
+      } else {
+        request->set_tempo_invariant(value.get<bool>());
+      }
     } else if (key == "segment" || key == "k" || key == "offset") {
       st = IntField(value, key.c_str(), &number);
       if (!st.ok()) return st;
@@ -188,7 +196,7 @@ grpc::Status QueryRequestFromJson(const std::string& body, v1::QueryRequest* req
       }
     } else {
       return Bad("body: unknown field '" + key +
-                 "' (motion, segment, k, weights, label, offset)");
+                 "' (motion, segment, k, weights, label, offset, mirror, tempo_invariant)");
     }
     if (!st.ok()) return st;
   }
