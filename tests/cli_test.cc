@@ -496,6 +496,51 @@ TEST_F(CliTest, ServerRoundTrip) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--motion"), std::string::npos) << r.err;
 
+  // --mirror and --tempo-invariant: every hit says whether it matched
+  // mirrored (false without --mirror); the mirror can only bring the
+  // nearest hit nearer; batch lines take "mirror" and "tempo_invariant" as booleans.
+  r = RunClient({"query", "--motion", q, "-k", "5", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const JsonValue plain_hits = *Find(Json(r), "hits");
+  for (const JsonValue& hit : plain_hits) EXPECT_EQ(hit.at("mirrored"), false) << hit;
+  r = RunClient({"query", "--motion", q, "-k", "5", "--mirror", "--tempo-invariant", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string both = r.out;
+  EXPECT_EQ(CheckHits(Json(r), q, 5, {}).size(), 5u) << r.out;
+  r = RunClient({"query", "--motion", q, "-k", "5", "--mirror", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const JsonValue mirror_hits = *Find(Json(r), "hits");
+  ASSERT_EQ(mirror_hits.size(), plain_hits.size()) << r.out;
+  for (const JsonValue& hit : mirror_hits) EXPECT_TRUE(hit.at("mirrored").is_boolean()) << hit;
+  ASSERT_FALSE(mirror_hits.empty());
+  EXPECT_LE(mirror_hits[0].at("distance").get<double>(),
+            plain_hits[0].at("distance").get<double>());
+  {
+    std::ofstream out(batch);
+    out << "{\"motion\": \"" << q << "\", \"k\": 5, \"mirror\": true, "
+        << "\"tempo_invariant\": true}\n";
+  }
+  r = RunClient({"query", "--batch", batch, "--json"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, both);
+  r = RunClient({"query", "--motion", q, "-k", "2", "--mirror"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("mirrored"), std::string::npos) << r.out;
+  for (const char* bad : {"{\"motion\": \"a\", \"mirror\": 1}",
+                          "{\"motion\": \"a\", \"tempo_invariant\": \"yes\"}",
+                          "{\"motion\": \"a\", \"mirrored\": true}"}) {
+    {
+      std::ofstream out(batch);
+      out << "{\"motion\": \"" << q << "\"}\n" << bad << "\n";
+    }
+    r = RunClient({"query", "--batch", batch});
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find(batch + ":2: "), std::string::npos) << r.err;
+  }
+  r = RunClient({"query", "--batch", batch, "--mirror"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--mirror"), std::string::npos) << r.err;
+
   // reconstruct: one CSV row per frame, CONTRACT header.
   const std::string csv = tmp_ + "/walk.csv";
   r = RunClient({"reconstruct", "--motion", q, "--out", csv});

@@ -41,6 +41,15 @@ bool StringField(const Json& line, const char* key, std::string* out, std::strin
   return true;
 }
 
+bool BoolField(const Json& line, const char* key, bool* out, std::string* error) {
+  if (!line[key].is_boolean()) {
+    *error = std::string(key) + ": expected true or false";
+    return false;
+  }
+  *out = line[key].get<bool>();
+  return true;
+}
+
 // The target of one line: "motion" (with an optional "segment") or "file"
 // (with optional "format" and "asf").
 bool TargetFromJson(const Json& line, v1::QueryRequest* req, std::string* error) {
@@ -78,7 +87,8 @@ bool QueryFromJson(const Json& line, v1::QueryRequest* req, std::string* error) 
     return false;
   }
   static const char* kKeys[] = {"motion", "segment", "file", "format", "asf",
-                                "k", "weights", "label", "offset"};
+                                "k", "weights", "label", "offset", "mirror",
+                                "tempo_invariant"};
   for (const auto& item : line.items()) {
     bool known = false;
     for (const char* key : kKeys) known = known || item.key() == key;
@@ -99,6 +109,15 @@ bool QueryFromJson(const Json& line, v1::QueryRequest* req, std::string* error) 
   }
   if (line.contains("label") && !StringField(line, "label", req->mutable_label_filter(), error)) {
     return false;
+  }
+  bool flag = false;
+  if (line.contains("mirror")) {
+    if (!BoolField(line, "mirror", &flag, error)) return false;
+    req->set_mirror(flag);
+  }
+  if (line.contains("tempo_invariant")) {
+    if (!BoolField(line, "tempo_invariant", &flag, error)) return false;
+    req->set_tempo_invariant(flag);
   }
   if (!line.contains("weights")) return true;
   const Json& weights = line["weights"];

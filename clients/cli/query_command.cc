@@ -35,6 +35,8 @@ struct QueryFlags {
   std::string label;
   int offset = 0;
   bool json = false;
+  bool mirror = false;
+  bool tempo_invariant = false;
   std::string batch;
   ClientFlags client;
   CLI::Option* batch_option = nullptr;
@@ -44,14 +46,17 @@ struct QueryFlags {
   CLI::Option* k_option = nullptr;
   CLI::Option* weights_option = nullptr;
   CLI::Option* offset_option = nullptr;
+  CLI::Option* mirror_option = nullptr;
+  CLI::Option* tempo_option = nullptr;
 };
 
 void AddQueryFlags(CLI::App* app, QueryFlags* f) {
   SetUpCommand(
       app, "query",
       "query (--motion NAME [--segment I] | --file FILE) [-k N]\n"
-      "           [--weights part=w,...] [--label L] [--json] "
-      "[--server HOST:PORT] [--token TOKEN]\n"
+      "           [--weights part=w,...] [--label L] [--mirror] "
+      "[--tempo-invariant] [--json]\n"
+      "           [--server HOST:PORT] [--token TOKEN]\n"
       "       motiondb query --batch FILE.jsonl [--json] [--server HOST:PORT]",
       "Finds the moments of stored motions most like a stored motion (or one "
       "segment\nof it) or a motion file, and where they are: every hit has "
@@ -59,9 +64,12 @@ void AddQueryFlags(CLI::App* app, QueryFlags* f) {
       "motion, and overlapping\nmatches in one motion are one hit. Queries "
       "must be at least 1 s long.\ndistance = sum over parts of weight x part "
       "distance; parts: head, trunk,\nleft_arm, right_arm, left_leg, right_leg "
-      "(weight 1 unless given, 0 ignores\nthe part). --batch: one query object "
+      "(weight 1 unless given, 0 ignores\nthe part). --mirror also matches the "
+      "left/right mirror image of the query\n(a hit says \"mirrored\"; weights "
+      "apply to the stored parts); --tempo-invariant\nignores the absolute "
+      "tempo, keeping the parts' rhythms relative to each other.\n--batch: one query object "
       "per line ({\"motion\": NAME, \"segment\": I,\n\"k\": N, \"weights\": "
-      "{...}, \"label\": L, \"offset\": N} or {\"file\": PATH, ...}), one JSON\n"
+      "{...}, \"label\": L, \"offset\": N, \"mirror\": B,\n\"tempo_invariant\": B} or {\"file\": PATH, ...}), one JSON\n"
       "line per query: the --json object or {\"error\": {\"code\", \"message\"}}; "
       "exit 1 if any\nquery failed.");
   f->batch_option =
@@ -98,6 +106,13 @@ void AddQueryFlags(CLI::App* app, QueryFlags* f) {
                       "skip the first N hits (pagination)")
           ->type_name("N")
           ->transform(IntRange(0, 1000000000));
+  f->mirror_option =
+      app->add_flag("--mirror", f->mirror, "also match the query's mirror image")
+          ->disable_flag_override();
+  f->tempo_option =
+      app->add_flag("--tempo-invariant", f->tempo_invariant,
+                    "ignore the absolute tempo, keep the parts' relative rhythms")
+          ->disable_flag_override();
   app->add_flag("--json", f->json, "print one JSON object")
       ->disable_flag_override();
   AddClientFlags(app, &f->client);
@@ -164,6 +179,8 @@ bool BuildQueryRequest(const QueryFlags& f, v1::QueryRequest* req,
     return false;
   }
   req->set_label_filter(f.label);
+  req->set_mirror(f.mirror);
+  req->set_tempo_invariant(f.tempo_invariant);
   if (!by_motion) {
     return ReadClipUpload("--file", f.file, f.format, f.asf, req->mutable_clip(), error);
   }
@@ -245,6 +262,7 @@ Json QueryHitsJson(const v1::QueryReply& reply) {
     h["end"] = hit.end();
     h["start_s"] = hit.start_s();
     h["end_s"] = hit.end_s();
+    h["mirrored"] = hit.mirrored();
     hits.push_back(std::move(h));
   }
   Json out;
@@ -271,6 +289,7 @@ void PrintQueryTable(const v1::QueryRequest& req, const v1::QueryReply& reply) {
   std::cout << Pad("rank", 5) << Pad("motion", name_w) << Pad("seg", 4)
             << Pad("span_s", 16) << Pad("distance", 10) << Pad("label", label_w);
   for (const std::string& p : parts) std::cout << Pad(p, 10);
+  if (req.mirror()) std::cout << "mirrored";
   std::cout << "\n";
   for (int i = 0; i < reply.hits_size(); ++i) {
     const v1::QueryHit& hit = reply.hits(i);
@@ -287,6 +306,7 @@ void PrintQueryTable(const v1::QueryRequest& req, const v1::QueryReply& reply) {
                            : Fixed(it->second, 4),
                        10);
     }
+    if (req.mirror()) std::cout << (hit.mirrored() ? "yes" : "no");
     std::cout << "\n";
   }
 }
@@ -301,7 +321,8 @@ int RunQuery(const Args& args) {
   if (rc >= 0) return rc;
   if (flags.batch_option->count() > 0) {
     for (const CLI::Option* o : {flags.motion_option, flags.segment_option, flags.file_option,
-                                 flags.k_option, flags.weights_option, flags.offset_option}) {
+                                 flags.k_option, flags.weights_option, flags.offset_option,
+                                 flags.mirror_option, flags.tempo_option}) {
       if (o->count() > 0) {
         return UsageError("query", "--batch takes every query's options from its line, not " +
                                        o->get_name());
