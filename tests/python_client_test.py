@@ -170,6 +170,19 @@ class PythonClientTest(unittest.TestCase):
         self.assertIsInstance(batch[1], motiondb.MotionDbError)
         self.assertEqual(batch[1].code.name, "NOT_FOUND")
         self.assertEqual({(h.motion, h.start, h.end) for h in batch[2]}, set(weighted))
+        # mirror=True on a raw vector: the vector and its left/right swap
+        # find the same moments, each matched the other way round.
+        vec = [0.25 * ((7 * i) % 5) - 0.4 for i in range(18)]
+        swapped = vec[0:6] + vec[9:12] + vec[6:9] + vec[15:18] + vec[12:15]
+        a = db.query(features=vec, k=5, mirror=True)
+        b = db.query(features=swapped, k=5, mirror=True)
+        self.assertEqual([(h.motion, h.start, h.end, h.distance) for h in a],
+                         [(h.motion, h.start, h.end, h.distance) for h in b])
+        self.assertEqual([h.mirrored for h in a], [not h.mirrored for h in b])
+        self.assertFalse(any(h.mirrored for h in db.query(features=vec, k=5)))
+        both = db.query(features=vec, k=5, mirror=True, tempo_invariant=True)
+        self.assertEqual(db.query_batch([{"features": vec, "k": 5, "mirror": True,
+                                          "tempo_invariant": True}])[0], both)
         with self.assertRaises(motiondb.MotionDbError) as err:
             db.query(motion=q, weights={"tail": 1})
         self.assertEqual(err.exception.code.name, "INVALID_ARGUMENT")

@@ -99,6 +99,7 @@ class Hit:
     end: int = 0
     start_s: float = 0.0
     end_s: float = 0.0
+    mirrored: bool = False      # matched the query's mirror image (mirror=True)
 
 
 @dataclasses.dataclass
@@ -236,10 +237,12 @@ def _fit_settings(fit: Optional[dict]):
                            segments=segments)
 
 
-def _query_request(motion, segment, features, file, k, weights, label, offset, asf):
+def _query_request(motion, segment, features, file, k, weights, label, offset, asf,
+                   mirror=False, tempo_invariant=False):
     if sum(x is not None for x in (motion, features, file)) != 1:
         raise ValueError("query needs exactly one of motion, features or file")
-    req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset)
+    req = pb2.QueryRequest(weights=weights or {}, label_filter=label, offset=offset,
+                           mirror=bool(mirror), tempo_invariant=bool(tempo_invariant))
     if k is not None:
         req.k = k
     if motion is not None:
@@ -260,7 +263,7 @@ def _query_request(motion, segment, features, file, k, weights, label, offset, a
 
 def _hits(hits) -> List[Hit]:
     return [Hit(h.motion, h.segment, h.distance, h.label, dict(h.part_distances),
-                h.start, h.end, h.start_s, h.end_s)
+                h.start, h.end, h.start_s, h.end_s, h.mirrored)
             for h in hits]
 
 
@@ -394,32 +397,41 @@ class Client:
     def query(self, motion: Optional[str] = None, segment: Optional[int] = None,
               features: Optional[Sequence[float]] = None, file: Optional[str] = None,
               k: Optional[int] = None, weights: Optional[Dict[str, float]] = None,
-              label: str = "", offset: int = 0, asf: Optional[str] = None) -> List[Hit]:
+              label: str = "", offset: int = 0, asf: Optional[str] = None,
+              mirror: bool = False, tempo_invariant: bool = False) -> List[Hit]:
         """The k moments of stored motions nearest a stored motion (or one of
         its segments), a feature vector or a motion file, each with its span
         (Hit.start/end frames, start_s/end_s seconds); overlapping moments of
         one motion are one hit. weights: part -> w >= 0 (missing parts weigh
         1). Sorted by distance, the query motion excluded. Queries must be at
-        least 1 s long (INVALID_ARGUMENT otherwise)."""
+        least 1 s long (INVALID_ARGUMENT otherwise).
+
+        mirror=True also matches the query's left/right mirror image (left and
+        right arms and legs swapped): each moment scores the nearer of the two
+        and Hit.mirrored says which; weights apply to the stored motion's
+        parts. tempo_invariant=True ignores the absolute tempo but keeps the
+        parts' rhythms relative to each other (docs/server.md)."""
         reply = self._call(self._stub.Query, _query_request(
-            motion, segment, features, file, k, weights, label, offset, asf))
+            motion, segment, features, file, k, weights, label, offset, asf,
+            mirror, tempo_invariant))
         return _hits(reply.hits)
 
     def query_batch(self, queries: Sequence[dict]) -> List[object]:
         """Many queries in QueryBatch calls of up to 1024. Each dict takes the
         keyword arguments of query() (motion/segment, features or file; k,
-        weights, label, offset, asf). Returns one entry per query, in order:
-        its list of Hit, or the MotionDbError that entry alone got."""
+        weights, label, offset, asf, mirror, tempo_invariant). Returns one
+        entry per query, in order: its list of Hit, or the MotionDbError that
+        entry alone got."""
         requests = []
         for i, q in enumerate(queries):
             unknown = set(q) - {"motion", "segment", "features", "file", "k", "weights",
-                                "label", "offset", "asf"}
+                                "label", "offset", "asf", "mirror", "tempo_invariant"}
             if unknown:
                 raise ValueError("queries[%d]: unknown keys %s" % (i, sorted(unknown)))
             requests.append(_query_request(
                 q.get("motion"), q.get("segment"), q.get("features"), q.get("file"),
                 q.get("k"), q.get("weights"), q.get("label", ""), q.get("offset", 0),
-                q.get("asf")))
+                q.get("asf"), q.get("mirror", False), q.get("tempo_invariant", False)))
         out: List[object] = []
         for first in range(0, len(requests), MAX_BATCH_QUERIES):
             reply = self._call(self._stub.QueryBatch, pb2.QueryBatchRequest(
