@@ -59,6 +59,10 @@ int64_t RssBytes() {
   return 0;
 }
 
+// --tempo-free: every vector (stored and query) as TempoFreeFeatures, what
+// MotionStore's second index (tempo-invariant queries) holds.
+bool g_tempo_free = false;
+
 // Synthetic features in the layout of features version 1: per part two
 // ascending log2 frequencies around an activity's rhythm and a log2
 // amplitude; activities form clusters, some parts are absent (zeros).
@@ -96,7 +100,7 @@ class FeatureGen {
       }
       if (kFeaturesPerPart >= 2 && vp[1] < vp[0]) std::swap(vp[0], vp[1]);
     }
-    return v;
+    return g_tempo_free ? motiondb::TempoFreeFeatures(v) : v;
   }
 
   std::array<double, kNumBodyParts> Weights() {
@@ -460,6 +464,8 @@ int main(int argc, char** argv) {
   app.add_option("--only", only_n, "run this size only");
   app.add_option("--query-rounds", g_query_rounds, "times the 2000 timed queries run");
   app.add_option("--index", index, "index kind")->check(CLI::IsMember({"kdtree", "flann"}));
+  app.add_flag("--tempo-free", g_tempo_free,
+               "index TempoFreeFeatures of the vectors (the tempo-invariant index)");
   app.add_option("--features-from", features_from,
                  "a catalog whose stored segment features replace the synthetic ones");
   const int parsed = motiondb::bench::ParseBenchFlags(&app, argc, argv);
