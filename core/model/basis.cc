@@ -1,10 +1,12 @@
 #include "core/model/basis.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <vector>
 
 #include "core/model/center_orbit.h"
+#include "core/model/least_squares.h"
 
 namespace motiondb {
 
@@ -150,11 +152,68 @@ int BasisSatellites(const BasisSpec& spec) {
 
 void EvaluateBasis(const BasisSpec& spec, const std::vector<double>& freqs_hz,
                    const Eigen::VectorXd& t, Eigen::MatrixXd* phi) {
+  EvaluateBasisGram(spec, freqs_hz, t, phi, nullptr);
+}
+
+void EvaluateBasisGram(const BasisSpec& spec, const std::vector<double>& freqs_hz,
+                       const Eigen::VectorXd& t, Eigen::MatrixXd* phi, Eigen::MatrixXd* gram) {
   std::vector<Eigen::MatrixXd> factors(spec.oscillators);
   for (int i = 0; i < spec.oscillators; ++i) AxisFactor(spec, freqs_hz[i], t, &factors[i]);
   std::vector<const Eigen::MatrixXd*> pointers;
   for (const Eigen::MatrixXd& f : factors) pointers.push_back(&f);
   CombineFactors(spec, pointers, phi);
+  if (gram != nullptr) FactorGram(spec, pointers, *phi, gram);
+}
+
+namespace {
+
+// Columns a <= c of `f`'s pairwise products, pair (a, c) at PairIndex.
+int PairIndex(int a, int c, int m) {
+  if (a > c) std::swap(a, c);
+  return a * m - a * (a - 1) / 2 + (c - a);
+}
+
+Eigen::MatrixXd PairProducts(const Eigen::MatrixXd& f) {
+  const int m = static_cast<int>(f.cols());
+  Eigen::MatrixXd out(f.rows(), m * (m + 1) / 2);
+  for (int a = 0; a < m; ++a)
+    for (int c = a; c < m; ++c) out.col(PairIndex(a, c, m)) = f.col(a).cwiseProduct(f.col(c));
+  return out;
+}
+
+}  // namespace
+
+void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
+                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram) {
+  if (spec.oscillators != 2) {
+    *gram = Gram(phi);
+    return;
+  }
+  const Eigen::MatrixXd& f0 = *factors[0];
+  const Eigen::MatrixXd& f1 = *factors[1];
+  const int m = spec.per_axis;
+  Eigen::MatrixXd h(m * (m + 1) / 2, m * (m + 1) / 2);
+  h.noalias() = PairProducts(f0).transpose() * PairProducts(f1);
+  Eigen::MatrixXd cross(m, m);
+  cross.noalias() = f0.transpose() * f1;
+  // Satellite columns in CombineFactors' order: (a, b) = (flat / m, flat % m).
+  std::vector<int> ca, cb;
+  const bool drop = DropsZeroOrder(spec.kind);
+  for (int flat = 0; flat < m * m; ++flat) {
+    if (drop && flat == 0) continue;
+    ca.push_back(flat / m);
+    cb.push_back(flat % m);
+  }
+  const int p = 1 + static_cast<int>(ca.size());
+  gram->resize(p, p);
+  (*gram)(0, 0) = static_cast<double>(f0.rows());
+  for (int k = 1; k < p; ++k) {
+    (*gram)(0, k) = (*gram)(k, 0) = cross(ca[k - 1], cb[k - 1]);
+    for (int l = 1; l <= k; ++l) {
+      const double v = h(PairIndex(ca[k - 1], ca[l - 1], m), PairIndex(cb[k - 1], cb[l - 1], m));
+      (*gram)(k, l) = (*gram)(l, k) = v;
+    }
+  }
 }
 
 void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,

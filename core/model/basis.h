@@ -55,6 +55,17 @@ void AxisFactor(const BasisSpec& spec, double freq_hz, const Eigen::VectorXd& t,
 void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
                     Eigen::MatrixXd* phi);
 
+// phi^T phi for phi = CombineFactors(spec, factors) (`phi` itself, which
+// is used for n != 2). With two oscillators it comes from the factors'
+// pairwise column products, H = P0^T P1 over pairs a <= c: ~0.6x the
+// multiplications of the rank update and none of phi.
+void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
+                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram);
+
+// EvaluateBasis, also returning phi^T phi (FactorGram).
+void EvaluateBasisGram(const BasisSpec& spec, const std::vector<double>& freqs_hz,
+                       const Eigen::VectorXd& t, Eigen::MatrixXd* phi, Eigen::MatrixXd* gram);
+
 }  // namespace motiondb
 
 #endif  // MOTIONDB_CORE_MODEL_BASIS_H_

@@ -259,10 +259,17 @@ Status FitMotion(const Motion& motion, const FitOptions& options,
   } else {
     MOTIONDB_RETURN_IF_ERROR(FitAtCuts(motion, options, &out));
   }
-  Eigen::MatrixXd recon;
-  MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(out, &recon));
-  out.relative_error = RelativeError(motion.positions, recon);
-  out.mpjpe_mm = ComputeAbsoluteErrors(motion.positions, recon).mpjpe_mm;
+  if (out.segments.size() == 1) {
+    // One segment over every frame: the reconstruction is that segment's
+    // fit, whose errors FitSegmentWeights measured on the same frames.
+    out.relative_error = out.segments[0].relative_error;
+    out.mpjpe_mm = out.segments[0].mpjpe_mm;
+  } else {
+    Eigen::MatrixXd recon;
+    MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(out, &recon));
+    out.relative_error = RelativeError(motion.positions, recon);
+    out.mpjpe_mm = ComputeAbsoluteErrors(motion.positions, recon).mpjpe_mm;
+  }
   out.fit_seconds = std::chrono::duration<double>(
                         std::chrono::steady_clock::now() - t0)
                         .count();

@@ -115,6 +115,12 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   Eigen::VectorXd t_train, t_test;
   gather(train, &x_train, &t_train);
   gather(test, &x_test, &t_test);
+  // Centred on the training mean (the unpenalised constant column absorbs
+  // it), so the test error below is not a difference of large sums.
+  const Eigen::RowVectorXd mean = x_train.colwise().mean();
+  x_train.rowwise() -= mean;
+  x_test.rowwise() -= mean;
+  const double xx_test = x_test.squaredNorm();
   double best_err = std::numeric_limits<double>::infinity();
   const std::vector<double> sharpness = SharpnessCandidates(search.spec);
   for (double p0 : plan.spec.centers == CenterKind::kHarmonic
@@ -124,14 +130,16 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
       BasisSpec s = plan.spec;
       s.sharpness = sharpness[si];
       s.center_p0 = p0;
-      Eigen::MatrixXd phi_train, phi_test;
-      EvaluateBasis(s, freqs, t_train, &phi_train);
-      EvaluateBasis(s, freqs, t_test, &phi_test);
-      const Eigen::MatrixXd g = Gram(phi_train);
+      // |x_test - phi_test w|^2 = |x_test|^2 - 2 tr(w^T bt) + tr(w^T gt w):
+      // per ridge a p x p product instead of a test-rows x p one.
+      Eigen::MatrixXd phi_train, phi_test, g, gt;
+      EvaluateBasisGram(s, freqs, t_train, &phi_train, &g);
+      EvaluateBasisGram(s, freqs, t_test, &phi_test, &gt);
       const Eigen::MatrixXd b = phi_train.transpose() * x_train;
+      const Eigen::MatrixXd bt = phi_test.transpose() * x_test;
       for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
         const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
-        const double err = (x_test - phi_test * w).squaredNorm();
+        const double err = xx_test - 2.0 * w.cwiseProduct(bt).sum() + w.cwiseProduct(gt * w).sum();
         if (err < best_err) {
           best_err = err;
           plan.spec = s;
@@ -162,17 +170,20 @@ Status FitSegmentWeights(const Motion& motion, const std::vector<double>& freqs,
                          const WeightPlan& plan, const SegmentRange& range,
                          SegmentModel* seg) {
   const int frames = range.fit_end - range.fit_start;
-  Eigen::MatrixXd phi;
-  EvaluateBasis(plan.spec, freqs, FrameTimes(frames, 0, motion.fps), &phi);
+  Eigen::MatrixXd phi, gram;
+  EvaluateBasisGram(plan.spec, freqs, FrameTimes(frames, 0, motion.fps), &phi, &gram);
   seg->start = range.start;
   seg->end = range.end;
   seg->origin = range.fit_start;
   seg->frequencies_hz = freqs;
   seg->basis = plan.spec;
-  seg->weights = SolveWeights(phi, motion.positions.middleRows(range.fit_start, frames),
+  seg->weights = SolveWeights(phi, gram, motion.positions.middleRows(range.fit_start, frames),
                               plan.lambda);
-  Eigen::MatrixXd fit;
-  MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, motion.fps, &fit));
+  // The segment's own frames are rows of phi (the same times as
+  // EvaluateSegment would use).
+  Eigen::MatrixXd fit(range.end - range.start, seg->weights.cols());
+  fit.noalias() = phi.middleRows(range.start - range.fit_start, range.end - range.start) *
+                  seg->weights;
   const Eigen::MatrixXd own = motion.positions.middleRows(range.start, range.end - range.start);
   seg->relative_error = RelativeError(own, fit);
   const AbsoluteErrors e = ComputeAbsoluteErrors(own, fit);

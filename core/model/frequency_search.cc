@@ -88,7 +88,7 @@ SearchTarget MakeTarget(const Eigen::MatrixXd& x, double fps, int stride) {
 class Objective {
  public:
   Objective(const SearchTarget& target, const BasisSpec& spec)
-      : target_(target), spec_(spec) {}
+      : target_(target), spec_(spec), yy_(target.y.squaredNorm()) {}
 
   double operator()(const std::vector<double>& freqs) {
     auto seen = scores_.find(freqs);
@@ -103,11 +103,10 @@ class Objective {
       }
       factors.push_back(&it->second);
     }
-    Eigen::MatrixXd phi;
-    CombineFactors(spec_, factors, &phi);
-    Eigen::MatrixXd w =
-        RidgeSolve(Gram(phi), phi.transpose() * target_.y, kSearchLambda);
-    const double sse = (target_.y - phi * w).squaredNorm() + target_.discarded;
+    CombineFactors(spec_, factors, &phi_);
+    FactorGram(spec_, factors, phi_, &gram_);
+    cross_.noalias() = phi_.transpose() * target_.y;
+    const double sse = RidgeResidual(gram_, cross_, yy_, kSearchLambda) + target_.discarded;
     const double score = std::sqrt(sse / std::max(target_.columns, 1));
     scores_.emplace(freqs, score);
     return score;
@@ -117,6 +116,8 @@ class Objective {
  private:
   const SearchTarget& target_;
   BasisSpec spec_;
+  double yy_;
+  Eigen::MatrixXd phi_, gram_, cross_;  // per evaluation, kept to reuse their storage
   int evaluations_ = 0;
   std::map<std::vector<double>, double> scores_;
   std::map<double, Eigen::MatrixXd> factors_;  // one oscillator's, by frequency
