@@ -136,9 +136,8 @@ class SizeScorer {
 
   double Score(const WeightPlan& plan, const std::vector<double>& freqs,
                double noise_floor_mm) const {
-    Eigen::MatrixXd phi;
-    EvaluateBasis(plan.spec, freqs, t_, &phi);
-    const Eigen::MatrixXd g = Gram(phi);
+    Eigen::MatrixXd phi, g;
+    EvaluateBasisGram(plan.spec, freqs, t_, &phi, &g);
     const Eigen::MatrixXd b = phi.transpose() * y_;
     const Eigen::MatrixXd w = RidgeSolve(g, b, plan.lambda);
     const double rss = std::max(
