@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/model/basis.h"
 #include "core/model/center_orbit.h"
 #include "core/model/frequency_search.h"
@@ -81,6 +83,30 @@ Status SearchSegmentFrequencies(const Motion& motion, const FitOptions& options,
   return SearchFrequencies(xs, motion.fps, options, frequencies_hz, nullptr, known);
 }
 
+namespace {
+
+// Rotates the (centred) training and test coordinates onto the principal
+// axes of the training ones, dropping axes that carry under 1e-10 of their
+// variance: every held-out error below then shifts by the same constant
+// (the test data off those axes) up to ~1e-10, and mocap coordinates are
+// correlated enough (93 -> 60-80 columns) to shrink every solve.
+void ProjectOnTrainingComponents(Eigen::MatrixXd* x_train, Eigen::MatrixXd* x_test) {
+  const int c = static_cast<int>(x_train->cols());
+  const double total = x_train->squaredNorm();
+  if (c < 8 || !(total > 0)) return;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(x_train->transpose() * *x_train);
+  int keep = 0;
+  double kept = 0.0;
+  while (keep < c && total - kept > 1e-10 * total)
+    kept += std::max(0.0, eig.eigenvalues()(c - 1 - keep++));
+  if (keep >= c) return;
+  const Eigen::MatrixXd axes = eig.eigenvectors().rightCols(std::max(keep, 1));
+  *x_train = *x_train * axes;
+  *x_test = *x_test * axes;
+}
+
+}  // namespace
+
 WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
                             const std::vector<double>& freqs, const SegmentRange& range) {
   // Fit on every q-th frame, test on the frames halfway between (complete
@@ -120,6 +146,7 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   const Eigen::RowVectorXd mean = x_train.colwise().mean();
   x_train.rowwise() -= mean;
   x_test.rowwise() -= mean;
+  ProjectOnTrainingComponents(&x_train, &x_test);
   const double xx_test = x_test.squaredNorm();
   double best_err = std::numeric_limits<double>::infinity();
   const std::vector<double> sharpness = SharpnessCandidates(search.spec);
