@@ -89,11 +89,14 @@ namespace {
 // axes of the training ones, dropping axes that carry under 1e-10 of their
 // variance: every held-out error below then shifts by the same constant
 // (the test data off those axes) up to ~1e-10, and mocap coordinates are
-// correlated enough (93 -> 60-80 columns) to shrink every solve.
-void ProjectOnTrainingComponents(Eigen::MatrixXd* x_train, Eigen::MatrixXd* x_test) {
+// correlated enough (93 -> 60-80 columns) to shrink every solve. The
+// eigen-decomposition (~c^3) pays only for bases of at least c columns
+// (basis_columns; measured: a gain at 2 x 100, a loss at 2 x 7).
+void ProjectOnTrainingComponents(int basis_columns, Eigen::MatrixXd* x_train,
+                                 Eigen::MatrixXd* x_test) {
   const int c = static_cast<int>(x_train->cols());
   const double total = x_train->squaredNorm();
-  if (c < 8 || !(total > 0)) return;
+  if (c < 8 || basis_columns < c || !(total > 0)) return;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(x_train->transpose() * *x_train);
   int keep = 0;
   double kept = 0.0;
@@ -146,7 +149,7 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   const Eigen::RowVectorXd mean = x_train.colwise().mean();
   x_train.rowwise() -= mean;
   x_test.rowwise() -= mean;
-  ProjectOnTrainingComponents(&x_train, &x_test);
+  ProjectOnTrainingComponents(plan.spec.satellites() + 1, &x_train, &x_test);
   const double xx_test = x_test.squaredNorm();
   double best_err = std::numeric_limits<double>::infinity();
   const std::vector<double> sharpness = SharpnessCandidates(search.spec);
