@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/model/basis.h"
 #include "core/model/center_orbit.h"
 #include "core/model/frequency_search.h"
@@ -81,6 +83,33 @@ Status SearchSegmentFrequencies(const Motion& motion, const FitOptions& options,
   return SearchFrequencies(xs, motion.fps, options, frequencies_hz, nullptr, known);
 }
 
+namespace {
+
+// Rotates the (centred) training and test coordinates onto the principal
+// axes of the training ones, dropping axes that carry under 1e-10 of their
+// variance: every held-out error below then shifts by the same constant
+// (the test data off those axes) up to ~1e-10, and mocap coordinates are
+// correlated enough (93 -> 60-80 columns) to shrink every solve. The
+// eigen-decomposition (~c^3) pays only for bases of at least c columns
+// (basis_columns; measured: a gain at 2 x 100, a loss at 2 x 7).
+void ProjectOnTrainingComponents(int basis_columns, Eigen::MatrixXd* x_train,
+                                 Eigen::MatrixXd* x_test) {
+  const int c = static_cast<int>(x_train->cols());
+  const double total = x_train->squaredNorm();
+  if (c < 8 || basis_columns < c || !(total > 0)) return;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(x_train->transpose() * *x_train);
+  int keep = 0;
+  double kept = 0.0;
+  while (keep < c && total - kept > 1e-10 * total)
+    kept += std::max(0.0, eig.eigenvalues()(c - 1 - keep++));
+  if (keep >= c) return;
+  const Eigen::MatrixXd axes = eig.eigenvectors().rightCols(std::max(keep, 1));
+  *x_train = *x_train * axes;
+  *x_test = *x_test * axes;
+}
+
+}  // namespace
+
 WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
                             const std::vector<double>& freqs, const SegmentRange& range) {
   // Fit on every q-th frame, test on the frames halfway between (complete
@@ -115,6 +144,13 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
   Eigen::VectorXd t_train, t_test;
   gather(train, &x_train, &t_train);
   gather(test, &x_test, &t_test);
+  // Centred on the training mean (the unpenalised constant column absorbs
+  // it), so the test error below is not a difference of large sums.
+  const Eigen::RowVectorXd mean = x_train.colwise().mean();
+  x_train.rowwise() -= mean;
+  x_test.rowwise() -= mean;
+  ProjectOnTrainingComponents(plan.spec.satellites() + 1, &x_train, &x_test);
+  const double xx_test = x_test.squaredNorm();
   double best_err = std::numeric_limits<double>::infinity();
   const std::vector<double> sharpness = SharpnessCandidates(search.spec);
   for (double p0 : plan.spec.centers == CenterKind::kHarmonic
@@ -124,14 +160,16 @@ WeightPlan ChooseWeightPlan(const Motion& motion, const FitOptions& options,
       BasisSpec s = plan.spec;
       s.sharpness = sharpness[si];
       s.center_p0 = p0;
-      Eigen::MatrixXd phi_train, phi_test;
-      EvaluateBasis(s, freqs, t_train, &phi_train);
-      EvaluateBasis(s, freqs, t_test, &phi_test);
-      const Eigen::MatrixXd g = Gram(phi_train);
+      // |x_test - phi_test w|^2 = |x_test|^2 - 2 tr(w^T bt) + tr(w^T gt w):
+      // per ridge a p x p product instead of a test-rows x p one.
+      Eigen::MatrixXd phi_train, phi_test, g, gt;
+      EvaluateBasisGram(s, freqs, t_train, &phi_train, &g);
+      EvaluateBasisGram(s, freqs, t_test, &phi_test, &gt);
       const Eigen::MatrixXd b = phi_train.transpose() * x_train;
+      const Eigen::MatrixXd bt = phi_test.transpose() * x_test;
       for (double lambda : {1e-9, 1e-7, 1e-5, 1e-3}) {
         const Eigen::MatrixXd w = RidgeSolve(g, b, lambda);
-        const double err = (x_test - phi_test * w).squaredNorm();
+        const double err = xx_test - 2.0 * w.cwiseProduct(bt).sum() + w.cwiseProduct(gt * w).sum();
         if (err < best_err) {
           best_err = err;
           plan.spec = s;
@@ -162,17 +200,20 @@ Status FitSegmentWeights(const Motion& motion, const std::vector<double>& freqs,
                          const WeightPlan& plan, const SegmentRange& range,
                          SegmentModel* seg) {
   const int frames = range.fit_end - range.fit_start;
-  Eigen::MatrixXd phi;
-  EvaluateBasis(plan.spec, freqs, FrameTimes(frames, 0, motion.fps), &phi);
+  Eigen::MatrixXd phi, gram;
+  EvaluateBasisGram(plan.spec, freqs, FrameTimes(frames, 0, motion.fps), &phi, &gram);
   seg->start = range.start;
   seg->end = range.end;
   seg->origin = range.fit_start;
   seg->frequencies_hz = freqs;
   seg->basis = plan.spec;
-  seg->weights = SolveWeights(phi, motion.positions.middleRows(range.fit_start, frames),
+  seg->weights = SolveWeights(phi, gram, motion.positions.middleRows(range.fit_start, frames),
                               plan.lambda);
-  Eigen::MatrixXd fit;
-  MOTIONDB_RETURN_IF_ERROR(EvaluateSegment(*seg, motion.fps, &fit));
+  // The segment's own frames are rows of phi (the same times as
+  // EvaluateSegment would use).
+  Eigen::MatrixXd fit(range.end - range.start, seg->weights.cols());
+  fit.noalias() = phi.middleRows(range.start - range.fit_start, range.end - range.start) *
+                  seg->weights;
   const Eigen::MatrixXd own = motion.positions.middleRows(range.start, range.end - range.start);
   seg->relative_error = RelativeError(own, fit);
   const AbsoluteErrors e = ComputeAbsoluteErrors(own, fit);
