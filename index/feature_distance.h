@@ -96,7 +96,8 @@ class TopK {
                   : std::numeric_limits<double>::infinity();
   }
   // Keeps the entry if it is among the k smallest in HitLess order.
-  // `row` (kFeatureDims floats) is copied when kept.
+  // `row` (kFeatureDims floats) is kept by pointer: it must stay valid
+  // until Take (every index offers rows it holds for the whole search).
   void Offer(double distance, const SegmentKey& key, const float* row);
   // Moves the entries out in ascending HitLess order, with part distances
   // computed against `query`.
@@ -106,7 +107,7 @@ class TopK {
   struct Entry {
     double distance;
     SegmentKey key;
-    std::array<float, kFeatureDims> row;
+    const float* row;
   };
   struct HeapLess {  // max-heap on HitLess: the worst entry on top
     bool operator()(const Entry& a, const Entry& b) const {

@@ -107,18 +107,25 @@ Status ValidateSearch(const std::vector<float>& query,
 
 void TopK::Offer(double distance, const SegmentKey& key, const float* row) {
   if (heap_.size() < k_) {
-    heap_.push_back(Entry{distance, key, {}});
-    std::copy_n(row, kFeatureDims, heap_.back().row.data());
+    heap_.push_back(Entry{distance, key, row});
     std::push_heap(heap_.begin(), heap_.end(), HeapLess());
     return;
   }
-  const Entry& top = heap_.front();
-  if (!HitLess(distance, key, top.distance, top.key)) return;
-  std::pop_heap(heap_.begin(), heap_.end(), HeapLess());
-  heap_.back().distance = distance;
-  heap_.back().key = key;
-  std::copy_n(row, kFeatureDims, heap_.back().row.data());
-  std::push_heap(heap_.begin(), heap_.end(), HeapLess());
+  if (!HitLess(distance, key, heap_.front().distance, heap_.front().key)) return;
+  // Replace the worst entry and sift it down: one pass, not a pop and a push.
+  const Entry entry{distance, key, row};
+  const HeapLess less;
+  const size_t n = heap_.size();
+  size_t i = 0;
+  while (true) {
+    size_t child = 2 * i + 1;
+    if (child >= n) break;
+    if (child + 1 < n && less(heap_[child], heap_[child + 1])) ++child;
+    if (!less(entry, heap_[child])) break;
+    heap_[i] = heap_[child];
+    i = child;
+  }
+  heap_[i] = entry;
 }
 
 std::vector<SegmentHit> TopK::Take(const float* query) {
@@ -127,7 +134,7 @@ std::vector<SegmentHit> TopK::Take(const float* query) {
   for (size_t i = 0; i < heap_.size(); ++i) {
     hits[i].key = heap_[i].key;
     hits[i].distance = heap_[i].distance;
-    PartDistances(query, heap_[i].row.data(), hits[i].part_distances.data());
+    PartDistances(query, heap_[i].row, hits[i].part_distances.data());
   }
   heap_.clear();
   return hits;

@@ -173,7 +173,7 @@ Status MotionStore::SearchWindows(const std::vector<float>& query, const std::ve
   const IndexSet& indexes = options.tempo_invariant ? tempo_index_ : index_;
   int64_t largest = 1;
   for (int s : scales) largest = std::max<int64_t>(largest, indexes[s]->size());
-  int64_t request = std::min<int64_t>(std::max<int64_t>(4 * wanted, 16), largest);
+  int64_t request = std::min<int64_t>(std::max<int64_t>(wanted, 16), largest);
   std::vector<Candidate> accepted;
   while (true) {
     std::vector<Candidate> found;
