@@ -260,10 +260,12 @@ struct Run {
 };
 
 // The store's own query path: every motion against all, k = n.
-Matrix StoreDistances(Run* run, double* per_query_s) {
+Matrix StoreDistances(Run* run, bool mirror, bool tempo_invariant, double* per_query_s) {
   const int n = run->n();
   QueryOptions all;
   all.k = n;
+  all.mirror = mirror;
+  all.tempo_invariant = tempo_invariant;
   Matrix d(n, std::vector<double>(n, kFar));
   double t = 0;
   for (int q = 0; q < n; ++q) {
@@ -372,12 +374,14 @@ bool FrequencyFeatures(const Run& run, std::vector<std::vector<double>>* f) {
 }
 
 struct Costs {
-  double ours_query_s = 0, dtw_pair_s = 0, dtwn_pair_s = 0, small_pair_s = 0;
+  double ours_query_s = 0, mirror_query_s = 0, tempo_query_s = 0, dtw_pair_s = 0, dtwn_pair_s = 0, small_pair_s = 0;
 };
 
 // Every method's distances, scored; false on a failed query.
 bool RankAll(Run* run, Costs* costs) {
-  run->Add("ours", StoreDistances(run, &costs->ours_query_s));
+  run->Add("ours", StoreDistances(run, false, false, &costs->ours_query_s));
+  run->Add("ours-mirror", StoreDistances(run, true, false, &costs->mirror_query_s));
+  run->Add("ours-tempo", StoreDistances(run, false, true, &costs->tempo_query_s));
   std::vector<std::vector<double>> f(run->n());
   for (int i = 0; i < run->n(); ++i) f[i] = FftFeatures(run->items[i].motion);
   run->Add("(a)fft", L2Distances(f));
@@ -429,6 +433,8 @@ bool PrintReport(const Run& run, const Costs& costs) {
   const int n = run.n();
   PrintTable("Retrieval (each motion queried against all others)", run.items, run.methods,
              run.scores, {"ours", "(a)fft", "(b)dtw", "(b')dtw-norm", "(c)freq"});
+  PrintTable("Query options: --mirror (left/right swap too) and --tempo-invariant", run.items,
+             run.methods, run.scores, {"ours", "ours-mirror", "ours-tempo", "(b')dtw-norm"});
   PrintTable(
       "Experiment: the index's top C re-ranked by DTW on trajectories "
       "reconstructed from the stored networks (10 Hz, <= 64 samples), the rest "
@@ -439,6 +445,8 @@ bool PrintReport(const Run& run, const Costs& costs) {
   std::printf("|---|---:|---:|\n");
   std::printf("| ours (MotionStore::QueryByMotion: catalog read + index) | %.3f ms | see kd-tree row |\n",
               costs.ours_query_s * 1e3);
+  std::printf("| ours --mirror / --tempo-invariant | %.3f / %.3f ms | |\n",
+              costs.mirror_query_s * 1e3, costs.tempo_query_s * 1e3);
   std::printf("| (b)dtw | %.3f ms (%.1f us/pair) | %.1f s |\n", costs.dtw_pair_s * n * 1e3,
               costs.dtw_pair_s * 1e6, costs.dtw_pair_s * 1e5);
   std::printf("| (b')dtw-norm | %.3f ms (%.1f us/pair) | %.1f s |\n",

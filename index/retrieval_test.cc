@@ -8,6 +8,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -22,8 +23,9 @@ namespace {
 
 // Floors a little below what the current features measure (see the tests);
 // a change that breaks retrieval falls below them.
-constexpr double kSyntheticMapFloor = 0.85;  // measured 0.930
-constexpr double kRealMapFloor = 0.85;  // measured 0.942
+constexpr double kSyntheticMapFloor = 0.85;  // measured 0.934
+constexpr double kRealMapFloor = 0.85;  // measured 0.936
+constexpr double kSyntheticMirrorMapFloor = 0.95;  // measured 1.000
 
 using testing_util::SynthMotion;
 
@@ -121,7 +123,8 @@ TEST(RetrievalTest, ArmWeightsFindSharedArmMovementLegWeightsSharedGait) {
 // Mean over queries (motions whose label has another member) of average
 // precision, ranking every other stored motion with QueryByMotion.
 double MeanAveragePrecision(MotionStore* store,
-                            const std::map<std::string, std::string>& labels) {
+                            const std::map<std::string, std::string>& labels,
+                            bool mirror = false) {
   std::map<std::string, int> count;
   for (const auto& [name, label] : labels) ++count[label];
   double sum = 0;
@@ -131,14 +134,19 @@ double MeanAveragePrecision(MotionStore* store,
     if (relevant < 1) continue;
     QueryOptions q;
     q.k = static_cast<int>(labels.size());
+    q.mirror = mirror;
     std::vector<QueryHit> hits;
     Status st = store->QueryByMotion(name, -1, q, &hits);
     EXPECT_TRUE(st.ok()) << st.ToString();
+    // A motion counts once, at its nearest hit (another span of it may
+    // follow, as retrieval_bench also ranks motions by their nearest span).
+    std::set<std::string> ranked;
     double found = 0, ap = 0;
-    for (size_t r = 0; r < hits.size(); ++r) {
-      if (labels.at(hits[r].motion) != label) continue;
+    for (const QueryHit& h : hits) {
+      if (!ranked.insert(h.motion).second) continue;
+      if (labels.at(h.motion) != label) continue;
       found += 1;
-      ap += found / (r + 1);
+      ap += found / ranked.size();
     }
     sum += ap / relevant;
     ++queries;
@@ -146,10 +154,9 @@ double MeanAveragePrecision(MotionStore* store,
   return queries ? sum / queries : 0.0;
 }
 
-TEST(RetrievalTest, SyntheticStylesMapFloor) {
-  std::unique_ptr<MotionStore> store;
-  ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
-  std::map<std::string, std::string> labels;
+// The synthetic styles, three files each (tempo and amplitude across the
+// style's range), labelled by style.
+void IngestSynthStyles(MotionStore* store, std::map<std::string, std::string>* labels) {
   for (const std::string& style : SynthStyles())
     for (int i = 0; i < 3; ++i) {
       SynthStyleInfo info;
@@ -163,12 +170,23 @@ TEST(RetrievalTest, SyntheticStylesMapFloor) {
       Motion m;
       const std::string name = style + "_" + std::to_string(i);
       ASSERT_TRUE(ParseMotion(text, name + ".bvh", ReadOptions(), &m).ok());
-      Ingest(store.get(), m, style);
-      labels[name] = style;
+      Ingest(store, m, style);
+      (*labels)[name] = style;
     }
+}
+
+TEST(RetrievalTest, SyntheticStylesMapFloor) {
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(":memory:", &store).ok());
+  std::map<std::string, std::string> labels;
+  IngestSynthStyles(store.get(), &labels);
   const double map = MeanAveragePrecision(store.get(), labels);
   std::printf("synthetic styles mAP = %.3f\n", map);
   EXPECT_GE(map, kSyntheticMapFloor);
+  // Waves and kicks use a random side: mirrored matching finds the others.
+  const double mirror_map = MeanAveragePrecision(store.get(), labels, true);
+  std::printf("synthetic styles mAP with mirror = %.3f\n", mirror_map);
+  EXPECT_GE(mirror_map, kSyntheticMirrorMapFloor);
 }
 
 TEST(RetrievalTest, RealCmuClipsMapFloor) {
