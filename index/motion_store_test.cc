@@ -3,6 +3,7 @@
 // one motion, through deletes, re-segmenting and reopening; spans; Stats
 // while ingesting; re-segmenting from the kept recording.
 #include "index/motion_store.h"
+#include "index/query_reference_test_util.h"
 
 #include <algorithm>
 #include <atomic>
@@ -109,22 +110,7 @@ std::vector<QueryHit> Reference(const std::string& db, const std::vector<float>&
       all.push_back(q);
     }
   }
-  std::sort(all.begin(), all.end(), [](const QueryHit& a, const QueryHit& b) {
-    if (a.distance != b.distance) return a.distance < b.distance;
-    if (a.motion != b.motion) return a.motion < b.motion;
-    return a.start != b.start ? a.start < b.start : a.end < b.end;
-  });
-  std::vector<QueryHit> kept;
-  for (const QueryHit& h : all) {
-    bool overlaps = false;
-    for (const QueryHit& k : kept)
-      overlaps = overlaps || (k.motion == h.motion && h.start < k.end && k.start < h.end);
-    if (!overlaps) kept.push_back(h);
-  }
-  std::vector<QueryHit> page;
-  for (size_t i = o.offset; i < kept.size() && i < static_cast<size_t>(o.offset + o.k); ++i)
-    page.push_back(kept[i]);
-  return page;
+  return testing_util::MergeAndPage(std::move(all), o);
 }
 
 // Every stored motion, whole and per segment, under three option sets,

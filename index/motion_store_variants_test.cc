@@ -7,6 +7,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -15,6 +16,7 @@
 #include "core/features/window_features.h"
 #include "index/catalog_test_util.h"
 #include "index/motion_store.h"
+#include "index/query_reference_test_util.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -102,24 +104,7 @@ std::vector<QueryHit> Reference(const std::vector<MotionIndexEntry>& entries,
     }
     for (const auto& [key, q] : best) all.push_back(q);
   }
-  std::sort(all.begin(), all.end(), [](const QueryHit& a, const QueryHit& b) {
-    if (a.distance != b.distance) return a.distance < b.distance;
-    if (a.motion != b.motion) return a.motion < b.motion;
-    if (a.start != b.start) return a.start < b.start;
-    if (a.end != b.end) return a.end < b.end;
-    return !a.mirrored && b.mirrored;
-  });
-  std::vector<QueryHit> kept;
-  for (const QueryHit& h : all) {
-    bool overlaps = false;
-    for (const QueryHit& k : kept)
-      overlaps = overlaps || (k.motion == h.motion && h.start < k.end && k.start < h.end);
-    if (!overlaps) kept.push_back(h);
-  }
-  std::vector<QueryHit> page;
-  for (size_t i = o.offset; i < kept.size() && i < static_cast<size_t>(o.offset + o.k); ++i)
-    page.push_back(kept[i]);
-  return page;
+  return testing_util::MergeAndPage(std::move(all), o);
 }
 
 std::string Describe(const std::vector<QueryHit>& hits) {
