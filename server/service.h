@@ -147,8 +147,10 @@ class MotionDbService final
                         grpc::ServerReaderWriter<v1::FillChunk, v1::IngestRequest>* stream);
   grpc::Status GenerateImpl(grpc::ServerContext* ctx, const v1::GenerateRequest* request,
                             grpc::ServerWriter<v1::ReconstructChunk>* writer);
-  // Fits one generator per source on the fit pool, holding a fit permit.
+  // Fits one generator per source (with that source's stored centers) on
+  // the fit pool, holding a fit permit.
   grpc::Status FitGenerators(grpc::ServerContext* ctx, const std::vector<Motion>& sources,
+                             const std::vector<CenterKind>& centers,
                              std::vector<GeneratorModel>* models);
   grpc::Status ExtendImpl(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
                           grpc::ServerWriter<v1::ReconstructChunk>* writer);

@@ -46,10 +46,15 @@ grpc::Status CheckGenerateRequest(const v1::GenerateRequest& req, GenerateSettin
 }
 
 // A part's source: the kept recording, or one segment's frames of it.
-grpc::Status LoadPart(MotionStore* store, const v1::GeneratePart& part, Motion* source) {
+// The part's recording (its segment's frames when one is named) and the
+// centers its stored network was fitted with, which its generator takes on.
+grpc::Status LoadPart(MotionStore* store, const v1::GeneratePart& part, Motion* source,
+                      CenterKind* centers) {
   StoredMotion stored;
   Status st = store->GetRecording(part.motion(), &stored, source);
   if (!st.ok()) return ToGrpcStatus(st);
+  *centers = stored.model.segments.empty() ? CenterKind::kHarmonic
+                                           : stored.model.segments.front().basis.centers;
   if (!part.has_segment()) return grpc::Status::OK;
   const int nseg = static_cast<int>(stored.model.segments.size());
   if (part.segment() >= nseg)
@@ -129,6 +134,7 @@ grpc::Status MotionDbService::Generate(grpc::ServerContext* ctx,
 
 grpc::Status MotionDbService::FitGenerators(grpc::ServerContext* ctx,
                                             const std::vector<Motion>& sources,
+                                            const std::vector<CenterKind>& centers,
                                             std::vector<GeneratorModel>* models) {
   models->assign(sources.size(), GeneratorModel());
   grpc::Status permit = AcquireFitPermit(ctx);
@@ -137,7 +143,11 @@ grpc::Status MotionDbService::FitGenerators(grpc::ServerContext* ctx,
   for (size_t p = 0; p < sources.size(); ++p) {
     if (CallEnded(ctx)) return EndedStatus(ctx);
     Status st = fit_pool_->Run(
-        [&] { return FitGenerator(sources[p], GenerateFitOptions(), &(*models)[p]); });
+        [&] {
+          FitOptions options = GenerateFitOptions();
+          options.centers = centers[p];
+          return FitGenerator(sources[p], options, &(*models)[p]);
+        });
     if (!st.ok()) return ToGrpcStatus(st);
   }
   return grpc::Status::OK;
@@ -156,8 +166,9 @@ grpc::Status MotionDbService::GenerateImpl(grpc::ServerContext* ctx,
   const double tempo = settings.tempo.value_or(1.0);
 
   std::vector<Motion> sources(request->parts_size());
+  std::vector<CenterKind> centers(request->parts_size());
   for (int p = 0; p < request->parts_size(); ++p) {
-    status = LoadPart(store_, request->parts(p), &sources[p]);
+    status = LoadPart(store_, request->parts(p), &sources[p], &centers[p]);
     if (!status.ok()) return status;
   }
   status = MatchPoints(&sources);
@@ -167,7 +178,7 @@ grpc::Status MotionDbService::GenerateImpl(grpc::ServerContext* ctx,
   if (!status.ok()) return status;
 
   std::vector<GeneratorModel> models;
-  status = FitGenerators(ctx, sources, &models);
+  status = FitGenerators(ctx, sources, centers, &models);
   if (!status.ok()) return status;
   std::vector<double> durations;
   for (const Motion& m : sources) durations.push_back(m.duration_s());

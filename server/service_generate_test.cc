@@ -1,5 +1,6 @@
 // The Generate RPC over a real server: a working stream, sequences, and a
 // clear status for every bad request.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -54,10 +55,12 @@ class GenerateTest : public ServiceFixture {
     StartServer();
   }
 
-  void Put(const Motion& m, std::vector<int> cuts) {
+  void Put(const Motion& m, std::vector<int> cuts,
+           CenterKind centers = CenterKind::kHarmonic) {
     IngestOptions o;
     o.fit.satellites = 25;
     o.fit.cuts = cuts;
+    o.fit.centers = centers;
     IngestResult result;
     const Status st = store_->Ingest(m, "hash-" + m.name, o, &result);
     ASSERT_TRUE(st.ok()) << st.ToString();
@@ -118,6 +121,28 @@ TEST_F(GenerateTest, StreamsTheRequestedLengthAtTheTempo) {
   chunks.clear();
   ASSERT_TRUE(Generate(req, &chunks).ok());
   EXPECT_EQ(chunks[0].total_frames(), 200);
+}
+
+TEST_F(GenerateTest, NonlinearStoredCentersGenerateWithNonlinearCenters) {
+  Put(Body("walk_nl", 1.0, 1200, 300), {}, CenterKind::kPendulum);
+  std::vector<v1::ReconstructChunk> harmonic, nonlinear;
+  v1::GenerateRequest req = Request("walk");
+  req.set_tempo(1.5);
+  req.set_seconds(4.0);
+  ASSERT_TRUE(Generate(req, &harmonic).ok());
+  req.mutable_parts(0)->set_motion("walk_nl");
+  grpc::Status st = Generate(req, &nonlinear);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(nonlinear[0].total_frames(), harmonic[0].total_frames());
+  ASSERT_EQ(nonlinear[0].generated(0).frequencies_hz_size(), 1);
+  EXPECT_DOUBLE_EQ(nonlinear[0].generated(0).frequencies_hz(0),
+                   1.5 * nonlinear[0].generated(0).stored_frequencies_hz(0));
+  // Same recording, other centers: another network, other positions.
+  double most = 0.0;
+  for (int i = 0; i < harmonic[0].positions_size(); ++i)
+    most = std::max(most, std::abs(harmonic[0].positions(i) - nonlinear[0].positions(i)));
+  EXPECT_GT(most, 0.0);
+  for (double v : nonlinear[0].positions()) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST_F(GenerateTest, SequenceOfMotionsAndSegments) {

@@ -311,11 +311,21 @@ GeneratorState StateAtFrame(const GeneratorModel& model, int frame) {
 }
 
 void EvaluateRhythm(const GeneratorModel& model, const Eigen::MatrixXd& phases,
-                    Eigen::MatrixXd* positions) {
+                    Eigen::MatrixXd* positions, const Eigen::VectorXd* time_rate) {
   const SegmentModel& seg = model.rhythm;
   const int rows = static_cast<int>(phases.rows());
   if (seg.basis.oscillators == 0) {
     *positions = seg.weights.row(0).replicate(rows, 1);
+    return;
+  }
+  if (seg.basis.centers != CenterKind::kHarmonic) {
+    Eigen::MatrixXd freqs(rows, seg.basis.oscillators);
+    for (int r = 0; r < rows; ++r)
+      for (int i = 0; i < seg.basis.oscillators; ++i)
+        freqs(r, i) = seg.frequencies_hz[i] * (time_rate != nullptr ? (*time_rate)(r) : 1.0);
+    Eigen::MatrixXd phi;
+    EvaluateBasisAtPhases(seg.basis, phases, freqs, &phi);
+    *positions = phi * seg.weights;
     return;
   }
   // theta = 2 pi f t with f = 1 Hz and t = phase (cycles).
@@ -347,7 +357,8 @@ Status PlayGenerator(const GeneratorModel& model, double tempo, int frames,
     const double step = model.rhythm.frequencies_hz[i] * dt;
     for (int r = 0; r < frames; ++r) phases(r, i) = state->phase_cycles[i] + r * step;
   }
-  EvaluateRhythm(model, phases, positions);
+  const Eigen::VectorXd rate = Eigen::VectorXd::Constant(frames, tempo);
+  EvaluateRhythm(model, phases, positions, &rate);
   for (int r = 0; r < frames; ++r)
     positions->row(r) += state->drift_mm + model.drift_mm_per_s * (r * dt);
   for (int i = 0; i < n; ++i) {

@@ -97,9 +97,13 @@ struct GeneratorState {
 GeneratorState StateAtFrame(const GeneratorModel& model, int frame);
 
 // The periodic part at `phases` (rows x oscillators, cycles), no drift:
-// rows x (3 * points).
+// rows x (3 * points). `time_rate` (rows; null: 1) is how fast the
+// network's time runs at each row (the tempo): nonlinear centers then
+// oscillate at rate x their frequency on the orbit of the z that the
+// z <-> omega map gives that frequency (eq. 10-11), so a faster tempo also
+// changes the orbit's shape; harmonic orbits do not depend on it.
 void EvaluateRhythm(const GeneratorModel& model, const Eigen::MatrixXd& phases,
-                    Eigen::MatrixXd* positions);
+                    Eigen::MatrixXd* positions, const Eigen::VectorXd* time_rate = nullptr);
 
 // Plays `frames` frames from *state at `tempo` (frequencies and drift speed
 // times tempo), advancing *state past them. positions: frames x (3 * points).

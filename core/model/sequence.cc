@@ -35,6 +35,7 @@ struct Track {
   int end = 0;
   std::vector<double> weight;
   Eigen::MatrixXd increments;   // phase gained since `first` (rows x oscillators)
+  Eigen::VectorXd time_rate;    // how fast the part's own time runs, per row
   std::vector<double> elapsed;  // own seconds since `first`
   std::vector<double> start_phase;
   Eigen::RowVectorXd offset;    // added to every frame (3 * points)
@@ -75,6 +76,7 @@ void PlanTrack(const std::vector<SequencePart>& parts, const std::vector<PartSpa
   t->weight.assign(rows, 1.0);
   t->elapsed.assign(rows, 0.0);
   t->increments = Eigen::MatrixXd::Zero(rows, n);
+  t->time_rate = Eigen::VectorXd::Zero(rows);
   const double own = Fundamental(m);
   double clock = 0.0;
   for (int r = 0; r < rows; ++r) {
@@ -92,6 +94,7 @@ void PlanTrack(const std::vector<SequencePart>& parts, const std::vector<PartSpa
     if (!options.glide_cadence) rate = 1.0;
     t->elapsed[r] = clock;
     for (int i = 0; i < n; ++i) t->increments(r, i) = m.rhythm.frequencies_hz[i] * clock;
+    t->time_rate(r) = options.tempo * rate;
     clock += options.tempo * rate / fps;
   }
 }
@@ -102,9 +105,12 @@ void TrackPositions(const Track& t, const std::vector<int>& rows,
                     const std::vector<double>* start, Eigen::MatrixXd* out) {
   const std::vector<double>& s = start != nullptr ? *start : t.start_phase;
   Eigen::MatrixXd phases(rows.size(), t.increments.cols());
-  for (size_t r = 0; r < rows.size(); ++r)
+  Eigen::VectorXd rate(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
     for (int i = 0; i < phases.cols(); ++i) phases(r, i) = s[i] + t.increments(rows[r], i);
-  EvaluateRhythm(*t.model, phases, out);
+    rate(r) = t.time_rate(rows[r]);
+  }
+  EvaluateRhythm(*t.model, phases, out, &rate);
   for (size_t r = 0; r < rows.size(); ++r)
     out->row(r) += t.offset;
 }

@@ -116,9 +116,8 @@ TEST(SequenceTest, LoopingCarriesTheDrift) {
   EXPECT_LT(MaxStep(out, 1, frames), 2 * MaxStep(walk.positions, 1, 300));
 }
 
-TEST(SequenceTest, TempoScalesTheFrequencies) {
-  const Motion walk = Body("walk", 0.9, 1000, false, 360);
-  const GeneratorModel g = Fit(walk);
+// Plays `g` (fitted on `walk`) at several tempi and refits the output.
+void ExpectTempoScalesTheFrequencies(const GeneratorModel& g, const Motion& walk) {
   ASSERT_EQ(g.rhythm.frequencies_hz.size(), 1u);
   for (double tempo : {0.5, 1.5, 2.0}) {
     SequenceOptions o;
@@ -142,6 +141,34 @@ TEST(SequenceTest, TempoScalesTheFrequencies) {
     // The stride keeps its length: the speed scales with the tempo.
     EXPECT_NEAR(refit.drift_mm_per_s(0) / g.drift_mm_per_s(0), tempo, 0.05 * tempo);
   }
+}
+
+TEST(SequenceTest, TempoScalesTheFrequencies) {
+  const Motion walk = Body("walk", 0.9, 1000, false, 360);
+  ExpectTempoScalesTheFrequencies(Fit(walk), walk);
+}
+
+TEST(SequenceTest, NonlinearCentersRetimeThroughTheirOrbit) {
+  const Motion walk = Body("walk", 0.9, 1000, false, 360);
+  FitOptions o = Small();
+  o.centers = CenterKind::kPendulum;
+  GeneratorModel g;
+  ASSERT_TRUE(FitGenerator(walk, o, &g).ok());
+  ASSERT_EQ(g.rhythm.basis.centers, CenterKind::kPendulum);
+  ExpectTempoScalesTheFrequencies(g, walk);
+  // At another tempo the center runs on the orbit of another z, so the same
+  // phases give other poses; a harmonic orbit does not depend on the tempo.
+  Eigen::MatrixXd phases(40, 1);
+  for (int r = 0; r < 40; ++r) phases(r, 0) = r / 40.0;
+  const Eigen::VectorXd one = Eigen::VectorXd::Ones(40), two = 2 * one;
+  Eigen::MatrixXd at1, at2, h1, h2;
+  EvaluateRhythm(g, phases, &at1, &one);
+  EvaluateRhythm(g, phases, &at2, &two);
+  EXPECT_GT((at1 - at2).cwiseAbs().maxCoeff(), 1.0);
+  const GeneratorModel harmonic = Fit(walk);
+  EvaluateRhythm(harmonic, phases, &h1, &one);
+  EvaluateRhythm(harmonic, phases, &h2, &two);
+  EXPECT_EQ((h1 - h2).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(SequenceTest, SwitchIsContinuousAndWithinTheSourcesAccelerations) {
