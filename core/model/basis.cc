@@ -167,13 +167,15 @@ void EvaluateBasisGram(const BasisSpec& spec, const std::vector<double>& freqs_h
 
 namespace {
 
-// Columns a <= c of `f`'s pairwise products, pair (a, c) at PairIndex.
+// Columns a <= c of a factor's pairwise products, pair (a, c) at PairIndex.
 int PairIndex(int a, int c, int m) {
   if (a > c) std::swap(a, c);
   return a * m - a * (a - 1) / 2 + (c - a);
 }
 
-Eigen::MatrixXd PairProducts(const Eigen::MatrixXd& f) {
+}  // namespace
+
+Eigen::MatrixXd FactorPairProducts(const Eigen::MatrixXd& f) {
   const int m = static_cast<int>(f.cols());
   Eigen::MatrixXd out(f.rows(), m * (m + 1) / 2);
   for (int a = 0; a < m; ++a)
@@ -181,10 +183,9 @@ Eigen::MatrixXd PairProducts(const Eigen::MatrixXd& f) {
   return out;
 }
 
-}  // namespace
-
 void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
-                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram) {
+                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram,
+                const std::vector<const Eigen::MatrixXd*>& pair_products) {
   if (spec.oscillators != 2) {
     *gram = Gram(phi);
     return;
@@ -193,7 +194,11 @@ void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>
   const Eigen::MatrixXd& f1 = *factors[1];
   const int m = spec.per_axis;
   Eigen::MatrixXd h(m * (m + 1) / 2, m * (m + 1) / 2);
-  h.noalias() = PairProducts(f0).transpose() * PairProducts(f1);
+  if (pair_products.size() == 2) {
+    h.noalias() = pair_products[0]->transpose() * *pair_products[1];
+  } else {
+    h.noalias() = FactorPairProducts(f0).transpose() * FactorPairProducts(f1);
+  }
   Eigen::MatrixXd cross(m, m);
   cross.noalias() = f0.transpose() * f1;
   // Satellite columns in CombineFactors' order: (a, b) = (flat / m, flat % m).
@@ -204,13 +209,18 @@ void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>
     ca.push_back(flat / m);
     cb.push_back(flat % m);
   }
+  std::vector<int> pair(m * m);  // PairIndex(a, c, m) at a * m + c
+  for (int a = 0; a < m; ++a)
+    for (int c = 0; c < m; ++c) pair[a * m + c] = PairIndex(a, c, m);
   const int p = 1 + static_cast<int>(ca.size());
   gram->resize(p, p);
   (*gram)(0, 0) = static_cast<double>(f0.rows());
   for (int k = 1; k < p; ++k) {
     (*gram)(0, k) = (*gram)(k, 0) = cross(ca[k - 1], cb[k - 1]);
+    const int* row_a = &pair[ca[k - 1] * m];
+    const int* row_b = &pair[cb[k - 1] * m];
     for (int l = 1; l <= k; ++l) {
-      const double v = h(PairIndex(ca[k - 1], ca[l - 1], m), PairIndex(cb[k - 1], cb[l - 1], m));
+      const double v = h(row_a[ca[l - 1]], row_b[cb[l - 1]]);
       (*gram)(k, l) = (*gram)(l, k) = v;
     }
   }

@@ -58,9 +58,14 @@ void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::Matrix
 // phi^T phi for phi = CombineFactors(spec, factors) (`phi` itself, which
 // is used for n != 2). With two oscillators it comes from the factors'
 // pairwise column products, H = P0^T P1 over pairs a <= c: ~0.6x the
-// multiplications of the rank update and none of phi.
+// multiplications of the rank update and none of phi. `pair_products`,
+// when given (one per factor, FactorPairProducts), saves recomputing them.
 void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
-                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram);
+                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram,
+                const std::vector<const Eigen::MatrixXd*>& pair_products = {});
+// A factor's pairwise column products f(:, a) .* f(:, c), a <= c, as
+// FactorGram uses them (a search can keep them with the factor).
+Eigen::MatrixXd FactorPairProducts(const Eigen::MatrixXd& factor);
 
 // EvaluateBasis, also returning phi^T phi (FactorGram).
 void EvaluateBasisGram(const BasisSpec& spec, const std::vector<double>& freqs_hz,

@@ -94,17 +94,20 @@ class Objective {
     auto seen = scores_.find(freqs);
     if (seen != scores_.end()) return seen->second;
     ++evaluations_;
-    std::vector<const Eigen::MatrixXd*> factors;
+    std::vector<const Eigen::MatrixXd*> factors, pairs;
     for (double f : freqs) {
       auto it = factors_.find(f);
       if (it == factors_.end()) {
-        it = factors_.emplace(f, Eigen::MatrixXd()).first;
-        AxisFactor(spec_, f, target_.t, &it->second);
+        it = factors_.emplace(f, Factor()).first;
+        AxisFactor(spec_, f, target_.t, &it->second.values);
+        if (spec_.oscillators == 2) it->second.pairs = FactorPairProducts(it->second.values);
       }
-      factors.push_back(&it->second);
+      factors.push_back(&it->second.values);
+      pairs.push_back(&it->second.pairs);
     }
     CombineFactors(spec_, factors, &phi_);
-    FactorGram(spec_, factors, phi_, &gram_);
+    FactorGram(spec_, factors, phi_, &gram_,
+               spec_.oscillators == 2 ? pairs : std::vector<const Eigen::MatrixXd*>());
     cross_.noalias() = phi_.transpose() * target_.y;
     const double sse = RidgeResidual(gram_, cross_, yy_, kSearchLambda) + target_.discarded;
     const double score = std::sqrt(sse / std::max(target_.columns, 1));
@@ -120,7 +123,11 @@ class Objective {
   Eigen::MatrixXd phi_, gram_, cross_;  // per evaluation, kept to reuse their storage
   int evaluations_ = 0;
   std::map<std::vector<double>, double> scores_;
-  std::map<double, Eigen::MatrixXd> factors_;  // one oscillator's, by frequency
+  struct Factor {
+    Eigen::MatrixXd values;  // AxisFactor
+    Eigen::MatrixXd pairs;   // FactorPairProducts (two oscillators)
+  };
+  std::map<double, Factor> factors_;  // one oscillator's, by frequency
 };
 
 // Frequencies of the strongest peaks of the pooled power spectrum of
