@@ -267,7 +267,7 @@ void FeatureFrames::SetBodyAxis(const Eigen::MatrixXd& root,
   axis_ = RunningSums(with_length);
 }
 
-double FeatureFrames::Rhythm(int part, int a, int b) const {
+Eigen::MatrixXd FeatureFrames::RhythmCoords(int part, int a, int b) const {
   const int ra = Row(a), rb = Row(b);
   const Sums& s = amplitude_[part];
   std::vector<int> cols;
@@ -275,8 +275,24 @@ double FeatureFrames::Rhythm(int part, int a, int b) const {
     if (s.count(rb, c) - s.count(ra, c) == b - a) cols.push_back(c);
   Eigen::MatrixXd x(b - a, cols.size());
   for (size_t i = 0; i < cols.size(); ++i) x.col(i) = coords_[part].col(cols[i]).segment(a, b - a);
+  return x;
+}
+
+void FeatureFrames::Rhythms(int a, int b, Shape* shape) const {
+  // One window: every part's spectrum on the same frames and grid.
+  std::vector<Eigen::MatrixXd> coords;
+  std::vector<int> parts;
+  for (int p = 0; p < kNumBodyParts; ++p) {
+    if (!shape->present[p]) continue;
+    coords.push_back(RhythmCoords(p, a, b));
+    parts.push_back(p);
+  }
+  std::vector<const Eigen::MatrixXd*> sets;
+  for (const Eigen::MatrixXd& x : coords) sets.push_back(&x);
   const double duration = (b - a) / fps_;
-  return DominantFrequency(x, fps_, 1.0 / duration, kMaxRhythmHz, kRhythmRows);
+  const std::vector<double> hz =
+      DominantFrequencies(sets, fps_, 1.0 / duration, kMaxRhythmHz, kRhythmRows);
+  for (size_t i = 0; i < parts.size(); ++i) shape->rhythm_hz[parts[i]] = hz[i];
 }
 
 FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
@@ -307,7 +323,6 @@ FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
     if (complete == 0) continue;
     shape.present[p] = true;
     shape.amplitude_mm[p] = std::sqrt(squares / (static_cast<double>(n) * complete));
-    shape.rhythm_hz[p] = Rhythm(p, a, b);
     if (n < 2 || valid_[p](rb, 0) - valid_[p](ra, 0) <= 0) continue;
     if (p != kTrunk) {
       const Eigen::Vector3d mean = (offset_[p].row(rb) - offset_[p].row(ra)).transpose() / n;
@@ -325,6 +340,7 @@ FeatureFrames::Shape FeatureFrames::WindowShape(int a, int b) const {
     m -= sum * sum.transpose() / n + timed * timed.transpose() / var_t;
     shape.posture[p] = std::sqrt(std::max(0.0, up.dot(m * up)) / n) * scale;
   }
+  Rhythms(a, b, &shape);
   return shape;
 }
 

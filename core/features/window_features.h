@@ -78,7 +78,10 @@ class FeatureFrames {
   Eigen::MatrixXd RunningSums(const Eigen::MatrixXd& x) const;
   // Row of the sums at frame boundary `r` (0 or frames() when whole_only_).
   int Row(int r) const { return whole_only_ ? (r == 0 ? 0 : 1) : r; }
-  double Rhythm(int part, int start, int end) const;
+  // The part's complete coordinates over frames [start, end).
+  Eigen::MatrixXd RhythmCoords(int part, int start, int end) const;
+  // rhythm_hz of every part present in *shape over [start, end).
+  void Rhythms(int start, int end, Shape* shape) const;
   // Fills part `p`'s coordinates and sums from its `points` of `x`.
   void AddPart(int p, const Eigen::MatrixXd& x, const std::vector<int>& points,
                const Eigen::MatrixXd& root, const Eigen::VectorXd& t);

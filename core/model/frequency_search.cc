@@ -130,14 +130,11 @@ class Objective {
   std::map<double, Factor> factors_;  // one oscillator's, by frequency
 };
 
-// Frequencies of the strongest peaks of the pooled power spectrum of
-// target.y (detrended, Hann-windowed), on a grid of step df.
-std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
-                                  double hi, double df) {
+// target.y detrended (travel and drift would otherwise swamp the low
+// frequencies) and Hann-windowed, ready for its spectrum.
+Eigen::MatrixXd TaperedTarget(const SearchTarget& target) {
   const int rows = static_cast<int>(target.y.rows());
-  if (rows < 4) return {};
   Eigen::MatrixXd y = target.y;
-  // Detrend: travel and drift would otherwise swamp the low frequencies.
   const double tm = target.t.mean();
   const Eigen::VectorXd tc = target.t.array() - tm;
   const double stt = tc.squaredNorm();
@@ -148,32 +145,52 @@ std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
   }
   for (int r = 0; r < rows; ++r)
     y.row(r) *= 0.5 - 0.5 * std::cos(2 * M_PI * r / (rows - 1));
-  const int count =
-      std::min(4000, std::max(2, static_cast<int>((hi - lo) / df) + 1));
-  // The rows are evenly spaced (MakeTarget), so each frequency's phasor
-  // advances by one rotation per row: two trig calls per frequency, not
-  // two per sample (relative drift ~rows x 1e-16). Frequencies x rows, so
-  // a row's rotation runs over all frequencies at once.
-  const double dt = target.t(1) - target.t(0);
+  return y;
+}
+
+// cos and sin of 2 pi (lo + j df) t(r), frequencies x rows, for `count`
+// frequencies j of the evenly spaced times t (rows >= 2).
+struct PhasorTable {
+  Eigen::MatrixXd cs, sn;
+};
+
+int SpectrumCount(double lo, double hi, double df) {
+  return std::min(4000, std::max(2, static_cast<int>((hi - lo) / df) + 1));
+}
+
+PhasorTable MakePhasorTable(const Eigen::VectorXd& t, double lo, double df, int count) {
+  const int rows = static_cast<int>(t.size());
+  // Each frequency's phasor advances by one rotation per row: two trig
+  // calls per frequency, not two per sample (relative drift ~rows x
+  // 1e-16). Frequencies x rows, so a row's rotation runs over all
+  // frequencies at once.
+  const double dt = t(1) - t(0);
   Eigen::ArrayXd w(count), c(count), s(count), step_c(count), step_s(count);
   for (int j = 0; j < count; ++j) {
     w(j) = 2 * M_PI * (lo + j * df);
     step_c(j) = std::cos(w(j) * dt);
     step_s(j) = std::sin(w(j) * dt);
-    c(j) = std::cos(w(j) * target.t(0));
-    s(j) = std::sin(w(j) * target.t(0));
+    c(j) = std::cos(w(j) * t(0));
+    s(j) = std::sin(w(j) * t(0));
   }
-  Eigen::MatrixXd cs(count, rows), sn(count, rows);
+  PhasorTable table;
+  table.cs.resize(count, rows);
+  table.sn.resize(count, rows);
   Eigen::ArrayXd next_c(count);
   for (int r = 0; r < rows; ++r) {
-    cs.col(r) = c.matrix();
-    sn.col(r) = s.matrix();
+    table.cs.col(r) = c.matrix();
+    table.sn.col(r) = s.matrix();
     next_c = c * step_c - s * step_s;
     s = s * step_c + c * step_s;
     c = next_c;
   }
-  const Eigen::MatrixXd a = cs * y, b = sn * y;
-  const Eigen::VectorXd power = (a.array().square() + b.array().square()).rowwise().sum();
+  return table;
+}
+
+// The kPeaks strongest local maxima of `power` (grid lo + j df), strongest
+// first.
+std::vector<double> PeaksOf(const Eigen::VectorXd& power, double lo, double df) {
+  const int count = static_cast<int>(power.size());
   std::vector<std::pair<double, double>> peaks;  // (power, hz)
   for (int j = 0; j < count; ++j) {
     const bool left = j == 0 || power(j) >= power(j - 1);
@@ -198,6 +215,22 @@ std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
     out.push_back(p.second);
   }
   return out;
+}
+
+// The pooled power spectrum of the tapered target y on `table`'s grid.
+Eigen::VectorXd PooledPower(const PhasorTable& table, const Eigen::MatrixXd& y) {
+  const Eigen::MatrixXd a = table.cs * y, b = table.sn * y;
+  return (a.array().square() + b.array().square()).rowwise().sum();
+}
+
+// Frequencies of the strongest peaks of the pooled power spectrum of
+// target.y (detrended, Hann-windowed), on a grid of step df.
+std::vector<double> SpectralPeaks(const SearchTarget& target, double lo,
+                                  double hi, double df) {
+  if (target.y.rows() < 4) return {};
+  const Eigen::MatrixXd y = TaperedTarget(target);
+  const PhasorTable table = MakePhasorTable(target.t, lo, df, SpectrumCount(lo, hi, df));
+  return PeaksOf(PooledPower(table, y), lo, df);
 }
 
 struct Candidate {
@@ -469,14 +502,48 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
 
 double DominantFrequency(const Eigen::MatrixXd& coords, double fps, double lo_hz,
                          double hi_hz, int rows) {
-  const int frames = static_cast<int>(coords.rows());
-  if (frames < 8 || coords.cols() == 0 || !(fps > 0)) return 0.0;
+  return DominantFrequencies({&coords}, fps, lo_hz, hi_hz, rows)[0];
+}
+
+std::vector<double> DominantFrequencies(const std::vector<const Eigen::MatrixXd*>& coords,
+                                        double fps, double lo_hz, double hi_hz, int rows) {
+  std::vector<double> out(coords.size(), 0.0);
+  if (coords.empty()) return out;
+  const int frames = static_cast<int>(coords[0]->rows());
+  if (frames < 8 || !(fps > 0)) return out;
   const int stride = std::max(1, static_cast<int>(std::lround(static_cast<double>(frames) / rows)));
-  const SearchTarget target = MakeTarget(coords, fps, stride);
   const double hi = std::min(hi_hz, fps / stride / 4.0);
-  if (!(hi > lo_hz) || target.columns == 0) return 0.0;
-  const std::vector<double> peaks = SpectralPeaks(target, lo_hz, hi, 1.0 / (4.0 * frames / fps));
-  return peaks.empty() ? 0.0 : peaks.front();
+  if (!(hi > lo_hz)) return out;
+  const double df = 1.0 / (4.0 * frames / fps);
+  // The same frames give every set the same times: one phasor table, and
+  // one product with all sets' columns side by side (each column's sums
+  // are the same as in a product of its own set).
+  std::vector<Eigen::MatrixXd> tapered(coords.size());
+  Eigen::VectorXd t;
+  int columns = 0;
+  for (size_t i = 0; i < coords.size(); ++i) {
+    if (coords[i]->cols() == 0) continue;
+    const SearchTarget target = MakeTarget(*coords[i], fps, stride);
+    if (target.columns == 0 || target.y.rows() < 4) continue;
+    tapered[i] = TaperedTarget(target);
+    columns += static_cast<int>(tapered[i].cols());
+    t = target.t;
+  }
+  if (columns == 0) return out;
+  Eigen::MatrixXd y(t.size(), columns);
+  for (size_t i = 0, c = 0; i < coords.size(); c += tapered[i].cols(), ++i)
+    y.middleCols(c, tapered[i].cols()) = tapered[i];
+  const PhasorTable table = MakePhasorTable(t, lo_hz, df, SpectrumCount(lo_hz, hi, df));
+  const Eigen::MatrixXd a = table.cs * y, b = table.sn * y;
+  for (size_t i = 0, c = 0; i < coords.size(); c += tapered[i].cols(), ++i) {
+    if (tapered[i].cols() == 0) continue;
+    const Eigen::Index n = tapered[i].cols();
+    const Eigen::VectorXd power = (a.middleCols(c, n).array().square() +
+                                   b.middleCols(c, n).array().square()).rowwise().sum();
+    const std::vector<double> peaks = PeaksOf(power, lo_hz, df);
+    if (!peaks.empty()) out[i] = peaks.front();
+  }
+  return out;
 }
 
 }  // namespace motiondb

@@ -59,6 +59,11 @@ SearchOutcome RunFrequencySearch(const Eigen::MatrixXd& coords, double fps,
 // subsampled to about `rows`. 0 when there is no peak in the range.
 double DominantFrequency(const Eigen::MatrixXd& coords, double fps, double lo_hz,
                          double hi_hz, int rows);
+// DominantFrequency of each of several coordinate sets of the same frames
+// (same row count; e.g. a window's body parts), bit for bit, with one
+// trigonometric table for all their spectra.
+std::vector<double> DominantFrequencies(const std::vector<const Eigen::MatrixXd*>& coords,
+                                        double fps, double lo_hz, double hi_hz, int rows);
 
 }  // namespace motiondb
 
