@@ -183,9 +183,66 @@ Eigen::MatrixXd FactorPairProducts(const Eigen::MatrixXd& f) {
   return out;
 }
 
+namespace {
+
+// FactorGram for three oscillators: entry ((a,b,c), (a',b',c')) is
+// H(pair(a,a') * P + pair(b,b'), pair(c,c')) for H = K01^T P2, where K01's
+// columns are the products of P0's and P1's columns (P pairs each); the
+// constant column's entries are phi's column sums.
+void ThreeFactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& pairs,
+                     const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram) {
+  const int m = spec.per_axis;
+  const int np = m * (m + 1) / 2;
+  const Eigen::MatrixXd& p0 = *pairs[0];
+  const Eigen::MatrixXd& p1 = *pairs[1];
+  Eigen::MatrixXd k01(p0.rows(), np * np);
+  for (int i = 0; i < np; ++i)
+    for (int j = 0; j < np; ++j) k01.col(i * np + j) = p0.col(i).cwiseProduct(p1.col(j));
+  Eigen::MatrixXd h(np * np, np);
+  h.noalias() = k01.transpose() * *pairs[2];
+  std::vector<int> pair(m * m);  // PairIndex(a, c, m) at a * m + c
+  for (int a = 0; a < m; ++a)
+    for (int c = 0; c < m; ++c) pair[a * m + c] = PairIndex(a, c, m);
+  // Satellite columns in CombineFactors' order, oscillator 0 slowest.
+  std::vector<int> ia, ib, ic;
+  const bool drop = DropsZeroOrder(spec.kind);
+  for (int flat = 0; flat < m * m * m; ++flat) {
+    if (drop && flat == 0) continue;
+    ia.push_back(flat / (m * m));
+    ib.push_back(flat / m % m);
+    ic.push_back(flat % m);
+  }
+  const int p = 1 + static_cast<int>(ia.size());
+  gram->resize(p, p);
+  (*gram)(0, 0) = static_cast<double>(phi.rows());
+  for (int k = 1; k < p; ++k) {
+    (*gram)(0, k) = (*gram)(k, 0) = phi.col(k).sum();
+    const int* row_a = &pair[ia[k - 1] * m];
+    const int* row_b = &pair[ib[k - 1] * m];
+    const int* row_c = &pair[ic[k - 1] * m];
+    for (int l = 1; l <= k; ++l) {
+      const double v = h(row_a[ia[l - 1]] * np + row_b[ib[l - 1]], row_c[ic[l - 1]]);
+      (*gram)(k, l) = (*gram)(l, k) = v;
+    }
+  }
+}
+
+}  // namespace
+
 void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
                 const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram,
                 const std::vector<const Eigen::MatrixXd*>& pair_products) {
+  if (spec.oscillators == 3) {
+    std::vector<Eigen::MatrixXd> own;
+    std::vector<const Eigen::MatrixXd*> pairs = pair_products;
+    if (pairs.size() != 3) {
+      for (const Eigen::MatrixXd* f : factors) own.push_back(FactorPairProducts(*f));
+      pairs.clear();
+      for (const Eigen::MatrixXd& pp : own) pairs.push_back(&pp);
+    }
+    ThreeFactorGram(spec, pairs, phi, gram);
+    return;
+  }
   if (spec.oscillators != 2) {
     *gram = Gram(phi);
     return;

@@ -56,9 +56,10 @@ void CombineFactors(const BasisSpec& spec, const std::vector<const Eigen::Matrix
                     Eigen::MatrixXd* phi);
 
 // phi^T phi for phi = CombineFactors(spec, factors) (`phi` itself, which
-// is used for n != 2). With two oscillators it comes from the factors'
+// is used for n = 1 and 4). With two oscillators it comes from the factors'
 // pairwise column products, H = P0^T P1 over pairs a <= c: ~0.6x the
-// multiplications of the rank update and none of phi. `pair_products`,
+// multiplications of the rank update and none of phi; with three from
+// H = (P0 x P1)^T P2 (columnwise products of P0's and P1's columns). `pair_products`,
 // when given (one per factor, FactorPairProducts), saves recomputing them.
 void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
                 const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram,

@@ -100,14 +100,17 @@ class Objective {
       if (it == factors_.end()) {
         it = factors_.emplace(f, Factor()).first;
         AxisFactor(spec_, f, target_.t, &it->second.values);
-        if (spec_.oscillators == 2) it->second.pairs = FactorPairProducts(it->second.values);
+        if (spec_.oscillators == 2 || spec_.oscillators == 3)
+          it->second.pairs = FactorPairProducts(it->second.values);
       }
       factors.push_back(&it->second.values);
       pairs.push_back(&it->second.pairs);
     }
     CombineFactors(spec_, factors, &phi_);
     FactorGram(spec_, factors, phi_, &gram_,
-               spec_.oscillators == 2 ? pairs : std::vector<const Eigen::MatrixXd*>());
+               spec_.oscillators == 2 || spec_.oscillators == 3
+                   ? pairs
+                   : std::vector<const Eigen::MatrixXd*>());
     cross_.noalias() = phi_.transpose() * target_.y;
     const double sse = RidgeResidual(gram_, cross_, yy_, kSearchLambda) + target_.discarded;
     const double score = std::sqrt(sse / std::max(target_.columns, 1));
