@@ -167,13 +167,15 @@ void EvaluateBasisGram(const BasisSpec& spec, const std::vector<double>& freqs_h
 
 namespace {
 
-// Columns a <= c of `f`'s pairwise products, pair (a, c) at PairIndex.
+// Columns a <= c of a factor's pairwise products, pair (a, c) at PairIndex.
 int PairIndex(int a, int c, int m) {
   if (a > c) std::swap(a, c);
   return a * m - a * (a - 1) / 2 + (c - a);
 }
 
-Eigen::MatrixXd PairProducts(const Eigen::MatrixXd& f) {
+}  // namespace
+
+Eigen::MatrixXd FactorPairProducts(const Eigen::MatrixXd& f) {
   const int m = static_cast<int>(f.cols());
   Eigen::MatrixXd out(f.rows(), m * (m + 1) / 2);
   for (int a = 0; a < m; ++a)
@@ -181,10 +183,66 @@ Eigen::MatrixXd PairProducts(const Eigen::MatrixXd& f) {
   return out;
 }
 
+namespace {
+
+// FactorGram for three oscillators: entry ((a,b,c), (a',b',c')) is
+// H(pair(a,a') * P + pair(b,b'), pair(c,c')) for H = K01^T P2, where K01's
+// columns are the products of P0's and P1's columns (P pairs each); the
+// constant column's entries are phi's column sums.
+void ThreeFactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& pairs,
+                     const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram) {
+  const int m = spec.per_axis;
+  const int np = m * (m + 1) / 2;
+  const Eigen::MatrixXd& p0 = *pairs[0];
+  const Eigen::MatrixXd& p1 = *pairs[1];
+  Eigen::MatrixXd k01(p0.rows(), np * np);
+  for (int i = 0; i < np; ++i)
+    for (int j = 0; j < np; ++j) k01.col(i * np + j) = p0.col(i).cwiseProduct(p1.col(j));
+  Eigen::MatrixXd h(np * np, np);
+  h.noalias() = k01.transpose() * *pairs[2];
+  std::vector<int> pair(m * m);  // PairIndex(a, c, m) at a * m + c
+  for (int a = 0; a < m; ++a)
+    for (int c = 0; c < m; ++c) pair[a * m + c] = PairIndex(a, c, m);
+  // Satellite columns in CombineFactors' order, oscillator 0 slowest.
+  std::vector<int> ia, ib, ic;
+  const bool drop = DropsZeroOrder(spec.kind);
+  for (int flat = 0; flat < m * m * m; ++flat) {
+    if (drop && flat == 0) continue;
+    ia.push_back(flat / (m * m));
+    ib.push_back(flat / m % m);
+    ic.push_back(flat % m);
+  }
+  const int p = 1 + static_cast<int>(ia.size());
+  gram->resize(p, p);
+  (*gram)(0, 0) = static_cast<double>(phi.rows());
+  for (int k = 1; k < p; ++k) {
+    (*gram)(0, k) = (*gram)(k, 0) = phi.col(k).sum();
+    const int* row_a = &pair[ia[k - 1] * m];
+    const int* row_b = &pair[ib[k - 1] * m];
+    const int* row_c = &pair[ic[k - 1] * m];
+    for (int l = 1; l <= k; ++l) {
+      const double v = h(row_a[ia[l - 1]] * np + row_b[ib[l - 1]], row_c[ic[l - 1]]);
+      (*gram)(k, l) = (*gram)(l, k) = v;
+    }
+  }
+}
+
 }  // namespace
 
 void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>& factors,
-                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram) {
+                const Eigen::MatrixXd& phi, Eigen::MatrixXd* gram,
+                const std::vector<const Eigen::MatrixXd*>& pair_products) {
+  if (spec.oscillators == 3) {
+    std::vector<Eigen::MatrixXd> own;
+    std::vector<const Eigen::MatrixXd*> pairs = pair_products;
+    if (pairs.size() != 3) {
+      for (const Eigen::MatrixXd* f : factors) own.push_back(FactorPairProducts(*f));
+      pairs.clear();
+      for (const Eigen::MatrixXd& pp : own) pairs.push_back(&pp);
+    }
+    ThreeFactorGram(spec, pairs, phi, gram);
+    return;
+  }
   if (spec.oscillators != 2) {
     *gram = Gram(phi);
     return;
@@ -193,7 +251,11 @@ void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>
   const Eigen::MatrixXd& f1 = *factors[1];
   const int m = spec.per_axis;
   Eigen::MatrixXd h(m * (m + 1) / 2, m * (m + 1) / 2);
-  h.noalias() = PairProducts(f0).transpose() * PairProducts(f1);
+  if (pair_products.size() == 2) {
+    h.noalias() = pair_products[0]->transpose() * *pair_products[1];
+  } else {
+    h.noalias() = FactorPairProducts(f0).transpose() * FactorPairProducts(f1);
+  }
   Eigen::MatrixXd cross(m, m);
   cross.noalias() = f0.transpose() * f1;
   // Satellite columns in CombineFactors' order: (a, b) = (flat / m, flat % m).
@@ -204,13 +266,18 @@ void FactorGram(const BasisSpec& spec, const std::vector<const Eigen::MatrixXd*>
     ca.push_back(flat / m);
     cb.push_back(flat % m);
   }
+  std::vector<int> pair(m * m);  // PairIndex(a, c, m) at a * m + c
+  for (int a = 0; a < m; ++a)
+    for (int c = 0; c < m; ++c) pair[a * m + c] = PairIndex(a, c, m);
   const int p = 1 + static_cast<int>(ca.size());
   gram->resize(p, p);
   (*gram)(0, 0) = static_cast<double>(f0.rows());
   for (int k = 1; k < p; ++k) {
     (*gram)(0, k) = (*gram)(k, 0) = cross(ca[k - 1], cb[k - 1]);
+    const int* row_a = &pair[ca[k - 1] * m];
+    const int* row_b = &pair[cb[k - 1] * m];
     for (int l = 1; l <= k; ++l) {
-      const double v = h(PairIndex(ca[k - 1], ca[l - 1], m), PairIndex(cb[k - 1], cb[l - 1], m));
+      const double v = h(row_a[ca[l - 1]], row_b[cb[l - 1]]);
       (*gram)(k, l) = (*gram)(l, k) = v;
     }
   }
