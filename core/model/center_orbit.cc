@@ -27,12 +27,7 @@ Status CenterOrbit::Make(double p0, double freq_hz, CenterOrbit* orbit) {
   o.q_[0] = q;
   o.p_[0] = p;
   for (int s = 1; s <= kSteps; ++s) {
-    const double k1q = p, k1p = acc(q);
-    const double k2q = p + 0.5 * dt * k1p, k2p = acc(q + 0.5 * dt * k1q);
-    const double k3q = p + 0.5 * dt * k2p, k3p = acc(q + 0.5 * dt * k2q);
-    const double k4q = p + dt * k3p, k4p = acc(q + dt * k3q);
-    q += dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
-    p += dt / 6 * (k1p + 2 * k2p + 2 * k3p + k4p);
+    Rk4Step(acc, dt, &q, &p);
     o.q_[s] = q;
     o.p_[s] = p;
   }

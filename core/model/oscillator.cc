@@ -150,12 +150,7 @@ std::vector<double> SimulateOscillator(const NonlinearOscillator& osc, double z,
   out.push_back(q);
   auto acc = [&](double qq) { return -z * osc.Force(qq); };
   for (int s = 0; s < steps; ++s) {
-    const double k1q = p, k1p = acc(q);
-    const double k2q = p + 0.5 * dt * k1p, k2p = acc(q + 0.5 * dt * k1q);
-    const double k3q = p + 0.5 * dt * k2p, k3p = acc(q + 0.5 * dt * k2q);
-    const double k4q = p + dt * k3p, k4p = acc(q + dt * k3q);
-    q += dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
-    p += dt / 6 * (k1p + 2 * k2p + 2 * k3p + k4p);
+    Rk4Step(acc, dt, &q, &p);
     out.push_back(q);
   }
   return out;

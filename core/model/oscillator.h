@@ -33,6 +33,19 @@ Status OscillatorPeriod(const NonlinearOscillator& osc, double z, double* period
 // z -> omega used to hit a target frequency), by bisection in log z.
 Status ControlForFrequency(const NonlinearOscillator& osc, double omega, double* z);
 
+// One classic RK4 step of q' = p, p' = acc(q) over dt, in place; the one
+// integrator of the simulated centers and of the nonlinear centers' orbits
+// (core/model/center_orbit.h).
+template <class Acceleration>
+inline void Rk4Step(const Acceleration& acc, double dt, double* q, double* p) {
+  const double k1q = *p, k1p = acc(*q);
+  const double k2q = *p + 0.5 * dt * k1p, k2p = acc(*q + 0.5 * dt * k1q);
+  const double k3q = *p + 0.5 * dt * k2p, k3p = acc(*q + 0.5 * dt * k2q);
+  const double k4q = *p + dt * k3p, k4p = acc(*q + dt * k3q);
+  *q += dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
+  *p += dt / 6 * (k1p + 2 * k2p + 2 * k3p + k4p);
+}
+
 // Fixed-step RK4 of q'' = -z f(q) from q = 0, p = p0; samples q at
 // every step (steps + 1 values including t = 0).
 std::vector<double> SimulateOscillator(const NonlinearOscillator& osc, double z,
