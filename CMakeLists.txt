@@ -224,6 +224,20 @@ if(MOTIONDB_BUILD_TESTS)
       "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};MOTIONDB_SIMD=portable")
   motiondb_test_binary(server_tests server motiondb_service)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
+  # A deliberate race in a gRPC handler, for the TSan build only:
+  # scripts/sanitize.sh fails unless TSan reports it under tsan.supp.
+  # tsan_report_filter.cc extends tsan.supp's race_top rule past inline
+  # standard-library frames; it runs in TSan's report path, uninstrumented.
+  if(MOTIONDB_TSAN)
+    add_executable(tsan_race_canary tests/tsan_race_canary.cc)
+    target_link_libraries(tsan_race_canary PRIVATE motiondb_proto gRPC::grpc++)
+    target_compile_options(tsan_race_canary PRIVATE ${MOTIONDB_WARNINGS})
+    set_source_files_properties(tests/tsan_report_filter.cc PROPERTIES
+      COMPILE_OPTIONS "-fno-sanitize=thread")
+    foreach(binary tsan_race_canary server_tests index_tests)
+      target_sources(${binary} PRIVATE tests/tsan_report_filter.cc)
+    endforeach()
+  endif()
   set(MOTIONDB_PYTHON3 /usr/bin/python3 CACHE FILEPATH "python3 with grpcio and numpy")
   # Size limits of non-test sources: files <= 600 lines, functions <= 80.
   add_test(NAME code_size COMMAND ${MOTIONDB_PYTHON3}

@@ -4,16 +4,24 @@
 #   asan: the whole ctest suite built with -DMOTIONDB_SANITIZE=ON
 #         (AddressSanitizer + LeakSanitizer + UBSan, no benchmarks) in
 #         $MOTIONDB_ASAN_BUILD_DIR (default build-asan/);
-#   tsan: server_tests (all but the HTTP gateway's) built with -DMOTIONDB_TSAN=ON in
-#         $MOTIONDB_TSAN_BUILD_DIR (default build-tsan/).
+#   tsan: built with -DMOTIONDB_TSAN=ON in $MOTIONDB_TSAN_BUILD_DIR (default
+#         build-tsan/): first tsan_race_canary, a deliberate race in a gRPC
+#         handler of ours, which TSan must report under tsan.supp (else the
+#         run fails: a suppression would be hiding our code); then every
+#         server test (the HTTP gateway's over TCP) and the index's thread
+#         tests (MotionStore, the trees, the catalog).
 # Any report fails the run: ASan and UBSan halt on the first error (the
 # build has -fno-sanitize-recover=all), TSan exits non-zero on a race.
-# tsan.supp only names races inside Debian's gRPC/protobuf/abseil, which
-# are not built with TSan; our own code is never suppressed.
+# tsan.supp's header states what it may suppress: interceptors called from
+# Debian's uninstrumented gRPC/protobuf/abseil, and races whose top frame is
+# those libraries' inline header code; our own code is never suppressed.
 #
-#   scripts/sanitize.sh            both
-#   scripts/sanitize.sh asan       one of them (or: tsan)
-#   MOTIONDB_TEST_TIMEOUT          per-test timeout in s (default 600)
+#   scripts/sanitize.sh                   both
+#   scripts/sanitize.sh asan              one of them (or: tsan)
+#   scripts/sanitize.sh tsan --repeat N   the TSan tests N times in a row
+#                                         (one build); stops at the first
+#                                         failing run, prints a summary
+#   MOTIONDB_TEST_TIMEOUT                 per-test timeout in s (default 600)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,9 +29,6 @@ ASAN_DIR=${MOTIONDB_ASAN_BUILD_DIR:-build-asan}
 TSAN_DIR=${MOTIONDB_TSAN_BUILD_DIR:-build-tsan}
 JOBS=${MOTIONDB_JOBS:-$(nproc 2>/dev/null || echo 2)}
 TIMEOUT=${MOTIONDB_TEST_TIMEOUT:-600}
-
-which=("$@")
-[ ${#which[@]} -eq 0 ] && which=(asan tsan)
 
 # build.sh: ccache, -Werror, and the folder's own generator when it exists.
 build() {  # DIR TARGETS OPTION...
@@ -44,26 +49,77 @@ run_asan() {
   echo "sanitize.sh: asan build $((t1 - t0)) s, tests $((SECONDS - t1)) s"
 }
 
-run_tsan() {
-  local t0=$SECONDS
-  build "$TSAN_DIR" server_tests -DMOTIONDB_TSAN=ON -DMOTIONDB_SANITIZE=OFF
+# The index tests that use threads; the rest of index_tests has no threads
+# and runs under ASan.
+TSAN_INDEX_TESTS='*Concurrency*:*Concurrent*:MotionStoreTest.StatsWhileIngesting:MotionStoreTest.FitRunnerRunsTheFitElsewhere'
+
+# The canary must make TSan report a race in its handler, in every mode.
+tsan_canary() {
+  local mode out rc
+  for mode in sync callback message; do
+    set +e
+    out=$("$TSAN_DIR/tsan_race_canary" "$mode" 2>&1)
+    rc=$?
+    set -e
+    # halt_on_error: the first report ends the run, so it must be the canary's.
+    if [[ $rc -eq 0 ]] ||
+       ! grep -Eq 'SUMMARY: ThreadSanitizer: data race .*(tsan_race_canary\.cc:[0-9]+ in .*Bump|motiondb\.pb\.h:[0-9]+ in .*motions)' \
+         <<<"$out" || ! grep -Eq '#[0-9]+ (.*::)?Bump .*tsan_race_canary\.cc' <<<"$out"; then
+      echo "$out" >&2
+      echo "sanitize.sh: TSan did not report the canary's race ($mode handler, exit $rc):" \
+           "tsan.supp or the build hides races in our handlers" >&2
+      return 1
+    fi
+  done
+}
+
+# Explicit returns: `set -e` does not act inside a function called by `if`.
+tsan_once() {
+  tsan_canary || return 1
+  timeout "$TIMEOUT" "$TSAN_DIR/server_tests" --gtest_brief=1 || return 1
+  timeout "$TIMEOUT" "$TSAN_DIR/index_tests" --gtest_brief=1 \
+    --gtest_filter="$TSAN_INDEX_TESTS" || return 1
+}
+
+run_tsan() {  # [REPEAT]
+  local repeat=${1:-1} t0=$SECONDS run
+  build "$TSAN_DIR" "server_tests index_tests tsan_race_canary" \
+    -DMOTIONDB_TSAN=ON -DMOTIONDB_SANITIZE=OFF
   local t1=$SECONDS
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tsan.supp"
-  # The binary itself, not ctest: the other test binaries are not built here.
-  # Not the --http gateway's tests: the gateway calls the service over
-  # gRPC's in-process transport, which hands message bytes between threads
-  # inside uninstrumented gRPC core with no socket between them, so TSan
-  # reports the parse of every reply (measured: ReadTag/VarintParse in the
-  # generated protobuf code). They run under ASan and in the normal suite.
-  timeout "$TIMEOUT" "$TSAN_DIR/server_tests" --gtest_brief=1 --gtest_filter='-HttpGatewayTest.*'
-  echo "sanitize.sh: tsan build $((t1 - t0)) s, tests $((SECONDS - t1)) s"
+  for ((run = 1; run <= repeat; run++)); do
+    local r0=$SECONDS
+    if ! tsan_once; then
+      echo "sanitize.sh: tsan run $run of $repeat FAILED after $((SECONDS - r0)) s" >&2
+      return 1
+    fi
+    [[ $repeat -gt 1 ]] && echo "sanitize.sh: tsan run $run of $repeat passed in $((SECONDS - r0)) s"
+  done
+  echo "sanitize.sh: tsan build $((t1 - t0)) s, tests $((SECONDS - t1)) s" \
+       "($repeat run(s) in a row passed)"
 }
+
+repeat=1
+args=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --repeat) repeat=${2:?--repeat needs a count}; shift 2 ;;
+    --repeat=*) repeat=${1#--repeat=}; shift ;;
+    *) args+=("$1"); shift ;;
+  esac
+done
+if ! [[ "$repeat" =~ ^[1-9][0-9]*$ ]]; then
+  echo "sanitize.sh: --repeat must be a positive count (got '$repeat')" >&2
+  exit 2
+fi
+which=("${args[@]+"${args[@]}"}")
+[ ${#which[@]} -eq 0 ] && which=(asan tsan)
 
 for w in "${which[@]}"; do
   case "$w" in
     asan) run_asan ;;
-    tsan) run_tsan ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    tsan) run_tsan "$repeat" ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "sanitize.sh: unknown sanitizer '$w' (asan or tsan)" >&2; exit 2 ;;
   esac
 done

@@ -12,6 +12,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <thread>
 
 namespace motiondb {
@@ -87,15 +88,25 @@ FitPool::~FitPool() {
   for (std::thread& t : threads_) t.join();
 }
 
+struct FitPool::Job {
+  const std::function<Status()>* fit = nullptr;
+  Status status;             // guarded by mu_
+  std::exception_ptr error;  // guarded by mu_
+  bool done = false;         // guarded by mu_
+};
+
 Status FitPool::Run(const std::function<Status()>& fit) {
-  std::packaged_task<Status()> task([&fit] { return fit(); });
-  std::future<Status> done = task.get_future();
+  Job job;
+  job.fit = &fit;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    queue_.push_back(std::move(task));
+    queue_.push_back(&job);
   }
   work_cv_.notify_one();
-  return done.get();
+  std::unique_lock<std::mutex> lock(mu_);
+  done_cv_.wait(lock, [&] { return job.done; });
+  if (job.error) std::rethrow_exception(std::move(job.error));
+  return std::move(job.status);
 }
 
 void FitPool::Loop(FitPriority priority) {
@@ -106,15 +117,28 @@ void FitPool::Loop(FitPriority priority) {
   }
   started_cv_.notify_all();
   for (;;) {
-    std::packaged_task<Status()> task;
+    Job* job = nullptr;
     {
       std::unique_lock<std::mutex> lock(mu_);
       work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
       if (queue_.empty()) return;  // stopping, nothing left
-      task = std::move(queue_.front());
+      job = queue_.front();
       queue_.pop_front();
     }
-    task();
+    Status status;
+    std::exception_ptr error;
+    try {
+      status = (*job->fit)();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      job->status = std::move(status);
+      job->error = std::move(error);
+      job->done = true;  // the caller may return (and free *job) from here on
+    }
+    done_cv_.notify_all();
   }
 }
 

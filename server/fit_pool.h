@@ -6,7 +6,6 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
-#include <future>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -47,12 +46,17 @@ class FitPool {
   Status Run(const std::function<Status()>& fit);
 
  private:
+  struct Job;  // one Run call's fit and result, on the caller's stack
   void Loop(FitPriority priority);
 
+  // Everything a fit hands back passes through mu_, so ThreadSanitizer sees
+  // the hand-over (std::future's exception_ptr refcount lives inside the
+  // uninstrumented libstdc++, where it cannot).
   std::mutex mu_;
   std::condition_variable work_cv_;
+  std::condition_variable done_cv_;
   std::condition_variable started_cv_;
-  std::deque<std::packaged_task<Status()>> queue_;  // guarded by mu_
+  std::deque<Job*> queue_;  // guarded by mu_
   int started_ = 0;                                 // guarded by mu_
   bool stopping_ = false;                           // guarded by mu_
   std::vector<std::thread> threads_;

@@ -203,12 +203,27 @@ bool ParseHttpAddress(const std::string& text, std::string* host, int* port) {
   return *port <= 65535;
 }
 
-HttpGateway::HttpGateway(grpc::Server* grpc_server, MotionStore* store, HttpOptions options)
-    : store_(store), options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {
+namespace {
+
+grpc::ChannelArguments UnlimitedMessages() {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);
   args.SetMaxSendMessageSize(-1);
-  stub_ = v1::MotionDb::NewStub(grpc_server->InProcessChannel(args));
+  return args;
+}
+
+}  // namespace
+
+HttpGateway::HttpGateway(grpc::Server* grpc_server, MotionStore* store, HttpOptions options)
+    : HttpGateway(grpc_server->InProcessChannel(UnlimitedMessages()), store,
+                  std::move(options)) {}
+
+HttpGateway::HttpGateway(std::shared_ptr<grpc::Channel> channel, MotionStore* store,
+                         HttpOptions options)
+    : stub_(v1::MotionDb::NewStub(std::move(channel))),
+      store_(store),
+      options_(std::move(options)),
+      http_(std::make_unique<httplib::Server>()) {
   Route();
 }
 
@@ -296,6 +311,7 @@ Status HttpGateway::Start(const std::string& host, int port, int* bound_port) {
 
 void HttpGateway::Stop() {
   http_->stop();
+  std::lock_guard<std::mutex> lock(stop_mu_);
   if (thread_.joinable()) thread_.join();
 }
 

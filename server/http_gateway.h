@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -51,8 +52,12 @@ class HttpGateway {
  public:
   // `grpc_server` serves MotionDbService; `store` is read for recordings
   // only after a GetMotion call through gRPC allowed the request. Both
-  // must outlive the gateway.
+  // must outlive the gateway. The handlers call through the server's
+  // in-process channel.
   HttpGateway(grpc::Server* grpc_server, MotionStore* store, HttpOptions options);
+  // The same over any channel to that service (a TCP one lets TSan see the
+  // hand-over of every reply, which the in-process transport hides).
+  HttpGateway(std::shared_ptr<grpc::Channel> channel, MotionStore* store, HttpOptions options);
   ~HttpGateway();  // Stop()
   HttpGateway(const HttpGateway&) = delete;
   HttpGateway& operator=(const HttpGateway&) = delete;
@@ -60,7 +65,8 @@ class HttpGateway {
   // Binds host:port (0 picks one, set in *bound_port) and serves on a
   // thread of its own. IOError when it cannot bind.
   Status Start(const std::string& host, int port, int* bound_port);
-  // Stops accepting and waits for the serving thread; idempotent.
+  // Stops accepting and waits for the serving thread; idempotent, and safe
+  // to call from several threads at once (a signal handler's and main's).
   void Stop();
 
  private:
@@ -79,6 +85,7 @@ class HttpGateway {
   HttpOptions options_;
   bool loopback_ = false;  // bound to a loopback address (Host check)
   std::unique_ptr<httplib::Server> http_;
+  std::mutex stop_mu_;  // one joiner of thread_
   std::thread thread_;
   std::atomic<bool> listen_returned_{false};
 };

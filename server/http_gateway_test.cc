@@ -3,11 +3,14 @@
 // body size limit, and API answers equal to the gRPC ones.
 #include "server/http_gateway.h"
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
@@ -23,6 +26,16 @@ namespace motiondb {
 namespace {
 
 using nlohmann::json;
+
+// Under ThreadSanitizer the gateway and the test's stub reach the service
+// over loopback TCP: the in-process transport hands reply bytes between
+// threads inside uninstrumented gRPC core, where TSan cannot see the
+// hand-over, while a socket's write and read order them for it.
+#if defined(__SANITIZE_THREAD__)
+constexpr bool kOverTcp = true;
+#else
+constexpr bool kOverTcp = false;
+#endif
 
 void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -57,8 +70,11 @@ class HttpGatewayTest : public ::testing::Test {
     options.fit_workers = 1;
     service_ = std::make_unique<MotionDbService>(store_.get(), options);
     grpc::ServerBuilder builder;
+    int grpc_port = 0;
+    if (kOverTcp)
+      builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &grpc_port);
     builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();  // in-process channel only
+    server_ = builder.BuildAndStart();  // else in-process channel only
     ASSERT_NE(server_, nullptr);
     std::filesystem::create_directories(dir_ + "/root/sub");
     WriteFile(dir_ + "/root/index.html", "<html>viewer</html>");
@@ -68,10 +84,19 @@ class HttpGatewayTest : public ::testing::Test {
     HttpOptions http;
     http.static_dir = dir_ + "/root";
     http.max_body_bytes = max_body_bytes;
-    http_ = std::make_unique<HttpGateway>(server_.get(), store_.get(), http);
+    if (kOverTcp) {
+      grpc::ChannelArguments args;
+      args.SetMaxReceiveMessageSize(-1);
+      auto channel = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(grpc_port),
+                                               grpc::InsecureChannelCredentials(), args);
+      http_ = std::make_unique<HttpGateway>(channel, store_.get(), http);
+      stub_ = v1::MotionDb::NewStub(channel);
+    } else {
+      http_ = std::make_unique<HttpGateway>(server_.get(), store_.get(), http);
+      stub_ = v1::MotionDb::NewStub(server_->InProcessChannel(grpc::ChannelArguments()));
+    }
     ASSERT_TRUE(http_->Start("127.0.0.1", 0, &port_).ok());
     client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
-    stub_ = v1::MotionDb::NewStub(server_->InProcessChannel(grpc::ChannelArguments()));
   }
 
   httplib::Headers Auth(const std::string& token) {
@@ -314,6 +339,55 @@ TEST_F(HttpGatewayTest, ABusyPortIsAnError) {
   HttpGateway second(server_.get(), store_.get(), HttpOptions());
   int bound = 0;
   EXPECT_FALSE(second.Start("127.0.0.1", port_, &bound).ok());
+}
+
+// Clients on threads of their own: every answer equals the one-at-a-time
+// answer, and Stop, called from two threads while requests are in flight,
+// returns in both and leaves no request hanging.
+TEST_F(HttpGatewayTest, ConcurrentClientsAndStop) {
+  Start();
+  const std::string query = R"({"motion": "walk", "k": 2})";
+  const auto list = client_->Get("/api/motions");
+  const auto get = client_->Get("/api/motions/run");
+  const auto hits = client_->Post("/api/query", query, "application/json");
+  ASSERT_TRUE(list && get && hits);
+  ASSERT_EQ(hits->status, 200) << hits->body;
+  constexpr int kClients = 4;
+  std::vector<int> wrong(kClients, 0);
+  std::vector<std::thread> clients;
+  for (int c = 0; c < kClients; ++c) {
+    clients.emplace_back([&, c] {
+      httplib::Client client("127.0.0.1", port_);
+      for (int i = 0; i < 6; ++i) {
+        const auto a = client.Get("/api/motions");
+        const auto b = client.Get("/api/motions/run");
+        const auto q = client.Post("/api/query", query, "application/json");
+        if (!a || a->body != list->body) ++wrong[c];
+        if (!b || b->body != get->body) ++wrong[c];
+        if (!q || q->body != hits->body) ++wrong[c];
+      }
+    });
+  }
+  for (std::thread& t : clients) t.join();
+  for (int c = 0; c < kClients; ++c) EXPECT_EQ(wrong[c], 0) << "client " << c;
+
+  std::atomic<bool> stopped{false};
+  std::vector<std::thread> late;
+  for (int c = 0; c < 2; ++c) {
+    late.emplace_back([&] {
+      httplib::Client client("127.0.0.1", port_);
+      client.set_connection_timeout(std::chrono::seconds(2));
+      client.set_read_timeout(std::chrono::seconds(5));
+      while (!stopped.load()) client.Post("/api/query", query, "application/json");
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::thread second_stopper([&] { http_->Stop(); });
+  http_->Stop();
+  second_stopper.join();
+  stopped = true;
+  for (std::thread& t : late) t.join();
+  EXPECT_FALSE(httplib::Client("127.0.0.1", port_).Get("/api/motions"));
 }
 
 TEST(HttpAddressTest, ParsesHostPortAndPortAlone) {
