@@ -16,8 +16,10 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "install dependencies"
 scripts/install-deps.sh
+# Only the two binaries the demo runs (a first build is a few minutes
+# shorter); scripts/test.sh builds the rest.
 step "build"
-scripts/build.sh
+MOTIONDB_TARGETS="motiondb motiondb-server" scripts/build.sh
 
 BUILD_DIR=${MOTIONDB_BUILD_DIR:-build}
 CLI="$ROOT/$BUILD_DIR/motiondb"
