@@ -82,11 +82,7 @@ Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out) {
   if (mode == "cuts" && settings.cuts_size() == 0) {
     return Status::InvalidArgument("fit.segments is 'cuts' but fit.cuts is empty");
   }
-  // Automatic segmentation by default; its sizes are AICc's unless either
-  // is given.
-  options.auto_segments = settings.cuts_size() == 0 && mode != "none";
-  options.auto_size = options.auto_segments && settings.oscillators() == 0 &&
-                      settings.satellites() == 0;
+  std::vector<int> cuts;
   int previous = 0;
   for (int i = 0; i < settings.cuts_size(); ++i) {
     const int cut = settings.cuts(i);
@@ -95,9 +91,14 @@ Status FitOptionsFromProto(const v1::FitSettings& settings, FitOptions* out) {
           "fit.cuts must be strictly increasing frame numbers > 0 (cut " +
           std::to_string(i) + " is " + std::to_string(cut) + ")");
     }
-    options.cuts.push_back(cut);
+    cuts.push_back(cut);
     previous = cut;
   }
+  const SegmentsMode segments = !cuts.empty()   ? SegmentsMode::kCuts
+                                : mode == "none" ? SegmentsMode::kNone
+                                                 : SegmentsMode::kAuto;
+  SetSegmentation(segments, cuts,
+                  settings.oscillators() != 0 || settings.satellites() != 0, &options);
   *out = std::move(options);
   return Status::OK();
 }

@@ -98,6 +98,13 @@ double RelativeError(const Eigen::MatrixXd& x, const Eigen::MatrixXd& fit) {
   return counted > 0 ? total / counted : 0.0;
 }
 
+void SetSegmentation(SegmentsMode mode, const std::vector<int>& cuts,
+                     bool size_given, FitOptions* options) {
+  options->cuts = mode == SegmentsMode::kCuts ? cuts : std::vector<int>();
+  options->auto_segments = mode == SegmentsMode::kAuto;
+  options->auto_size = options->auto_segments && !size_given;
+}
+
 Status ValidateFitOptions(const FitOptions& options, const Motion& motion) {
   if (options.oscillators < 1 || options.oscillators > 4)
     return Status::InvalidArgument("oscillators must be 1..4, got " +

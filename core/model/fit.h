@@ -128,6 +128,19 @@ struct FitOptions {
 // Checks option ranges against a motion; InvalidArgument names the field.
 Status ValidateFitOptions(const FitOptions& options, const Motion& motion);
 
+// How a motion is cut into segments: `--segments auto|none|F1,...` of the
+// CLI, FitSettings.segments of the wire API.
+enum class SegmentsMode { kAuto, kNone, kCuts };
+
+// Sets options->cuts, auto_segments and auto_size: the one rule ingest,
+// resegment and the offline `motiondb fit` share. kAuto cuts where the
+// motion changes and sizes each segment by AICc unless `size_given`
+// (oscillators or satellites set by the caller); kNone fits one segment
+// and kCuts cuts at `cuts` (checked by ValidateFitOptions), both at
+// options' size.
+void SetSegmentation(SegmentsMode mode, const std::vector<int>& cuts,
+                     bool size_given, FitOptions* options);
+
 // Fits every segment of `motion`. Points/coordinates that are NaN in a
 // frame are left out of the least squares and of the errors.
 Status FitMotion(const Motion& motion, const FitOptions& options,
