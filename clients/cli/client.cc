@@ -5,7 +5,6 @@
 #include <iostream>
 
 #include "clients/cli/command_util.h"
-#include "core/model/fit.h"
 #include "core/io/motion_io.h"
 
 namespace motiondb {
@@ -38,69 +37,6 @@ int ReportRpcError(const grpc::Status& status) {
             << status.error_message() << "\n";
   return status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ? kExitUsage
                                                                    : kExitRuntime;
-}
-
-void AddFitFlags(CLI::App* app, FitFlags* flags) {
-  flags->oscillators_option =
-      app->add_option("--oscillators", flags->oscillators,
-                      "fit: oscillator centers")
-          ->type_name("N")
-          ->transform(IntRange(1, 16));
-  flags->satellites_option =
-      app->add_option("--satellites", flags->satellites,
-                      "fit: satellites per segment")
-          ->type_name("M")
-          ->transform(IntRange(1, 1000000));
-  flags->basis_option =
-      app->add_option("--basis", flags->basis,
-                      "fit: paper|torus|harmonic|polynomial")
-          ->type_name("KIND");
-  flags->centers_option =
-      app->add_option("--centers", flags->centers, "fit: harmonic (default) or nonlinear")
-          ->type_name("KIND");
-  app->add_option("--segments", flags->segments,
-                  "fit: one segment, cut where the motion changes (default), "
-                  "or interior cut frames")
-      ->type_name("none|auto|F1,...");
-}
-
-bool FitSettingsFromFlags(const FitFlags& flags, v1::FitSettings* fit,
-                          std::string* error) {
-  if (flags.oscillators_option->count() > 0) {
-    fit->set_oscillators(flags.oscillators);
-  }
-  if (flags.satellites_option->count() > 0) {
-    fit->set_satellites(flags.satellites);
-  }
-  if (flags.basis_option->count() > 0) {
-    BasisKind kind;
-    if (!ParseBasisKind(flags.basis, &kind)) {
-      *error = "--basis: unknown basis '" + flags.basis +
-               "' (expected paper, torus, harmonic or polynomial)";
-      return false;
-    }
-    fit->set_basis(BasisKindName(kind));
-  }
-  if (flags.centers_option->count() > 0) {
-    CenterKind kind;
-    if (!ParseCenterKind(flags.centers, &kind)) {
-      *error = "--centers: unknown centers '" + flags.centers +
-               "' (expected harmonic or nonlinear)";
-      return false;
-    }
-    fit->set_centers(CenterKindName(kind));
-  }
-  if (flags.segments == "auto" || flags.segments == "none") {
-    fit->set_segments(flags.segments);
-  } else {
-    std::vector<int> cuts;
-    if (!ParseIntList("--segments", flags.segments, &cuts, error)) {
-      return false;
-    }
-    for (int c : cuts) fit->add_cuts(c);
-    fit->set_segments("cuts");
-  }
-  return true;
 }
 
 std::unique_ptr<Client> Client::FromFlags(const ClientFlags& flags,

@@ -37,26 +37,6 @@ void AddClientFlags(CLI::App* app, ClientFlags* flags);
 // INVALID_ARGUMENT (bad input), else kExitRuntime.
 int ReportRpcError(const grpc::Status& status);
 
-// Values of the fit flags of ingest and resegment.
-struct FitFlags {
-  int oscillators = 0;
-  int satellites = 0;
-  std::string basis;
-  std::string centers;
-  std::string segments = "auto";
-  CLI::Option* oscillators_option = nullptr;
-  CLI::Option* satellites_option = nullptr;
-  CLI::Option* basis_option = nullptr;
-  CLI::Option* centers_option = nullptr;
-};
-
-// Adds the fit flags of ingest and resegment: --oscillators, --satellites,
-// --basis, --centers and --segments none|auto|F1,... (default auto).
-void AddFitFlags(CLI::App* app, FitFlags* flags);
-// Converts them into *fit; false with a message in *error on a bad value.
-bool FitSettingsFromFlags(const FitFlags& flags, v1::FitSettings* fit,
-                          std::string* error);
-
 class Client {
  public:
   // Reads the client flags (falling back to $MOTIONDB_SERVER and

@@ -7,6 +7,7 @@
 #include "clients/cli/client.h"
 #include "clients/cli/command_util.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/fit_flags.h"
 #include "clients/cli/json_output.h"
 
 namespace motiondb {
