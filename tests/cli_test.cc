@@ -816,7 +816,8 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
   MOTIONDB_REQUIRE_DATA();
   const std::string file = testing_util::DataPath("cmu_bvh_bvh11_131/131_01.bvh");
   const std::string csv = tmp_ + "/131_01.csv";
-  RunResult r = Run({"fit", file, "--json", "--out", csv});
+  // One segment of the fixed default size (the default is --segments auto).
+  RunResult r = Run({"fit", file, "--segments", "none", "--json", "--out", csv});
   ASSERT_EQ(r.code, 0) << r.err;
   JsonValue v = Json(r);
   for (const char* key :
@@ -858,6 +859,83 @@ TEST_F(CliTest, FitRealBvhPrintsContractJson) {
     EXPECT_EQ(Num(segs->at(i), "start"), Num(segs->at(i - 1), "end"));
   }
   EXPECT_TRUE(std::isfinite(Num(v, "mpjpe_mm")));
+}
+
+// A position CSV (CONTRACT.md: frame,time_s,NAME_x,...): its header line
+// and its rows as numbers, NaN for an empty cell.
+struct PositionCsv {
+  std::string header;
+  std::vector<std::vector<double>> rows;
+};
+PositionCsv ReadPositionCsv(const std::string& path) {
+  PositionCsv csv;
+  std::vector<std::string> lines = ReadLines(path);
+  if (lines.empty()) return csv;
+  csv.header = lines[0];
+  for (size_t i = 1; i < lines.size(); ++i) {
+    std::vector<double> row;
+    std::stringstream cells(lines[i]);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) {
+      row.push_back(cell.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(cell));
+    }
+    csv.rows.push_back(std::move(row));
+  }
+  return csv;
+}
+
+// `fit FILE` with no flags fits what `ingest FILE` stores (CONTRACT.md: they
+// share their defaults): the same segments of the same sizes, and its --out
+// is the stored motion's reconstruction. Measured: byte-identical CSVs, so
+// the bound is far below the 0.01 mm the server keeps recordings to.
+TEST_F(CliTest, FitDefaultsReconstructWhatIngestStores) {
+  MOTIONDB_REQUIRE_DATA();
+  StartServer(tmp_ + "/motiondb.sqlite");
+  // 131_03 (9 s) stays one segment, where AICc picks 3 x 216 over the fixed
+  // 2 x 100; the 13 s 03_rolling is cut in two.
+  for (const char* relative :
+       {"cmu_bvh_bvh11_131/131_03.bvh", "numediart_mocaprecovery/03_rolling.c3d"}) {
+    const std::string file = testing_util::DataPath(relative);
+    const std::string name = fs::path(file).stem().string();
+    const std::string fit_csv = tmp_ + "/" + name + ".fit.csv";
+    const std::string stored_csv = tmp_ + "/" + name + ".stored.csv";
+    RunResult r = Run({"fit", file, "--json", "--out", fit_csv});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const JsonValue fit = Json(r);
+    r = RunClient({"ingest", file, "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(Num(Json(r), "ingested"), 1) << r.out;
+    r = RunClient({"info", "--motion", name, "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const JsonValue info = Json(r);
+    const JsonValue* fitted = Find(fit, "segments");
+    const JsonValue* stored = Find(info, "segment_list");
+    ASSERT_TRUE(fitted != nullptr && fitted->is_array()) << fit;
+    ASSERT_TRUE(stored != nullptr && stored->is_array()) << info;
+    ASSERT_EQ(fitted->size(), stored->size()) << name << "\n" << fit << "\n" << info;
+    for (size_t i = 0; i < fitted->size(); ++i) {
+      for (const char* key : {"start", "end", "oscillators", "satellites"}) {
+        EXPECT_EQ(Num(fitted->at(i), key), Num(stored->at(i), key))
+            << name << " segment " << i << " " << key;
+      }
+    }
+    r = RunClient({"reconstruct", "--motion", name, "--out", stored_csv});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const PositionCsv a = ReadPositionCsv(fit_csv), b = ReadPositionCsv(stored_csv);
+    EXPECT_EQ(a.header, b.header) << name;
+    ASSERT_EQ(a.rows.size(), b.rows.size()) << name;
+    ASSERT_FALSE(a.rows.empty()) << name;
+    double max_diff = 0.0;
+    for (size_t f = 0; f < a.rows.size(); ++f) {
+      ASSERT_EQ(a.rows[f].size(), b.rows[f].size()) << name << " frame " << f;
+      for (size_t c = 0; c < a.rows[f].size(); ++c) {
+        const double x = a.rows[f][c], y = b.rows[f][c];
+        ASSERT_EQ(std::isnan(x), std::isnan(y)) << name << " frame " << f << " column " << c;
+        if (!std::isnan(x)) max_diff = std::max(max_diff, std::fabs(x - y));
+      }
+    }
+    EXPECT_LE(max_diff, 1e-3) << name << ": fit --out vs reconstruct, mm";
+  }
 }
 
 TEST_F(CliTest, InspectAmcFindsOrTakesItsSkeleton) {

@@ -6,12 +6,12 @@
 
 #include "clients/cli/command_util.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/fit_flags.h"
 #include "clients/cli/json_output.h"
 #include "clients/cli/position_output.h"
 #include "core/base/motion.h"
 #include "core/io/motion_io.h"
 #include "core/model/fit.h"
-#include "core/model/model_selection.h"
 
 namespace motiondb {
 namespace cli {
@@ -20,11 +20,7 @@ namespace {
 
 struct FitCommandFlags {
   ReadFlags read;
-  int oscillators = 0;
-  int satellites = 0;
-  std::string basis;
-  std::string centers = "harmonic";
-  std::string segments = "none";
+  FitFlags fit;  // shared with ingest and resegment, defaults included
   std::string frequency_markers;
   std::string search = "spectral";
   int grid_points = 0;
@@ -32,9 +28,6 @@ struct FitCommandFlags {
   double max_hz = 0.0;
   std::string out;
   bool json = false;
-  CLI::Option* oscillators_option = nullptr;
-  CLI::Option* satellites_option = nullptr;
-  CLI::Option* basis_option = nullptr;
   CLI::Option* markers_option = nullptr;
   CLI::Option* grid_points_option = nullptr;
   CLI::Option* min_hz_option = nullptr;
@@ -51,30 +44,12 @@ void AddFitCommandFlags(CLI::App* app, FitCommandFlags* f) {
       "[--frequency-markers NAME,...]\n"
       "           [--out RECONSTRUCTION.csv|.trc|.c3d] [--json]",
       "Fits a centralized network (oscillators + satellites) to a motion "
-      "file and\nreports the fit error; --out writes the reconstruction.");
+      "file and\nreports the fit error; --out writes the reconstruction. "
+      "The fit flags and their\ndefaults are ingest's (--segments auto: cut "
+      "where the motion changes, each\nsegment sized by AICc), so --out "
+      "previews what ingest stores.");
   AddReadFlags(app, &f->read);
-  f->oscillators_option =
-      app->add_option("--oscillators", f->oscillators,
-                      "oscillator centers (default 2)")
-          ->type_name("N")
-          ->transform(IntRange(1, 16));
-  f->satellites_option =
-      app->add_option("--satellites", f->satellites,
-                      "satellites per segment (default 100)")
-          ->type_name("M")
-          ->transform(IntRange(1, 1000000));
-  f->basis_option =
-      app->add_option("--basis", f->basis,
-                      "paper|torus|harmonic|polynomial (default torus)")
-          ->type_name("KIND");
-  app->add_option("--centers", f->centers,
-                  "oscillator centers: harmonic (default) or nonlinear "
-                  "(pendulums, paper eq. 9-10)")
-      ->type_name("KIND");
-  app->add_option("--segments", f->segments,
-                  "interior cut frames, or auto (AICc-optimal cuts); "
-                  "default none: one segment")
-      ->type_name("none|auto|F1,...");
+  AddFitFlags(app, &f->fit);
   f->markers_option =
       app->add_option("--frequency-markers", f->frequency_markers,
                       "points driving the frequency search (default "
@@ -105,25 +80,11 @@ void AddFitCommandFlags(CLI::App* app, FitCommandFlags* f) {
       ->disable_flag_override();
 }
 
-// FitOptions from the parsed flags; false with a message naming the flag.
-bool FitOptionsFromFlags(const FitCommandFlags& f, FitOptions* options,
-                         std::string* error) {
-  if (f.oscillators_option->count() > 0) options->oscillators = f.oscillators;
-  if (f.satellites_option->count() > 0) options->satellites = f.satellites;
-  if (f.basis_option->count() > 0 &&
-      !ParseBasisKind(f.basis, &options->basis)) {
-    *error = "--basis: unknown basis '" + f.basis +
-             "' (expected paper, torus, harmonic or polynomial)";
-    return false;
-  }
-  if (!ParseCenterKind(f.centers, &options->centers)) {
-    *error = "--centers: unknown centers '" + f.centers + "' (expected harmonic or nonlinear)";
-    return false;
-  }
-  if (f.segments != "none" && f.segments != "auto" &&
-      !ParseIntList("--segments", f.segments, &options->cuts, error)) {
-    return false;
-  }
+// FitOptions from the parsed flags: the shared fit flags as ingest reads
+// them, then fit's own. False with a message naming the flag.
+bool FitCommandOptions(const FitCommandFlags& f, FitOptions* options,
+                       std::string* error) {
+  if (!FitOptionsFromFlags(f.fit, options, error)) return false;
   if (f.markers_option->count() > 0 &&
       !ParseNameList("--frequency-markers", f.frequency_markers,
                      &options->frequency_markers, error)) {
@@ -139,15 +100,6 @@ bool FitOptionsFromFlags(const FitCommandFlags& f, FitOptions* options,
   if (f.grid_points_option->count() > 0) options->grid_points = f.grid_points;
   if (f.min_hz_option->count() > 0) options->min_hz = f.min_hz;
   if (f.max_hz_option->count() > 0) options->max_hz = f.max_hz;
-  // --segments auto: cut where the content changes, split segments the
-  // network misses; without --oscillators/--satellites each segment's size
-  // is the AICc choice (core/model/segmentation.h,
-  // core/model/model_selection.h).
-  if (f.segments == "auto") {
-    options->auto_segments = true;
-    options->auto_size = f.oscillators_option->count() == 0 &&
-                         f.satellites_option->count() == 0;
-  }
   return true;
 }
 
@@ -308,7 +260,7 @@ int RunFit(const Args& args) {
   if (rc >= 0) return rc;
   FitOptions options;
   std::string error;
-  if (!FitOptionsFromFlags(flags, &options, &error)) {
+  if (!FitCommandOptions(flags, &options, &error)) {
     return UsageError("fit", error);
   }
   if (app.count("--out") > 0) {
