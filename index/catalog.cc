@@ -280,11 +280,16 @@ Status Catalog::ListMotions(const MotionListPage& page,
   std::lock_guard<std::mutex> lock(mu_);
   out->clear();
   Stmt st(db_);
+  // The first segment (f) joins on the segments' primary key, so a page is
+  // still one query.
   MOTIONDB_RETURN_IF_ERROR(st.Prepare(
       "SELECT m.id, m.name, m.label, m.source_file, m.fps, m.frames, m.points, "
       "(SELECT COUNT(*) FROM segments s WHERE s.motion_id = m.id), "
       "m.relative_error, m.mpjpe_mm, m.created, m.segmentation, "
-      "m.source IS NOT NULL FROM motions m "
+      "m.source IS NOT NULL, m.source_format, "
+      "COALESCE(NULLIF(m.content_hash, ''), m.legacy_hash), f.basis_kind, "
+      "f.oscillators, f.per_axis, f.sharpness, f.center_kind, f.center_p0 "
+      "FROM motions m LEFT JOIN segments f ON f.motion_id = m.id AND f.idx = 0 "
       "WHERE m.name > ?1 AND (?2 = '' OR m.label = ?2) ORDER BY m.name LIMIT ?3",
       "listing motions in " + path_));
   MOTIONDB_RETURN_IF_ERROR(st.BindText(1, page.after_name));
@@ -308,6 +313,13 @@ Status Catalog::ListMotions(const MotionListPage& page,
     s.created_unix = st.Int(10);
     s.segmentation = st.Text(11);
     s.has_source = st.Int(12) != 0;
+    s.source_format = st.Text(13);
+    s.content_hash = st.Text(14);
+    if (!st.IsNull(15)) {
+      MOTIONDB_RETURN_IF_ERROR(BasisFromColumns(
+          st.Int(15), st.Int(16), st.Int(17), st.Double(18), st.Int(19),
+          st.Double(20), "motion '" + s.name + "' segment 0", &s.basis));
+    }
     out->push_back(std::move(s));
   }
   return Status::OK();

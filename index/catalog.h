@@ -72,7 +72,6 @@ struct MotionIndexEntry {
   std::array<std::vector<float>, kWindowScales> window_features;
 };
 
-// What List returns: no weights, no features.
 // Which part of the catalog Catalog::ListMotions returns.
 struct MotionListPage {
   std::string after_name;  // "" = from the first name
@@ -80,11 +79,18 @@ struct MotionListPage {
   int limit = 0;           // 0 = all
 };
 
+// What ListMotions returns: no weights, no features. Every field has the
+// value the same motion's StoredMotion has.
 struct MotionSummary {
   int64_t id = 0;
   std::string name;
   std::string label;
   std::string source_file;
+  std::string source_format;
+  // content_hash, or legacy_hash when that is all a motion has.
+  std::string content_hash;
+  // The first segment's network (weights aside); only with segments > 0.
+  BasisSpec basis;
   double fps = 0.0;
   int frames = 0;
   int points = 0;

@@ -10,6 +10,24 @@
 
 namespace motiondb {
 
+Status BasisFromColumns(int64_t kind, int64_t oscillators, int64_t per_axis,
+                        double sharpness, int64_t centers, double center_p0,
+                        const std::string& what, BasisSpec* basis) {
+  if (kind < 0 || kind > static_cast<int>(BasisKind::kPolynomial)) {
+    return Status::Corruption(what + " has unknown basis kind " + std::to_string(kind));
+  }
+  if (centers < 0 || centers > static_cast<int>(CenterKind::kPendulum)) {
+    return Status::Corruption(what + " has unknown center kind " + std::to_string(centers));
+  }
+  basis->kind = static_cast<BasisKind>(kind);
+  basis->oscillators = static_cast<int>(oscillators);
+  basis->per_axis = static_cast<int>(per_axis);
+  basis->sharpness = sharpness;
+  basis->centers = static_cast<CenterKind>(centers);
+  basis->center_p0 = center_p0;
+  return Status::OK();
+}
+
 Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
   *m = StoredMotion();
   m->id = st.Int(0);
@@ -84,22 +102,9 @@ Status LoadSegments(sqlite3* db, StoredMotion* m) {
     s.origin = static_cast<int>(st.Int(13));
     MOTIONDB_RETURN_IF_ERROR(
         DecodeDoubles(st.Blob(3), seg + " frequencies", &s.frequencies_hz));
-    const int64_t kind = st.Int(4);
-    if (kind < 0 || kind > static_cast<int>(BasisKind::kPolynomial)) {
-      return Status::Corruption(seg + " has unknown basis kind " +
-                                std::to_string(kind));
-    }
-    s.basis.kind = static_cast<BasisKind>(kind);
-    s.basis.oscillators = static_cast<int>(st.Int(5));
-    s.basis.per_axis = static_cast<int>(st.Int(6));
-    s.basis.sharpness = st.Double(7);
-    const int64_t centers = st.Int(15);
-    if (centers < 0 || centers > static_cast<int>(CenterKind::kPendulum)) {
-      return Status::Corruption(seg + " has unknown center kind " +
-                                std::to_string(centers));
-    }
-    s.basis.centers = static_cast<CenterKind>(centers);
-    s.basis.center_p0 = st.Double(16);
+    MOTIONDB_RETURN_IF_ERROR(BasisFromColumns(st.Int(4), st.Int(5), st.Int(6),
+                                              st.Double(7), st.Int(15),
+                                              st.Double(16), seg, &s.basis));
     MOTIONDB_RETURN_IF_ERROR(DecodeMatrix(st.Blob(8), seg + " weights", &s.weights));
     std::vector<float> features;
     MOTIONDB_RETURN_IF_ERROR(DecodeFloats(st.Blob(9), seg + " features", &features));

@@ -33,6 +33,13 @@ Status Reconcile(T a, T b, const std::string& what, T* out) {
   return Status::OK();
 }
 
+// The network of a segment row from its basis_kind, oscillators, per_axis,
+// sharpness, center_kind and center_p0 columns; Corruption naming `what`
+// for an unknown basis or center kind.
+Status BasisFromColumns(int64_t kind, int64_t oscillators, int64_t per_axis,
+                        double sharpness, int64_t centers, double center_p0,
+                        const std::string& what, BasisSpec* basis);
+
 // A motion row selected with kMotionColumns (segments not loaded).
 Status ReadMotionRow(const Stmt& st, StoredMotion* m);
 // The segments of motion m->id, in order, with their features.

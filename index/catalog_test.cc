@@ -114,6 +114,44 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_TRUE(c->PutMotion(&again).ok());
 }
 
+// A list row has the stored motion's format, hash (the legacy one when
+// that is all it has) and first segment's network, read in the page's one
+// query.
+TEST(CatalogTest, ListRowsCarryFormatHashAndNetwork) {
+  auto c = OpenOrDie(":memory:");
+  StoredMotion a = MakeMotion("a", "sha-a", 2, 1);
+  StoredMotion b = MakeMotion("b", "", 1, 2);
+  b.source_format = "c3d";
+  b.legacy_hash = "fnv-b";
+  b.model.segments[0].basis.kind = BasisKind::kPolynomial;
+  b.model.segments[0].basis.oscillators = 3;
+  b.model.segments[0].basis.centers = CenterKind::kPendulum;
+  b.model.segments[0].basis.center_p0 = 0.25;
+  ASSERT_TRUE(c->PutMotion(&a).ok());
+  ASSERT_TRUE(c->PutMotion(&b).ok());
+  std::vector<MotionSummary> list;
+  ASSERT_TRUE(c->ListMotions(&list).ok());
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].content_hash, "sha-a");
+  EXPECT_EQ(list[1].content_hash, "fnv-b");
+  for (const MotionSummary& row : list) {
+    SCOPED_TRACE(row.name);
+    StoredMotion stored;
+    ASSERT_TRUE(c->GetMotion(row.name, &stored).ok());
+    EXPECT_EQ(row.source_format, stored.source_format);
+    const BasisSpec& want = stored.model.segments.front().basis;
+    EXPECT_EQ(row.basis.kind, want.kind);
+    EXPECT_EQ(row.basis.oscillators, want.oscillators);
+    EXPECT_EQ(row.basis.per_axis, want.per_axis);
+    EXPECT_EQ(row.basis.sharpness, want.sharpness);
+    EXPECT_EQ(row.basis.centers, want.centers);
+    EXPECT_EQ(row.basis.center_p0, want.center_p0);
+    EXPECT_EQ(row.basis.satellites(), want.satellites());
+  }
+  EXPECT_EQ(list[1].source_format, "c3d");
+  EXPECT_EQ(list[1].basis.oscillators, 3);
+}
+
 TEST(CatalogTest, NameAndHashClashesAreRejectedWholly) {
   auto c = OpenOrDie(":memory:");
   StoredMotion a = MakeMotion("131_01", "same-bytes", 2, 1);

@@ -42,6 +42,9 @@ MotionSummary Summarize(const StoredMotion& m) {
   s.name = m.name;
   s.label = m.label;
   s.source_file = m.source_file;
+  s.source_format = m.source_format;
+  s.content_hash = m.content_hash.empty() ? m.legacy_hash : m.content_hash;
+  if (!m.model.segments.empty()) s.basis = m.model.segments.front().basis;
   s.fps = m.fps;
   s.frames = m.frames;
   s.points = static_cast<int>(m.point_names.size());
