@@ -212,6 +212,14 @@ void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out) {
   out->set_name(summary.name);
   out->set_label(summary.label);
   out->set_source_file(summary.source_file);
+  out->set_source_format(summary.source_format);
+  out->set_content_hash(summary.content_hash);
+  if (summary.segments > 0) {
+    out->set_basis(BasisKindName(summary.basis.kind));
+    out->set_oscillators(summary.basis.oscillators);
+    out->set_satellites(summary.basis.satellites());
+    out->set_centers(CenterKindName(summary.basis.centers));
+  }
   out->set_fps(summary.fps);
   out->set_frames(summary.frames);
   out->set_relative_error(summary.relative_error);

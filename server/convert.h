@@ -37,7 +37,8 @@ Status QueryOptionsFromProto(const v1::QueryRequest& request, int max_k,
 // Everything stored about a motion: points, body parts, segments with
 // their frequencies, errors and features.
 void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out);
-// The fields a List summary carries (no segments or points).
+// A ListMotions row: what StoredMotionToProto sets for the same motion,
+// except the segment and point lists (their counts are set).
 void SummaryToProto(const MotionSummary& summary, v1::MotionInfo* out);
 void HitToProto(const QueryHit& hit, v1::QueryHit* out);
 

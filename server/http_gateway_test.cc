@@ -287,6 +287,35 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
   }
 }
 
+// GET /api/motions rows hold the values GET /api/motions/NAME has, key by
+// key, the stored format, hash and network among them.
+TEST_F(HttpGatewayTest, ListRowsCarryTheMotionsValues) {
+  Start();
+  auto res = client_->Get("/api/motions");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const json rows = json::parse(res->body)["motions"];
+  ASSERT_EQ(rows.size(), 3u) << res->body;
+  for (const json& row : rows) {
+    const std::string name = row["name"].get<std::string>();
+    SCOPED_TRACE(name);
+    res = client_->Get("/api/motions/" + name);
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    const json info = json::parse(res->body);
+    for (const auto& [key, value] : row.items()) {
+      ASSERT_TRUE(info.contains(key)) << key;
+      EXPECT_EQ(value, info[key]) << key;
+    }
+    EXPECT_EQ(row.value("source_format", ""), "bvh") << row;
+    EXPECT_EQ(row.value("content_hash", ""), name + "-hash") << row;
+    EXPECT_EQ(row.value("basis", ""), "torus") << row;
+    EXPECT_EQ(row.value("centers", ""), "harmonic") << row;
+    EXPECT_EQ(row.value("oscillators", 0), 2) << row;
+    EXPECT_EQ(row.value("satellites", 0), 100) << row;
+  }
+}
+
 // Extend and Generate are the RPCs' answers too: frames continued past the
 // recording, a retimed sequence with what was played, and gRPC's errors.
 TEST_F(HttpGatewayTest, ExtendAndGenerateRoutes) {

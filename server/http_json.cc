@@ -85,12 +85,9 @@ json MotionInfoToJson(const v1::MotionInfo& info) {
   json out = {{"name", info.name()},
               {"label", info.label()},
               {"source_file", info.source_file()},
-              {"source_format", info.source_format()},
-              {"content_hash", info.content_hash()},
               {"fps", info.fps()},
               {"frames", info.frames()},
               {"duration_s", info.fps() > 0 ? info.frames() / info.fps() : 0.0},
-              {"basis", info.basis()},
               {"relative_error", info.relative_error()},
               {"mpjpe_mm", info.mpjpe_mm()},
               {"created_unix", info.created_unix()},
@@ -98,6 +95,15 @@ json MotionInfoToJson(const v1::MotionInfo& info) {
               {"point_count", info.point_count()},
               {"segmentation", info.segmentation()},
               {"has_source", info.has_source()}};
+  // Fields a reply does not carry are left out, never sent empty.
+  if (!info.source_format().empty()) out["source_format"] = info.source_format();
+  if (!info.content_hash().empty()) out["content_hash"] = info.content_hash();
+  if (!info.basis().empty()) {
+    out["basis"] = info.basis();
+    out["oscillators"] = info.oscillators();
+    out["satellites"] = info.satellites();
+  }
+  if (!info.centers().empty()) out["centers"] = info.centers();
   if (info.point_names_size() > 0) out["point_names"] = info.point_names();
   if (!info.body_parts().empty()) {
     json parts = json::object();
