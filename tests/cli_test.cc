@@ -938,6 +938,51 @@ TEST_F(CliTest, FitDefaultsReconstructWhatIngestStores) {
   }
 }
 
+// CONTRACT.md: a key in a `list --json` row has the value it has in
+// `info --json` of that motion. Every key of every row is compared, for
+// motions of several formats.
+TEST_F(CliTest, ListJsonRowsHoldInfoJsonValues) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string corpus = Synth(2);
+  StartServer(tmp_ + "/motiondb.sqlite");
+  const std::map<std::string, std::string> formats = {
+      {"synth_walk_000", "bvh"}, {"synth_run_000", "bvh"}, {"Walk1", "c3d"},
+      {"subject01_walk1", "trc"}, {"10_01", "amc"}};
+  RunResult r = RunClient(
+      {"ingest", corpus, testing_util::DataPath("c3d_org_samples/sample_00/Motion Analysis Corporation/Walk1.c3d"),
+       testing_util::DataPath("opensim_models/Gait2354_Simbody/subject01_walk1.trc"),
+       testing_util::DataPath("cmu_asfamc_terryum/10_01.amc"), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "ingested"), 5) << r.out;
+  r = RunClient({"list", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const JsonValue list = Json(r);
+  const JsonValue* rows = Find(list, "motions");
+  ASSERT_TRUE(rows != nullptr && rows->is_array()) << r.out;
+  ASSERT_EQ(rows->size(), formats.size()) << r.out;
+  for (const JsonValue& row : *rows) {
+    const std::string name = Str(row, "name");
+    SCOPED_TRACE(name);
+    r = RunClient({"info", "--motion", name, "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const JsonValue info = Json(r);
+    for (const auto& [key, value] : row.items()) {
+      const JsonValue* same = Find(info, key.c_str());
+      ASSERT_TRUE(same != nullptr) << key << " is in the list row only";
+      EXPECT_EQ(value, *same) << key;
+    }
+    // The row carries them, with real values.
+    for (const char* key : {"source_format", "content_hash", "basis", "oscillators", "satellites"}) {
+      EXPECT_TRUE(Find(row, key) != nullptr) << key << " missing: " << row;
+    }
+    ASSERT_EQ(formats.count(name), 1u);
+    EXPECT_EQ(Str(row, "source_format"), formats.at(name));
+    EXPECT_EQ(Str(row, "content_hash").size(), 64u) << row;
+    EXPECT_GT(Num(row, "oscillators"), 0) << row;
+    EXPECT_GT(Num(row, "satellites"), 0) << row;
+  }
+}
+
 TEST_F(CliTest, InspectAmcFindsOrTakesItsSkeleton) {
   MOTIONDB_REQUIRE_DATA();
   const std::string amc = testing_util::DataPath("cmu_asfamc_terryum/10_01.amc");

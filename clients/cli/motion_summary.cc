@@ -59,16 +59,19 @@ Json MotionSummaryJson(const v1::MotionInfo& m, bool detail) {
   out["name"] = m.name();
   out["label"] = m.label();
   out["source_file"] = m.source_file();
-  out["source_format"] = m.source_format();
-  out["content_hash"] = m.content_hash();
+  // Unset (an older server's list rows, an unknown hash) is left out.
+  if (!m.source_format().empty()) out["source_format"] = m.source_format();
+  if (!m.content_hash().empty()) out["content_hash"] = m.content_hash();
   out["fps"] = m.fps();
   out["frames"] = m.frames();
   out["duration_s"] = m.fps() > 0 ? m.frames() / m.fps() : 0.0;
   out["points"] = PointCount(m);
-  out["basis"] = m.basis();
-  if (!m.centers().empty()) out["centers"] = m.centers();
-  out["oscillators"] = m.oscillators();
-  out["satellites"] = m.satellites();
+  if (!m.basis().empty()) {
+    out["basis"] = m.basis();
+    if (!m.centers().empty()) out["centers"] = m.centers();
+    out["oscillators"] = m.oscillators();
+    out["satellites"] = m.satellites();
+  }
   out["segments"] = SegmentCount(m);
   out["relative_error"] = m.relative_error();
   out["mpjpe_mm"] = m.mpjpe_mm();

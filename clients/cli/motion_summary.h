@@ -16,7 +16,9 @@ int SegmentCount(const v1::MotionInfo& m);
 int PointCount(const v1::MotionInfo& m);
 
 // The `list --json` object of one motion; with `detail` (info --json) also
-// point_names, body_parts and segment_list.
+// point_names, body_parts and segment_list. A key whose field `m` does not
+// carry (source_format, content_hash, the network's basis, centers,
+// oscillators and satellites) is left out rather than printed empty.
 Json MotionSummaryJson(const v1::MotionInfo& m, bool detail);
 
 // Left-aligns `s` in a column of `width` (one space after a longer `s`).
