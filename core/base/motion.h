@@ -45,6 +45,9 @@ struct Motion {
   std::vector<std::string> point_names;
   // BodyPart index (0..5) of every point, or -1 when unassigned.
   std::vector<int> point_parts;
+  // The rig's hierarchy when the file has one (BVH, ASF/AMC): per point,
+  // the index of its parent point, -1 for a root. Empty for marker data.
+  std::vector<int> point_parents;
 
   // frames x (3 * points): row f holds x,y,z of point 0, then point 1, ...
   // Millimetres. NaN marks a missing sample.

@@ -23,6 +23,7 @@ Status SliceMotion(const Motion& motion, int start, int end, Motion* out) {
   m.fps = motion.fps;
   m.point_names = motion.point_names;
   m.point_parts = motion.point_parts;
+  m.point_parents = motion.point_parents;
   m.positions = motion.positions.middleRows(start, end - start);
   *out = std::move(m);
   return Status::OK();

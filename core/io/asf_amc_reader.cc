@@ -305,6 +305,14 @@ std::vector<std::string> PointNames(const Skeleton& skeleton) {
   return names;
 }
 
+std::vector<int> PointParents(const Skeleton& skeleton) {
+  std::vector<int> parents;
+  parents.reserve(skeleton.bones.size() + 1);
+  parents.push_back(-1);
+  for (const Bone& b : skeleton.bones) parents.push_back(b.parent + 1);
+  return parents;
+}
+
 void ComputePositions(const Skeleton& s, const AmcData& amc,
                       double unit_scale_mm, Eigen::MatrixXd* positions) {
   const int nb = static_cast<int>(s.bones.size());
@@ -407,6 +415,7 @@ Status Finish(std::string_view source, const Skeleton& skeleton,
   motion->source_format = "amc";
   motion->fps = options.fps > 0.0 ? options.fps : kCmuRate;
   motion->point_names = PointNames(skeleton);
+  motion->point_parents = PointParents(skeleton);
   motion->positions = std::move(positions);
   AssignBodyParts(motion);
   return Status::OK();

@@ -90,6 +90,9 @@ double InferUnitScaleMm(const Skeleton& skeleton);
 
 // "root", then every bone name in bonedata order.
 std::vector<std::string> PointNames(const Skeleton& skeleton);
+// Per point of PointNames, its parent point: -1 for the root, 0 for a bone
+// hanging from the root. A parent may come after its child.
+std::vector<int> PointParents(const Skeleton& skeleton);
 
 // World positions (frames x 3 * (1 + bones)) times `unit_scale_mm`.
 void ComputePositions(const Skeleton& skeleton, const AmcData& amc,
@@ -97,7 +100,8 @@ void ComputePositions(const Skeleton& skeleton, const AmcData& amc,
 
 // Parse both + forward kinematics + body parts. Fills source_format
 // ("amc"), fps (options.fps when > 0, else 120, the CMU rate: AMC files do
-// not state theirs), point_names, point_parts and positions (mm).
+// not state theirs), point_names, point_parts, point_parents and positions
+// (mm).
 Status ReadAsfAmc(std::string_view amc_text, std::string_view amc_source,
                   std::string_view asf_text, std::string_view asf_source,
                   const ReadOptions& options, Motion* motion);

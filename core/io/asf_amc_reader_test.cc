@@ -124,6 +124,7 @@ TEST(AsfAmcTest, TwoBoneChainForwardKinematics) {
   ASSERT_EQ(m.frames(), 3);
   ASSERT_EQ(m.point_names,
             (std::vector<std::string>{"root", "upper", "lower"}));
+  EXPECT_EQ(m.point_parents, (std::vector<int>{-1, 0, 1}));
   ExpectPoint(m, 0, 0, 0, 0, 0);
   ExpectPoint(m, 0, 1, 0, 2, 0);
   ExpectPoint(m, 0, 2, 0, 2, -1);
@@ -325,6 +326,14 @@ TEST(AsfAmcTest, ReadMotionFileFindsTheSubjectsAsf) {
   std::filesystem::remove_all(dir);
 }
 
+int IndexOf(const Motion& m, const std::string& name) {
+  for (int p = 0; p < m.points(); ++p) {
+    if (m.point_names[p] == name) return p;
+  }
+  ADD_FAILURE() << "no point " << name;
+  return 0;
+}
+
 // Every CMU AMC in the shared data: frames as the catalog says, 120 Hz, a
 // person-sized standing skeleton (Y up) in millimetres.
 TEST(AsfAmcDataTest, CmuTerryumFilesLoad) {
@@ -362,6 +371,11 @@ TEST(AsfAmcDataTest, CmuTerryumFilesLoad) {
     for (int p = 0; p < m.points(); ++p) {
       EXPECT_NE(m.point_parts[p], -1) << m.point_names[p];
     }
+    // The ASF hierarchy: lfemur hangs from lhipjoint, which hangs from root.
+    ASSERT_EQ(m.point_parents.size(), 31u);
+    EXPECT_EQ(m.point_parents[0], -1);
+    EXPECT_EQ(m.point_parents[IndexOf(m, "lfemur")], IndexOf(m, "lhipjoint"));
+    EXPECT_EQ(m.point_parents[IndexOf(m, "lhipjoint")], 0);
     ++checked;
   }
   EXPECT_EQ(checked, 57);
@@ -392,14 +406,6 @@ double PathLength(const Motion& m, int p) {
     have = true;
   }
   return length;
-}
-
-int IndexOf(const Motion& m, const std::string& name) {
-  for (int p = 0; p < m.points(); ++p) {
-    if (m.point_names[p] == name) return p;
-  }
-  ADD_FAILURE() << "no point " << name;
-  return 0;
 }
 
 // HDM05 ships the same take as AMC and as C3D markers. Path lengths do not

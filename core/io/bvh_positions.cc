@@ -72,6 +72,18 @@ std::vector<std::string> PointNames(const BvhData& bvh) {
   return names;
 }
 
+std::vector<int> PointParents(const BvhData& bvh) {
+  std::vector<int> point_of(bvh.joints.size(), -1);
+  std::vector<int> parents;
+  for (size_t j = 0; j < bvh.joints.size(); ++j) {
+    const Joint& joint = bvh.joints[j];
+    if (joint.end_site) continue;
+    point_of[j] = static_cast<int>(parents.size());
+    parents.push_back(joint.parent >= 0 ? point_of[joint.parent] : -1);
+  }
+  return parents;
+}
+
 void ComputePositions(const BvhData& bvh, double unit_scale_mm,
                       Eigen::MatrixXd* positions) {
   const int nj = static_cast<int>(bvh.joints.size());
@@ -162,6 +174,7 @@ Status ReadBvh(std::string_view text, std::string_view source_name,
   motion->source_format = "bvh";
   motion->fps = fps;
   motion->point_names = PointNames(bvh);
+  motion->point_parents = PointParents(bvh);
   motion->positions = std::move(positions);
   AssignBodyParts(motion);
   return Status::OK();

@@ -67,9 +67,12 @@ void ComputePositions(const BvhData& bvh, double unit_scale_mm,
 
 // Names of the points ComputePositions returns, in the same order.
 std::vector<std::string> PointNames(const BvhData& bvh);
+// Per point of PointNames, the point index of its parent joint; -1 for a
+// ROOT. A parent always precedes its children.
+std::vector<int> PointParents(const BvhData& bvh);
 
 // Parse + forward kinematics + body parts. Fills source_format ("bvh"),
-// fps, point_names, point_parts and positions (mm); leaves name, label and
+// fps, point_names, point_parts, point_parents and positions (mm); leaves name, label and
 // source_file to the caller. Uses options.unit_scale_mm when > 0, else
 // InferUnitScaleMm.
 Status ReadBvh(std::string_view text, std::string_view source_name,

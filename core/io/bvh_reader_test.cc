@@ -216,6 +216,7 @@ TEST(BvhReaderTest, MultipleRootsCrlfTabsAndBlankLines) {
   ASSERT_TRUE(s.ok()) << s.ToString();
   ASSERT_EQ(m.points(), 4);
   EXPECT_EQ(m.point_names[3], "second");
+  EXPECT_EQ(m.point_parents, (std::vector<int>{-1, 0, 1, -1}));
   ExpectPoint(m, 0, 2, {91, 2, 13});
   ExpectPoint(m, 1, 3, {0, 0, -5});
 }
@@ -473,6 +474,23 @@ TEST(BvhReaderTest, RealCmuFile) {
   EXPECT_EQ(m.point_names.back(), "RThumb");
   for (int p = 0; p < m.points(); ++p) {
     EXPECT_GE(m.point_parts[p], 0) << m.point_names[p];
+  }
+  // Parents follow the hierarchy, End Sites skipped.
+  ASSERT_EQ(m.point_parents.size(), 31u);
+  EXPECT_EQ(m.point_parents[0], -1);
+  const std::vector<std::string> chain_names = ToeToHeadChain();
+  for (size_t i = 0; i + 1 < chain_names.size(); ++i) {
+    const auto at = [&](const std::string& name) {
+      return std::find(m.point_names.begin(), m.point_names.end(), name) -
+             m.point_names.begin();
+    };
+    // Below Hips (index 5) the chain climbs to the root, above it leaves it.
+    const auto lower = at(chain_names[i]), upper = at(chain_names[i + 1]);
+    if (i < 5) {
+      EXPECT_EQ(m.point_parents[lower], upper) << chain_names[i];
+    } else {
+      EXPECT_EQ(m.point_parents[upper], lower) << chain_names[i + 1];
+    }
   }
   // Toe-to-head joint chain, rigid: about 25.8 CMU units = 1.46 m (the
   // head End Site adds another 9 cm). Y is up.
