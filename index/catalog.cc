@@ -159,8 +159,9 @@ Status InsertMotionRow(sqlite3* db, const StoredMotion& motion, const MotionRowS
       "INSERT INTO motions (name, label, source_file, source_format, "
       "content_hash, fps, frames, points, point_names, point_parts, "
       "fit_settings, relative_error, mpjpe_mm, fit_seconds, created, "
-      "blend_frames, segmentation, source, features, features_version, legacy_hash) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "blend_frames, segmentation, source, features, features_version, legacy_hash, "
+      "point_parents) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       what));
   MOTIONDB_RETURN_IF_ERROR(st.BindText(1, motion.name));
   MOTIONDB_RETURN_IF_ERROR(st.BindText(2, motion.label));
@@ -185,6 +186,9 @@ Status InsertMotionRow(sqlite3* db, const StoredMotion& motion, const MotionRowS
                                  : st.BindNull(19));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(20, whole ? kWindowFeaturesVersion : 0));
   MOTIONDB_RETURN_IF_ERROR(st.BindTextOrNull(21, motion.legacy_hash));
+  MOTIONDB_RETURN_IF_ERROR(motion.point_parents.empty()
+                               ? st.BindNull(22)
+                               : st.BindBlob(22, EncodeInts(motion.point_parents)));
   MOTIONDB_RETURN_IF_ERROR(st.Run());
   *id = sqlite3_last_insert_rowid(db);
   return Status::OK();

@@ -37,6 +37,10 @@ struct StoredMotion {
   int frames = 0;
   std::vector<std::string> point_names;
   std::vector<int> point_parts;
+  // Motion::point_parents: empty, or one entry per point, each -1 or
+  // another point's index (PutMotion checks). Empty for motions stored
+  // before schema version 7.
+  std::vector<int> point_parents;
   std::string fit_settings_json;
   int64_t created_unix = 0;
   MotionModel model;
@@ -124,7 +128,8 @@ class Catalog {
   // kFeatureDims-float vector per segment, the whole vector is empty or
   // kFeatureDims floats, each window scale holds whole vectors, a source
   // has frames x 3 * points values and point_parts is empty or has one
-  // entry per point name. created_unix == 0 is set to the current time.
+  // entry per point name, and point_parents as StoredMotion says.
+  // created_unix == 0 is set to the current time.
   Status PutMotion(StoredMotion* motion);
   // NotFound when no motion has that name. Restores every stored field
   // exactly: blobs (weights, frequencies, features) bit for bit, REAL

@@ -35,6 +35,15 @@ Status ReadMotionRow(const Stmt& st, StoredMotion* m) {
                               std::to_string(m->point_names.size()) +
                               " point names");
   }
+  if (!st.IsNull(21)) {
+    MOTIONDB_RETURN_IF_ERROR(
+        DecodeInts(st.Blob(21), what + " point_parents", &m->point_parents));
+  }
+  if (!m->point_parents.empty() && m->point_parents.size() != m->point_names.size()) {
+    return Status::Corruption(what + " has " + std::to_string(m->point_parents.size()) +
+                              " point parents for " + std::to_string(m->point_names.size()) +
+                              " point names");
+  }
   m->fit_settings_json = st.Text(11);
   m->model.relative_error = st.Double(12);
   m->model.mpjpe_mm = st.Double(13);
@@ -124,6 +133,20 @@ Status CheckStoredShape(const StoredMotion& m, const std::string& what) {
     return Status::InvalidArgument(what + ": " + std::to_string(m.point_parts.size()) +
                                    " point parts for " +
                                    std::to_string(m.point_names.size()) + " point names");
+  if (!m.point_parents.empty()) {
+    if (m.point_parents.size() != m.point_names.size())
+      return Status::InvalidArgument(what + ": " + std::to_string(m.point_parents.size()) +
+                                     " point parents for " +
+                                     std::to_string(m.point_names.size()) + " point names");
+    for (size_t i = 0; i < m.point_parents.size(); ++i) {
+      const int parent = m.point_parents[i];
+      if (parent < -1 || parent >= static_cast<int>(m.point_names.size()) ||
+          parent == static_cast<int>(i))
+        return Status::InvalidArgument(what + ": point " + std::to_string(i) +
+                                       " has parent " + std::to_string(parent) +
+                                       ", not -1 or another point's index");
+    }
+  }
   const MotionModel& model = m.model;
   if (m.segment_features.size() != model.segments.size())
     return Status::InvalidArgument(what + ": " + std::to_string(m.segment_features.size()) +

@@ -19,7 +19,7 @@ constexpr const char* kMotionColumns =
     "id, name, label, source_file, source_format, content_hash, fps, frames, "
     "points, point_names, point_parts, fit_settings, relative_error, "
     "mpjpe_mm, fit_seconds, created, blend_frames, segmentation, "
-    "source IS NOT NULL, features, legacy_hash";
+    "source IS NOT NULL, features, legacy_hash, point_parents";
 
 // One of two values that must agree; 0 means "not set".
 template <typename T>

@@ -8,7 +8,7 @@ namespace motiondb {
 
 namespace {
 
-constexpr int kSchemaVersion = 6;
+constexpr int kSchemaVersion = 7;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE motions (
@@ -126,6 +126,13 @@ Status MigrateToV6(sqlite3* db) {
               "migrating to schema version 6");
 }
 
+// Version 7: the rig's hierarchy (Motion::point_parents), int32 LE per
+// point; NULL when the source had none (markers) or was stored before.
+Status MigrateToV7(sqlite3* db) {
+  return Exec(db, "ALTER TABLE motions ADD COLUMN point_parents BLOB;",
+              "migrating to schema version 7");
+}
+
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
@@ -133,6 +140,7 @@ constexpr Migration kMigrations[] = {
     {4, MigrateToV4},
     {5, MigrateToV5},
     {6, MigrateToV6},
+    {7, MigrateToV7},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");

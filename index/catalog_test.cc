@@ -94,7 +94,7 @@ TEST(CatalogTest, ListAndDeleteCascades) {
   EXPECT_EQ(stats.motions, 2);
   EXPECT_EQ(stats.segments, 5);
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_GT(stats.db_bytes, 0);
 
   int64_t id = 0;
@@ -164,6 +164,50 @@ TEST(CatalogTest, RejectsInconsistentMotions) {
   ASSERT_TRUE(c->GetMotion("half", &got).ok());
   EXPECT_EQ(got.fps, 120.0);
   EXPECT_EQ(got.model.frames, m.frames);
+}
+
+// Point parents: empty or one per point, each -1 or another point.
+TEST(CatalogTest, RejectsParentsThatAreNoHierarchy) {
+  auto c = OpenOrDie(":memory:");
+  StoredMotion m = MakeMotion("rig", "", 1, 1);
+  m.point_parents.pop_back();
+  Status st = c->PutMotion(&m);
+  EXPECT_EQ(st.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(st.message().find("10 point parents for 11 point names"), std::string::npos);
+  for (int bad : {-2, 11, 3}) {
+    m = MakeMotion("rig", "", 1, 1);
+    m.point_parents[3] = bad;
+    st = c->PutMotion(&m);
+    EXPECT_EQ(st.code(), Status::Code::kInvalidArgument) << bad;
+    EXPECT_NE(st.message().find("point 3 has parent " + std::to_string(bad)),
+              std::string::npos);
+  }
+  m = MakeMotion("markers", "", 1, 1);
+  m.point_parents.clear();
+  ASSERT_TRUE(c->PutMotion(&m).ok());
+  StoredMotion got;
+  ASSERT_TRUE(c->GetMotion("markers", &got).ok());
+  EXPECT_TRUE(got.point_parents.empty());
+}
+
+TEST(CatalogTest, MigratesVersionSixDatabaseWithoutParents) {
+  const std::string dir = testing_util::MakeTempDir("catalog-v6");
+  const std::string path = dir + "/motions.db";
+  StoredMotion m = MakeMotion("old", "h-old", 2, 9);
+  {
+    auto c = OpenOrDie(path);
+    ASSERT_TRUE(c->PutMotion(&m).ok());
+  }
+  RawExec(path, catalog_test::kBackToVersion6);
+  auto c = OpenOrDie(path);
+  CatalogStats stats;
+  ASSERT_TRUE(c->Stats(&stats).ok());
+  EXPECT_EQ(stats.schema_version, 7);
+  StoredMotion got;
+  ASSERT_TRUE(c->GetMotion("old", &got).ok());
+  m.point_parents.clear();
+  got.id = m.id;
+  catalog_test::ExpectSameMotion(m, got);
 }
 
 TEST(CatalogTest, FailedPutLeavesNothingBehind) {
@@ -245,7 +289,7 @@ TEST(CatalogTest, ReopenFindsEverything) {
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
   EXPECT_EQ(stats.integrity, "ok");
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
 }
@@ -279,7 +323,7 @@ TEST(CatalogTest, MigratesVersionOneDatabase) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -315,7 +359,7 @@ TEST(CatalogTest, MigratesVersionTwoDatabaseAndMarksItsFeaturesStale) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_EQ(stats.integrity, "ok");
   std::vector<int64_t> stale;
   ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
@@ -368,7 +412,7 @@ TEST(CatalogTest, MigratesVersionFourDatabaseKeepingLegacyHashes) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -464,7 +508,7 @@ TEST(CatalogTest, StatsOnItsOwnConnectionSeesCommitsAndCorruption) {
     EXPECT_EQ(stats.motions, 1);
     EXPECT_EQ(stats.segments, 2);
     EXPECT_EQ(stats.integrity, "ok");
-    EXPECT_EQ(stats.schema_version, 6);
+    EXPECT_EQ(stats.schema_version, 7);
     StoredMotion b = MakeMotion("second", "s", 3, 2);
     ASSERT_TRUE(c->PutMotion(&b).ok());
     ASSERT_TRUE(c->Stats(&stats).ok());

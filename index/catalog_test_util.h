@@ -53,6 +53,7 @@ inline StoredMotion MakeMotion(const std::string& name, const std::string& hash,
                    std::string("nul\0byte", 8), "\xc3\xbcnic\xc3\xb6" "de",
                    "\x01\x1f" "ctrl\x7f", "\xff\xfe not utf8", "[],{}:", ""};
   m.point_parts = {1, 0, 2, 3, 4, 5, -1, 0, 1, 2, 3};
+  m.point_parents = {-1, 0, 1, 2, 0, 4, 5, 0, 7, 8, -1};
   m.fit_settings_json = "{\"oscillators\": 2, \"satellites\": 100}";
   m.created_unix = 1700000000 + seed;
   m.model.fps = 120.0;
@@ -112,6 +113,7 @@ inline void ExpectSameMotion(const StoredMotion& a, const StoredMotion& b) {
   EXPECT_EQ(a.frames, b.frames);
   EXPECT_EQ(a.point_names, b.point_names);
   EXPECT_EQ(a.point_parts, b.point_parts);
+  EXPECT_EQ(a.point_parents, b.point_parents);
   EXPECT_EQ(a.fit_settings_json, b.fit_settings_json);
   EXPECT_EQ(a.created_unix, b.created_unix);
   EXPECT_EQ(a.segmentation, b.segmentation);
@@ -178,9 +180,17 @@ inline void RawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
+// SQL that takes a current database back to schema version 6 (before the
+// rig's point parents).
+#define MOTIONDB_BACK_TO_VERSION_6                                     \
+  "ALTER TABLE motions DROP COLUMN point_parents;"
+constexpr const char* kBackToVersion6 =
+    MOTIONDB_BACK_TO_VERSION_6 "PRAGMA user_version = 6;";
+
 // SQL that takes a current database back to schema version 5 (before the
 // segments' center kind and p0).
 #define MOTIONDB_BACK_TO_VERSION_5                                     \
+  MOTIONDB_BACK_TO_VERSION_6                                           \
   "ALTER TABLE segments DROP COLUMN center_kind;"                      \
   "ALTER TABLE segments DROP COLUMN center_p0;"
 constexpr const char* kBackToVersion5 =

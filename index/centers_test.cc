@@ -29,7 +29,7 @@ TEST(CentersTest, MigratesVersionFiveDatabaseReadingHarmonicCenters) {
   auto c = OpenOrDie(path);
   CatalogStats stats;
   ASSERT_TRUE(c->Stats(&stats).ok());
-  EXPECT_EQ(stats.schema_version, 6);
+  EXPECT_EQ(stats.schema_version, 7);
   EXPECT_EQ(stats.integrity, "ok");
   StoredMotion got;
   ASSERT_TRUE(c->GetMotion("old", &got).ok());
@@ -38,7 +38,8 @@ TEST(CentersTest, MigratesVersionFiveDatabaseReadingHarmonicCenters) {
     EXPECT_EQ(s.basis.centers, CenterKind::kHarmonic);
     EXPECT_EQ(s.basis.center_p0, 0.0);
   }
-  // Everything else is as stored.
+  // Everything else is as stored, but for the parents of version 7.
+  m.point_parents.clear();
   for (SegmentModel& s : m.model.segments) {
     s.basis.centers = CenterKind::kHarmonic;
     s.basis.center_p0 = 0.0;

@@ -78,9 +78,23 @@ Motion AsMotion(const StoredMotion& stored, Eigen::MatrixXd positions) {
   motion.fps = stored.fps;
   motion.point_names = stored.point_names;
   motion.point_parts = stored.point_parts;
+  motion.point_parents = stored.point_parents;
   if (motion.point_parts.empty()) motion.point_parts.assign(stored.point_names.size(), -1);
   motion.positions = std::move(positions);
   return motion;
+}
+
+// The fields of `motion` a StoredMotion keeps as they are (AsMotion's
+// inverse, without label and positions).
+void CopyMotionFields(const Motion& motion, StoredMotion* m) {
+  m->name = motion.name;
+  m->source_file = motion.source_file;
+  m->source_format = motion.source_format;
+  m->fps = motion.fps;
+  m->frames = motion.frames();
+  m->point_names = motion.point_names;
+  m->point_parts = motion.point_parts;
+  m->point_parents = motion.point_parents;
 }
 
 // Fits `motion` and computes everything it is retrieved by into `m`.
@@ -233,15 +247,9 @@ Status MotionStore::Ingest(const Motion& motion, const std::string& content_hash
   // The expensive part runs without any lock held.
   StoredMotion m;
   MOTIONDB_RETURN_IF_ERROR(FitAndDescribe(motion, options, &m));
-  m.name = motion.name;
+  CopyMotionFields(motion, &m);
   m.label = options.label.empty() ? motion.label : options.label;
-  m.source_file = motion.source_file;
-  m.source_format = motion.source_format;
   m.content_hash = content_hash;
-  m.fps = motion.fps;
-  m.frames = motion.frames();
-  m.point_names = motion.point_names;
-  m.point_parts = motion.point_parts;
   if (options.keep_source) m.source = motion.positions;
   m.created_unix = std::chrono::duration_cast<std::chrono::seconds>(
                        std::chrono::system_clock::now().time_since_epoch())

@@ -288,7 +288,7 @@ TEST(MotionStoreTest, StatsWhileIngesting) {
   EXPECT_EQ(stats.indexed_windows, kMotions * kWindowScales);
   EXPECT_EQ(stats.catalog.integrity, "ok");
   EXPECT_GT(stats.catalog.db_bytes, 0);
-  EXPECT_EQ(stats.catalog.schema_version, 6);
+  EXPECT_EQ(stats.catalog.schema_version, 7);
   RecordProperty("stats_calls", calls);
 }
 
