@@ -169,6 +169,7 @@ void StoredMotionToProto(const StoredMotion& motion, v1::MotionInfo* out) {
           motion.point_names[i]);
     }
   }
+  for (int parent : motion.point_parents) out->add_point_parents(parent);
   const MotionModel& model = motion.model;
   if (!model.segments.empty()) {
     const BasisSpec& basis = model.segments.front().basis;

@@ -275,6 +275,11 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
   const json info = json::parse(res->body);
   EXPECT_EQ(info["frames"], 180);
   EXPECT_EQ(info["body_parts"].size(), 6u);
+  // The BVH's hierarchy, as the reader gave it: the root first.
+  const Motion walk = testing_util::SynthMotion("walk", 3.0, 7, "walk");
+  ASSERT_FALSE(walk.point_parents.empty());
+  EXPECT_EQ(info["point_parents"], json(walk.point_parents));
+  EXPECT_EQ(info["point_parents"][0], -1);
   for (const char* what : {"frames", "recording"}) {
     SCOPED_TRACE(what);
     res = client_->Get(std::string("/api/motions/walk/") + what);

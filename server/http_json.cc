@@ -99,6 +99,7 @@ json MotionInfoToJson(const v1::MotionInfo& info) {
               {"segmentation", info.segmentation()},
               {"has_source", info.has_source()}};
   if (info.point_names_size() > 0) out["point_names"] = info.point_names();
+  if (info.point_parents_size() > 0) out["point_parents"] = info.point_parents();
   if (!info.body_parts().empty()) {
     json parts = json::object();
     for (const auto& [part, list] : info.body_parts()) parts[part] = list.names();
