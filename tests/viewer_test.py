@@ -1,16 +1,28 @@
 #!/usr/bin/env python3
 """The browser viewer in headless Chromium against a real motiondb-server.
 
-Ingests a synthetic corpus, serves it with --http and --token, and opens the
-page with ?motion=...&weights=...&hit=0&phase=... (the page moves those
-sliders through their input events, opens hit 0 beside the query and
-pauses). Chromium writes a screenshot and the final DOM; the test checks
-that the page loaded with no console or page errors, that the canvas shows
-the recorded, reconstructed and hit skeletons (pixel colours of the
-screenshot), and that the hit order after the sliders moved is the order
-`motiondb query --weights` (gRPC) gives for those weights, and differs from
-the default order. The screenshot is kept in $MOTIONDB_BINARY_DIR/
-test-artifacts/. Exit 77 (skipped) when Chromium is missing, unless CI is set.
+Ingests a synthetic corpus (and CMU 85_12, a marker take, from the shared
+data), serves it with --http and --token, and opens the page twice:
+
+- hits: ?motion=...&weights=...&hit=0&phase=0.3 (the page moves those
+  sliders, opens hit 0 beside the query and pauses). The hit order must be
+  the one `motiondb query --weights` (gRPC) gives for those weights, and
+  differ from the default order; the canvas must show the recorded,
+  reconstructed and hit skeletons (pixel colours of the screenshot).
+- markers: 85_12 paused at 40 %.
+
+On every page the recorded and the reconstructed figure must draw the same
+bones, their ends within 2 px at the page's camera; on the synthetic (BVH)
+takes those bones are the rig's (point_parents); on 85_12 every bone must
+join markers whose distance stays nearly constant over the take, and the
+screenshot must show the reconstruction's colour along its bones (drawn on
+top, not split by depth against its recording) and the recording's joints.
+
+The test serves a copy of build/viewer with tests/viewer_probe.js added,
+which reports the requests the page sends and what it draws. Screenshots
+and DOMs are kept in $MOTIONDB_BINARY_DIR/test-artifacts/ (viewer.png is
+the hits page). Exit 77 (skipped) when Chromium is missing, unless CI is
+set; without the shared data the markers page is skipped (CI: a failure).
 """
 import html.parser
 import json
@@ -20,8 +32,15 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.request
 
-BIN = os.environ.get("MOTIONDB_BINARY_DIR", os.path.join(os.path.dirname(__file__), "..", "build"))
+import viewer_checks
+
+SOURCE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+BIN = os.environ.get("MOTIONDB_BINARY_DIR", os.path.join(SOURCE, "build"))
+DATA = os.environ.get("MOTIONDB_DATA") or os.path.join(SOURCE, "..", "shared", "data")
+MARKER_TAKE = "numediart_mocaprecovery/85_12.c3d"
+CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 TOKEN = "viewer-test-token"
 QUERY_MOTION = "synth_walk_000"
 # Tried in order: the first that reorders the default hits is used.
@@ -31,9 +50,6 @@ WEIGHT_SETS = [
     {"left_arm": 2, "right_arm": 2, "left_leg": 0.2, "right_leg": 0.2},
     {"head": 2, "trunk": 0, "left_arm": 0, "right_arm": 0},
 ]
-# viewer/viewer.js COLORS.
-RECONSTRUCTED = (255, 159, 64)
-HIT = (94, 200, 255)
 
 
 def find_chromium():
@@ -50,15 +66,32 @@ def run(args):
     return proc.stdout
 
 
+def probed_root(tmp):
+    """A copy of build/viewer whose page loads tests/viewer_probe.js first."""
+    root = os.path.join(tmp, "viewer")
+    shutil.copytree(os.path.join(BIN, "viewer"), root)
+    shutil.copy(os.path.join(SOURCE, "tests", "viewer_probe.js"), root)
+    index = os.path.join(root, "index.html")
+    with open(index) as f:
+        page = f.read()
+    three = '<script src="three.min.js"></script>'
+    if three not in page:
+        raise AssertionError("index.html no longer loads three.min.js as the test expects")
+    with open(index, "w") as f:
+        f.write(page.replace(three, three + '\n<script src="viewer_probe.js"></script>', 1))
+    return root
+
+
 class Server:
     """motiondb-server with --http on free loopback ports."""
 
-    def __init__(self, db, log_dir):
+    def __init__(self, db, log_dir, http_root):
         self.out = open(os.path.join(log_dir, "server.out"), "w+")
         self.err = open(os.path.join(log_dir, "server.err"), "w+")
         self.proc = subprocess.Popen(
             [os.path.join(BIN, "motiondb-server"), "--db", db, "--listen", "127.0.0.1:0",
-             "--http", "127.0.0.1:0", "--token", TOKEN], stdout=self.out, stderr=self.err)
+             "--http", "127.0.0.1:0", "--http-root", http_root, "--token", TOKEN],
+            stdout=self.out, stderr=self.err)
         deadline = time.time() + 30
         while time.time() < deadline:
             self.out.seek(0)
@@ -72,6 +105,12 @@ class Server:
                 raise AssertionError("server exited: " + self.err.read())
             time.sleep(0.02)
         raise AssertionError("server printed no 'http on' line")
+
+    def get(self, path):
+        request = urllib.request.Request("http://%s%s" % (self.http, path),
+                                         headers={"Authorization": "Bearer " + TOKEN})
+        with urllib.request.urlopen(request, timeout=60) as reply:
+            return json.loads(reply.read())
 
     def stop(self):
         self.proc.terminate()
@@ -118,32 +157,6 @@ def grpc_order(server, weights):
     return [(h["motion"], h["segment"], h["start"], h["end"]) for h in hits]
 
 
-def count_colour(image, rgb, tolerance=40):
-    import numpy
-    pixels = (image[:, :, :3] * 255.0).astype(numpy.int32)
-    diff = numpy.abs(pixels - numpy.array(rgb)).max(axis=2)
-    return int((diff <= tolerance).sum())
-
-
-def check_screenshot(path, failures):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.image
-    image = matplotlib.image.imread(path)
-    h, w = image.shape[:2]
-    # The canvas is the middle column of the page (side panels 276 px).
-    canvas = image[20:h - 80, 300:w - 300]
-    import numpy
-    lit = int((canvas[:, :, :3].max(axis=2) > 0.35).sum())
-    if lit < 300:
-        failures.append("canvas looks blank: %d lit pixels" % lit)
-    for name, rgb in (("reconstructed", RECONSTRUCTED), ("hit", HIT)):
-        n = count_colour(canvas, rgb)
-        if n < 50:
-            failures.append("no %s skeleton on the canvas (%d pixels of its colour)" % (name, n))
-    return lit
-
-
 def console_problems(stderr):
     bad = []
     for line in stderr.splitlines():
@@ -154,27 +167,111 @@ def console_problems(stderr):
     return bad
 
 
+class Page:
+    """One page load: its DOM, probe report and screenshot; `failures` gets
+    what went wrong, prefixed by the page's name."""
+
+    def __init__(self, chromium, server, tmp, name, query, failures):
+        artifacts = os.path.join(BIN, "test-artifacts")
+        os.makedirs(artifacts, exist_ok=True)
+        stem = "viewer" if name == "hits" else "viewer-" + name
+        self.shot = os.path.join(artifacts, stem + ".png")
+        if os.path.exists(self.shot):
+            os.remove(self.shot)
+        self.name, self.failures = name, failures
+        url = "http://%s/?%s#token=%s" % (server.http, query, TOKEN)
+        browser = subprocess.run(
+            [chromium, "--headless=new", "--no-sandbox", "--disable-gpu",
+             "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--hide-scrollbars",
+             "--window-size=1280,800", "--virtual-time-budget=30000", "--enable-logging=stderr",
+             "--v=0", "--no-first-run", "--user-data-dir=" + os.path.join(tmp, "profile-" + name),
+             "--screenshot=" + self.shot, "--dump-dom", url],
+            capture_output=True, text=True, timeout=150)
+        with open(os.path.join(artifacts, stem + ".dom.html"), "w") as f:
+            f.write(browser.stdout)
+        with open(os.path.join(artifacts, stem + ".chromium.log"), "w") as f:
+            f.write(browser.stderr)
+        self.dom = DomReader()
+        self.dom.feed(browser.stdout)
+        self.probe = json.loads(self.dom.body.get("data-probe") or "{}")
+        if self.dom.body.get("data-state") != "ready":
+            self.fail("page never became ready: body %s" % sorted(self.dom.body))
+        if self.dom.errors:
+            self.fail("page errors: %s" % self.dom.errors)
+        for line in console_problems(browser.stderr):
+            self.fail("console: " + line)
+        if not self.probe:
+            self.fail("the probe reported nothing")
+        self.image = None
+        if not os.path.exists(self.shot):
+            self.fail("no screenshot written: %s" % browser.stderr[-2000:])
+        else:
+            self.image = viewer_checks.read_image(self.shot)
+
+    def fail(self, text):
+        self.failures.append("%s: %s" % (self.name, text))
+
+    def check(self, problems):
+        for p in problems:
+            self.fail(p)
+
+
+def check_hits_page(page, weights, expected, default):
+    if page.dom.hits != expected:
+        page.fail("hits after moving the sliders %s\n  differ from gRPC's %s" %
+                  (page.dom.hits, expected))
+    if page.dom.hits == default:
+        page.fail("moving the sliders did not change the hit order")
+    if page.dom.body.get("data-hit") != expected[0][0]:
+        page.fail("hit 0 not opened: body %s" % page.dom.body)
+    if page.image is not None:
+        page.check(viewer_checks.colours_shown(
+            page.image, page.probe,
+            {"reconstructed": viewer_checks.RECONSTRUCTED, "hit": viewer_checks.HIT}))
+
+
+def check_figures(page, server, motion):
+    """One bone set for both figures, overlaid; the rig's bones when the
+    motion has a hierarchy, else bones that keep their length."""
+    page.check(viewer_checks.figures_overlay(page.probe, 2.0))
+    if page.probe.get("point_parents"):
+        page.check(viewer_checks.rig_bones(page.probe))
+    else:
+        recording = server.get("/api/motions/%s/recording" % motion)
+        page.check(viewer_checks.bones_keep_length(page.probe, recording, 0.35))
+    page.check(viewer_checks.reconstruction_on_top(page.probe))
+
+
+def ingest_corpus(server, tmp):
+    corpus = os.path.join(tmp, "synth")
+    run([os.path.join(BIN, "motiondb"), "synth", "--out", corpus, "--count", "8",
+         "--seed", "3", "--max-seconds", "5"])
+    for style in sorted(os.listdir(corpus)):
+        if os.path.isdir(os.path.join(corpus, style)):
+            run([os.path.join(BIN, "motiondb"), "ingest", os.path.join(corpus, style),
+                 "--server", server.grpc, "--token", TOKEN, "--label", style])
+
+
 def main():
     chromium = find_chromium()
     if chromium is None:
-        ci = os.environ.get("CI", "").lower() in ("1", "true", "yes")
         print("chromium not found (Debian package 'chromium'; scripts/install-deps.sh)%s" %
-              ("; CI requires it" if ci else ": skipped"))
-        return 1 if ci else 77
+              ("; CI requires it" if CI else ": skipped"))
+        return 1 if CI else 77
     tmp = tempfile.mkdtemp(prefix="motiondb-viewer-test")
-    artifacts = os.path.join(BIN, "test-artifacts")
-    os.makedirs(artifacts, exist_ok=True)
     server = None
     started = time.time()
+    failures = []
     try:
-        corpus = os.path.join(tmp, "synth")
-        run([os.path.join(BIN, "motiondb"), "synth", "--out", corpus, "--count", "8",
-             "--seed", "3", "--max-seconds", "5"])
-        server = Server(os.path.join(tmp, "db.sqlite"), tmp)
-        for style in sorted(os.listdir(corpus)):
-            if os.path.isdir(os.path.join(corpus, style)):
-                run([os.path.join(BIN, "motiondb"), "ingest", os.path.join(corpus, style),
-                     "--server", server.grpc, "--token", TOKEN, "--label", style])
+        server = Server(os.path.join(tmp, "db.sqlite"), tmp, probed_root(tmp))
+        ingest_corpus(server, tmp)
+        marker_take = os.path.join(DATA, MARKER_TAKE)
+        have_markers = os.path.exists(marker_take)
+        if have_markers:
+            run([os.path.join(BIN, "motiondb"), "ingest", marker_take, "--server", server.grpc,
+                 "--token", TOKEN])
+        elif CI:
+            failures.append("no %s (set MOTIONDB_DATA)" % marker_take)
         default = grpc_order(server, None)
         weights, expected = None, None
         for candidate in WEIGHT_SETS:
@@ -186,45 +283,19 @@ def main():
             print("FAIL: no weight set reorders the hits of %s" % QUERY_MOTION)
             return 1
         setup_s = time.time() - started
-        shot = os.path.join(artifacts, "viewer.png")
-        if os.path.exists(shot):
-            os.remove(shot)
-        url = "http://%s/?motion=%s&weights=%s&hit=0&phase=0.3#token=%s" % (
-            server.http, QUERY_MOTION, ",".join("%s:%g" % kv for kv in weights.items()), TOKEN)
-        browser = subprocess.run(
-            [chromium, "--headless=new", "--no-sandbox", "--disable-gpu",
-             "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--hide-scrollbars",
-             "--window-size=1280,800", "--virtual-time-budget=30000", "--enable-logging=stderr",
-             "--v=0", "--no-first-run", "--user-data-dir=" + os.path.join(tmp, "profile"),
-             "--screenshot=" + shot, "--dump-dom", url],
-            capture_output=True, text=True, timeout=90)
-        with open(os.path.join(artifacts, "viewer.dom.html"), "w") as f:
-            f.write(browser.stdout)
-        with open(os.path.join(artifacts, "viewer.chromium.log"), "w") as f:
-            f.write(browser.stderr)
-        failures = []
-        dom = DomReader()
-        dom.feed(browser.stdout)
-        if dom.body.get("data-state") != "ready":
-            failures.append("page never became ready: body %s" % dom.body)
-        if dom.errors:
-            failures.append("page errors: %s" % dom.errors)
-        failures += ["console: " + line for line in console_problems(browser.stderr)]
-        if dom.hits != expected:
-            failures.append("hits after moving the sliders %s\n  differ from gRPC's %s" %
-                            (dom.hits, expected))
-        if dom.hits == default:
-            failures.append("moving the sliders did not change the hit order")
-        if dom.body.get("data-hit") != expected[0][0]:
-            failures.append("hit 0 not opened: body %s" % dom.body)
-        lit = 0
-        if not os.path.exists(shot):
-            failures.append("no screenshot written: %s" % browser.stderr[-2000:])
+
+        page = Page(chromium, server, tmp, "hits", "motion=%s&weights=%s&hit=0&phase=0.3" % (
+            QUERY_MOTION, ",".join("%s:%g" % kv for kv in weights.items())), failures)
+        check_hits_page(page, weights, expected, default)
+        check_figures(page, server, QUERY_MOTION)
+
+        if have_markers:
+            page = Page(chromium, server, tmp, "markers", "motion=85_12&phase=0.4", failures)
+            check_figures(page, server, "85_12")
         else:
-            lit = check_screenshot(shot, failures)
-        print("weights %s; %d hits; %d lit canvas pixels; %.1f s (server and corpus %.1f s);"
-              " screenshot %s" % (weights, len(dom.hits), lit, time.time() - started, setup_s,
-                                  shot))
+            print("skipped the marker take: no %s" % marker_take)
+        print("weights %s; %.1f s (server and corpus %.1f s); screenshots in %s" % (
+            weights, time.time() - started, setup_s, os.path.join(BIN, "test-artifacts")))
         for f in failures:
             print("FAIL:", f)
         return 1 if failures else 0

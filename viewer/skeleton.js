@@ -1,5 +1,5 @@
-// Skeleton figures drawn with three.js: bones from the body parts and the
-// point order, one line set per take (recorded, reconstructed).
+// Skeleton figures drawn with three.js: one line set per take (recorded,
+// reconstructed, hit, generated), its bones from bones.js.
 'use strict';
 
 const PARTS = ['head', 'trunk', 'left_arm', 'right_arm', 'left_leg', 'right_leg'];
@@ -12,59 +12,28 @@ function framePoint(take, frame, point) {
   return [p[i], p[i + 1], p[i + 2]];
 }
 
-// The first frame in which point `point` has data (for bone guessing).
-function firstSample(take, point) {
-  for (let f = 0; f < take.frames; f += Math.max(1, Math.floor(take.frames / 50))) {
-    const q = framePoint(take, f, point);
-    if (q) return q;
-  }
-  return null;
-}
-
-// Bones as [parent, child] point pairs. Point lists follow the skeleton's
-// hierarchy (BVH/ASF order: a parent comes before its children), so each
-// point's parent is the nearest earlier point of its own body part or of
-// the trunk; a point without such a candidate takes the nearest earlier one.
-function guessBones(info, take) {
-  const names = take.point_names;
-  const partOf = {};
-  for (const part of Object.keys(info.body_parts || {})) {
-    for (const n of info.body_parts[part]) partOf[n] = part;
-  }
-  const rest = names.map((_, i) => firstSample(take, i));
-  const bones = [];
-  for (let i = 1; i < names.length; ++i) {
-    if (!rest[i]) continue;
-    let best = -1, bestD = Infinity, anyBest = -1, anyD = Infinity;
-    for (let j = 0; j < i; ++j) {
-      if (!rest[j]) continue;
-      const d = Math.hypot(rest[i][0] - rest[j][0], rest[i][1] - rest[j][1],
-                           rest[i][2] - rest[j][2]);
-      const samePart = partOf[names[j]] === partOf[names[i]] || partOf[names[j]] === 'trunk';
-      if (samePart && d < bestD) { best = j; bestD = d; }
-      if (d < anyD) { anyBest = j; anyD = d; }
-    }
-    const parent = best >= 0 ? best : anyBest;
-    if (parent >= 0) bones.push([parent, i]);
-  }
-  return bones;
-}
-
-// One take drawn as line segments (bones) and points (joints).
+// One take drawn as line segments (bones) and points (joints) of
+// `style.color`, `style.size` px points. Figures are drawn without depth
+// test, in `style.layer` order (higher on top): a reconstruction within a
+// millimetre of its recording must not split into pieces of either colour
+// as their depths interleave.
 class TakeDrawing {
-  constructor(scene, take, bones, color) {
+  constructor(scene, take, bones, style) {
     this.take = take;
     this.bones = bones;
+    const color = style.color;
     this.offset = [0, 0, 0];
     const lineGeo = new THREE.BufferGeometry();
     lineGeo.setAttribute('position',
       new THREE.BufferAttribute(new Float32Array(bones.length * 6), 3));
-    this.lines = new THREE.LineSegments(lineGeo, new THREE.LineBasicMaterial({ color }));
+    const flat = { color, depthTest: false, depthWrite: false };
+    this.lines = new THREE.LineSegments(lineGeo, new THREE.LineBasicMaterial(flat));
     const pointGeo = new THREE.BufferGeometry();
     pointGeo.setAttribute('position',
       new THREE.BufferAttribute(new Float32Array(take.point_names.length * 3), 3));
     this.points = new THREE.Points(pointGeo,
-      new THREE.PointsMaterial({ color, size: 4, sizeAttenuation: false }));
+      new THREE.PointsMaterial({ ...flat, size: style.size || 4, sizeAttenuation: false }));
+    this.lines.renderOrder = this.points.renderOrder = style.layer || 1;
     this.lines.frustumCulled = false;
     this.points.frustumCulled = false;
     scene.add(this.lines);
@@ -106,8 +75,10 @@ class TakeDrawing {
   dispose(scene) {
     scene.remove(this.lines);
     scene.remove(this.points);
-    this.lines.geometry.dispose();
-    this.points.geometry.dispose();
+    for (const o of [this.lines, this.points]) {
+      o.geometry.dispose();
+      o.material.dispose();
+    }
   }
 }
 

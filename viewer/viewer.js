@@ -13,6 +13,13 @@ if (token) sessionStorage.setItem('motiondb-token', token);
 
 const $ = (id) => document.getElementById(id);
 const COLORS = { recorded: 0xe8e8e8, reconstructed: 0xff9f40, hit: 0x5ec8ff };
+// The reconstruction is drawn over its recording, whose larger joints
+// stay visible around it.
+const STYLES = {
+  recorded: { color: COLORS.recorded, size: 7, layer: 1 },
+  reconstructed: { color: COLORS.reconstructed, size: 4, layer: 2 },
+  hit: { color: COLORS.hit, size: 4, layer: 1 },
+};
 
 function reportError(text) {
   const li = document.createElement('li');
@@ -204,18 +211,17 @@ async function selectMotion(name) {
   clearFigure(player.query);
   clearFigure(player.hit);
   player.hit = null;
+  // One bone set for every figure of the motion.
   const base = takes.recorded || takes.reconstructed;
-  const bones = guessBones(takes.info, base);
+  const { bones, source } = motionBones(takes.info, base);
   const figure = { info: takes.info, drawings: [], bones, base };
-  if (takes.recorded) {
-    figure.recorded = new TakeDrawing(scene, takes.recorded, bones, COLORS.recorded);
-    figure.drawings.push(figure.recorded);
+  for (const kind of ['recorded', 'reconstructed']) {
+    if (!takes[kind]) continue;
+    figure[kind] = new TakeDrawing(scene, takes[kind],
+                                   bonesForTake(bones, base.point_names, takes[kind]), STYLES[kind]);
+    figure.drawings.push(figure[kind]);
   }
-  if (takes.reconstructed) {
-    figure.reconstructed = new TakeDrawing(scene, takes.reconstructed, bones,
-                                           COLORS.reconstructed);
-    figure.drawings.push(figure.reconstructed);
-  }
+  document.body.dataset.bones = source;
   player.query = figure;
   player.phase = 0;
   frameOn(base, 0);
@@ -233,7 +239,7 @@ async function selectHit(index) {
   const takes = await loadTakes(hit.motion, false);
   clearFigure(player.hit);
   const take = takes.recorded || takes.reconstructed;
-  const drawing = new TakeDrawing(scene, take, guessBones(takes.info, take), COLORS.hit);
+  const drawing = new TakeDrawing(scene, take, motionBones(takes.info, take).bones, STYLES.hit);
   const size = frameOn(player.query.base, 0);
   const shift = 1.1 * size;
   drawing.offset = [shift, 0, 0];
