@@ -1,12 +1,22 @@
 // Test probe of tests/viewer_test.py, not part of the viewer: the test
 // serves a copy of the page with this script loaded before the viewer's
-// own. While the page is ready it writes into body[data-probe] (JSON)
-// what the figures draw, projected to page pixels with the page's camera,
-// and the rendered pixels around the query's figures (read from the
-// canvas itself: the screenshot may stretch it).
+// own. It records the query requests the page sends and, while the page
+// is ready, writes into body[data-probe] (JSON) what the figures draw,
+// projected to page pixels with the page's camera, the rendered pixels
+// around the query's figures (read from the canvas itself: the
+// screenshot may stretch it), and the weights shown.
 'use strict';
 
 (() => {
+  const log = { queries: [] };
+  const realFetch = window.fetch.bind(window);
+  window.fetch = async (path, options) => {
+    if (String(path).startsWith('/api/query') && options && options.body) {
+      log.queries.push(JSON.parse(options.body));
+    }
+    return realFetch(path, options);
+  };
+
   // Page pixel [x, y] of world point (x, y, z) through the page's camera.
   function toPage(x, y, z) {
     const canvas = document.getElementById('view');
@@ -92,7 +102,11 @@
   }
 
   function report() {
-    const out = { figures: {} };
+    const out = { queries: log.queries, weights: {}, figures: {} };
+    for (const part of PARTS) {
+      const el = document.getElementById('wv-' + part);
+      if (el) out.weights[part] = el.tagName === 'INPUT' ? el.value : el.textContent;
+    }
     const q = player.query;
     if (q) {
       out.motion = q.info.name;

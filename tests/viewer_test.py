@@ -2,13 +2,15 @@
 """The browser viewer in headless Chromium against a real motiondb-server.
 
 Ingests a synthetic corpus (and CMU 85_12, a marker take, from the shared
-data), serves it with --http and --token, and opens the page twice:
+data), serves it with --http and --token, and opens the page three times:
 
-- hits: ?motion=...&weights=...&hit=0&phase=0.3 (the page moves those
-  sliders, opens hit 0 beside the query and pauses). The hit order must be
+- hits: ?motion=...&weights=...&hit=0&phase=0.3 (the page types those
+  weights, opens hit 0 beside the query and pauses). The hit order must be
   the one `motiondb query --weights` (gRPC) gives for those weights, and
   differ from the default order; the canvas must show the recorded,
   reconstructed and hit skeletons (pixel colours of the screenshot).
+- weights: &weights=left_arm:3 (beyond the slider's old end, 2). The
+  weight box must show 3 and the query must send 3.
 - markers: 85_12 paused at 40 %.
 
 On every page the recorded and the reconstructed figure must draw the same
@@ -218,16 +220,26 @@ class Page:
 
 def check_hits_page(page, weights, expected, default):
     if page.dom.hits != expected:
-        page.fail("hits after moving the sliders %s\n  differ from gRPC's %s" %
+        page.fail("hits after typing the weights %s\n  differ from gRPC's %s" %
                   (page.dom.hits, expected))
     if page.dom.hits == default:
-        page.fail("moving the sliders did not change the hit order")
+        page.fail("typing the weights did not change the hit order")
     if page.dom.body.get("data-hit") != expected[0][0]:
         page.fail("hit 0 not opened: body %s" % page.dom.body)
     if page.image is not None:
         page.check(viewer_checks.colours_shown(
             page.image, page.probe,
             {"reconstructed": viewer_checks.RECONSTRUCTED, "hit": viewer_checks.HIT}))
+
+
+def check_weights_page(page):
+    shown = page.probe.get("weights", {}).get("left_arm")
+    if shown is None or float(shown) != 3:
+        page.fail("the left_arm weight shows %r, not 3" % shown)
+    queries = page.probe.get("queries", [])
+    sent = queries[-1].get("weights", {}).get("left_arm") if queries else None
+    if sent != 3:
+        page.fail("the last query sent left_arm weight %r, not 3" % sent)
 
 
 def check_figures(page, server, motion):
@@ -287,6 +299,11 @@ def main():
         page = Page(chromium, server, tmp, "hits", "motion=%s&weights=%s&hit=0&phase=0.3" % (
             QUERY_MOTION, ",".join("%s:%g" % kv for kv in weights.items())), failures)
         check_hits_page(page, weights, expected, default)
+        check_figures(page, server, QUERY_MOTION)
+
+        page = Page(chromium, server, tmp, "weights",
+                    "motion=%s&weights=left_arm:3&phase=0.5" % QUERY_MOTION, failures)
+        check_weights_page(page)
         check_figures(page, server, QUERY_MOTION)
 
         if have_markers:

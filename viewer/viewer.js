@@ -1,7 +1,7 @@
 // MotionDB viewer: motion list, skeleton player, query panel. Talks only to
 // the server that served it (/api/..., server/http_gateway.h).
 // URL parameters (also used by tests/viewer_test.py): ?motion=NAME loads a
-// motion, &weights=part:w,... then moves those sliders, &hit=I opens hit I,
+// motion, &weights=part:w,... then types those weights, &hit=I opens hit I,
 // &phase=X pauses at X in [0, 1]; #token=T sends T as the bearer token.
 // document.body.dataset.state becomes "ready" once all of that is shown.
 'use strict';
@@ -254,16 +254,45 @@ async function selectHit(index) {
 
 const query = { seq: 0, timer: null, inFlight: 0, hits: [] };
 
+// Weight slider positions: 0 is weight 0, p > 0 is 10^((p - 120) / 40)
+// to three digits, so 120 is 1, 200 is 100 and one step is 6 %. The box
+// beside a slider takes any number >= 0 (the API's range) and always
+// shows the weight the next query sends.
+const WEIGHT_STEPS = 200;
+const weights = {};
+
+function sliderToWeight(p) {
+  return p <= 0 ? 0 : Number(Math.pow(10, (p - 120) / 40).toPrecision(3));
+}
+
+function weightToSlider(w) {
+  if (w <= 0) return 0;
+  return Math.max(1, Math.min(WEIGHT_STEPS, Math.round(120 + 40 * Math.log10(w))));
+}
+
 function buildWeightSliders() {
   for (const part of PARTS) {
+    weights[part] = 1;
     const row = document.createElement('label');
     row.className = 'weight';
-    row.innerHTML = '<span>' + part + '</span><input type="range" min="0" max="2" step="0.05"' +
-      ' value="1" id="w-' + part + '"><span id="wv-' + part + '">1.00</span>';
+    row.innerHTML = '<span>' + part + '</span><input type="range" min="0" max="' + WEIGHT_STEPS +
+      '" step="1" value="120" id="w-' + part + '"><input type="number" min="0" step="any"' +
+      ' value="1" id="wv-' + part + '" title="weight of ' + part + ' (any number >= 0)">';
     $('weights').appendChild(row);
-    const slider = row.querySelector('input');
+    const slider = $('w-' + part), box = $('wv-' + part);
     slider.addEventListener('input', () => {
-      $('wv-' + part).textContent = Number(slider.value).toFixed(2);
+      weights[part] = sliderToWeight(Number(slider.value));
+      box.value = String(weights[part]);
+      box.classList.remove('invalid');
+      scheduleQuery();
+    });
+    box.addEventListener('input', () => {
+      const w = box.value.trim() === '' ? NaN : Number(box.value);
+      const ok = Number.isFinite(w) && w >= 0;
+      box.classList.toggle('invalid', !ok);
+      if (!ok) return;  // the last valid weight stays in use
+      weights[part] = w;
+      slider.value = String(weightToSlider(w));
       scheduleQuery();
     });
   }
@@ -275,9 +304,7 @@ function scheduleQuery() {
 }
 
 function currentWeights() {
-  const w = {};
-  for (const part of PARTS) w[part] = Number($('w-' + part).value);
-  return w;
+  return { ...weights };
 }
 
 async function runQuery() {
@@ -388,8 +415,8 @@ async function whenQueryIdle() {
   while (query.timer !== null || query.inFlight > 0) await sleep(20);
 }
 
-// Applies the URL parameters as a user would: moving sliders fires their
-// input events, so the query path is the interactive one.
+// Applies the URL parameters as a user would: typed weights fire their
+// boxes' input events, so the query path is the interactive one.
 async function applyUrlParameters() {
   const motion = params.get('motion');
   if (!motion) return;
@@ -397,10 +424,10 @@ async function applyUrlParameters() {
   if (params.get('weights')) {
     for (const pair of params.get('weights').split(',')) {
       const [part, value] = pair.split(':');
-      const slider = $('w-' + part);
-      if (!slider) throw new Error('weights: unknown part ' + part);
-      slider.value = value;
-      slider.dispatchEvent(new Event('input'));
+      const box = $('wv-' + part);
+      if (!box) throw new Error('weights: unknown part ' + part);
+      box.value = value;
+      box.dispatchEvent(new Event('input'));
     }
     await whenQueryIdle();
   }
