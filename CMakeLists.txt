@@ -261,7 +261,7 @@ if(MOTIONDB_BUILD_TESTS)
     # skipped: no chromium outside CI). Screenshots go to test-artifacts/.
     add_test(NAME viewer_test
       COMMAND ${MOTIONDB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tests/viewer_test.py)
-    set_tests_properties(viewer_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+    set_tests_properties(viewer_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
       ENVIRONMENT "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()

@@ -8,6 +8,7 @@ import numpy
 RECORDED = (232, 232, 232)
 RECONSTRUCTED = (255, 159, 64)
 HIT = (94, 200, 255)
+GENERATED = (125, 220, 111)
 
 
 def read_image(path):
@@ -149,3 +150,13 @@ def reconstruction_on_top(probe, share=0.9):
     if shown < share * len(joints):
         problems.append("the recording shows at %d of its %d joints" % (shown, len(joints)))
     return problems
+
+
+def figure_on_canvas(probe, name):
+    """Figure `name` has joints, nearly all of them on the canvas."""
+    points = probe["figures"][name]["points"]
+    left, top, right, bottom = probe["canvas"]
+    inside = sum(left <= x <= right and top <= y <= bottom for x, y in points)
+    if len(points) < 5 or inside < 0.9 * len(points):
+        return ["%s figure: %d of %d joints on the canvas" % (name, inside, len(points))]
+    return []

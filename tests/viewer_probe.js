@@ -1,20 +1,26 @@
 // Test probe of tests/viewer_test.py, not part of the viewer: the test
 // serves a copy of the page with this script loaded before the viewer's
-// own. It records the query requests the page sends and, while the page
-// is ready, writes into body[data-probe] (JSON) what the figures draw,
-// projected to page pixels with the page's camera, the rendered pixels
-// around the query's figures (read from the canvas itself: the
-// screenshot may stretch it), and the weights shown.
+// own. It records the query requests and the generated takes the page
+// fetches and, while the page is ready, writes into body[data-probe]
+// (JSON) what the figures draw, projected to page pixels with the page's
+// camera, the rendered pixels around the query's figures (read from the
+// canvas itself: the screenshot may stretch it), and the weights shown.
 'use strict';
 
 (() => {
-  const log = { queries: [] };
+  const log = { queries: [], takes: [] };
   const realFetch = window.fetch.bind(window);
   window.fetch = async (path, options) => {
-    if (String(path).startsWith('/api/query') && options && options.body) {
+    const url = String(path);
+    if (url.startsWith('/api/query') && options && options.body) {
       log.queries.push(JSON.parse(options.body));
     }
-    return realFetch(path, options);
+    const res = await realFetch(path, options);
+    if (/\/(generate|extend)\?/.test(url)) {
+      const body = await res.clone().json();
+      log.takes.push({ url, status: res.status, frames: body.frames || 0 });
+    }
+    return res;
   };
 
   // Page pixel [x, y] of world point (x, y, z) through the page's camera.
@@ -102,7 +108,7 @@
   }
 
   function report() {
-    const out = { queries: log.queries, weights: {}, figures: {} };
+    const out = { queries: log.queries, takes: log.takes, weights: {}, figures: {} };
     for (const part of PARTS) {
       const el = document.getElementById('wv-' + part);
       if (el) out.weights[part] = el.tagName === 'INPUT' ? el.value : el.textContent;

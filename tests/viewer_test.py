@@ -2,15 +2,18 @@
 """The browser viewer in headless Chromium against a real motiondb-server.
 
 Ingests a synthetic corpus (and CMU 85_12, a marker take, from the shared
-data), serves it with --http and --token, and opens the page three times:
+data), serves it with --http and --token, and opens the page four times:
 
 - hits: ?motion=...&weights=...&hit=0&phase=0.3 (the page types those
   weights, opens hit 0 beside the query and pauses). The hit order must be
   the one `motiondb query --weights` (gRPC) gives for those weights, and
   differ from the default order; the canvas must show the recorded,
   reconstructed and hit skeletons (pixel colours of the screenshot).
-- weights: &weights=left_arm:3 (beyond the slider's old end, 2). The
-  weight box must show 3 and the query must send 3.
+- generate: &weights=left_arm:3&generate=tempo:1.5,seconds:4,then:OTHER.
+  The weight box must show 3 (beyond the sliders' old end, 2) and the
+  query must send 3; the generated take must arrive and be drawn beside
+  the query.
+- extend: &extend=2; the extended take must arrive and be drawn.
 - markers: 85_12 paused at 40 %.
 
 On every page the recorded and the reconstructed figure must draw the same
@@ -242,6 +245,26 @@ def check_weights_page(page):
         page.fail("the last query sent left_arm weight %r, not 3" % sent)
 
 
+def check_generated(page, route, frames_expected):
+    """The page fetched one `route` take of `frames_expected` frames and
+    plays it beside the query."""
+    takes = [t for t in page.probe.get("takes", []) if "/%s?" % route in t["url"]]
+    if len(takes) != 1 or takes[0]["status"] != 200:
+        page.fail("expected one answered %s request, got %s" % (route, takes))
+    elif takes[0]["frames"] != frames_expected:
+        page.fail("%s sent %d frames, expected %d" % (route, takes[0]["frames"], frames_expected))
+    if page.dom.body.get("data-generated") != str(frames_expected):
+        page.fail("the page reports %r generated frames" % page.dom.body.get("data-generated"))
+    if page.probe.get("side_kind") != "generated":
+        page.fail("the figure beside the query is %r, not the generated take" %
+                  page.probe.get("side_kind"))
+    else:
+        page.check(viewer_checks.figure_on_canvas(page.probe, "side"))
+    if page.image is not None:
+        page.check(viewer_checks.colours_shown(page.image, page.probe,
+                                               {"generated": viewer_checks.GENERATED}))
+
+
 def check_figures(page, server, motion):
     """One bone set for both figures, overlaid; the rig's bones when the
     motion has a hierarchy, else bones that keep their length."""
@@ -264,6 +287,15 @@ def ingest_corpus(server, tmp):
                  "--server", server.grpc, "--token", TOKEN, "--label", style])
 
 
+def other_motion(server):
+    """A stored synthetic motion of another style than the query's."""
+    names = [m["name"] for m in server.get("/api/motions")["motions"]]
+    others = [n for n in names if n.startswith("synth_") and not n.startswith("synth_walk")]
+    if not others:
+        raise AssertionError("no motion of another style in %s" % names)
+    return others[0]
+
+
 def main():
     chromium = find_chromium()
     if chromium is None:
@@ -284,6 +316,7 @@ def main():
                  "--token", TOKEN])
         elif CI:
             failures.append("no %s (set MOTIONDB_DATA)" % marker_take)
+        info = server.get("/api/motions/" + QUERY_MOTION)
         default = grpc_order(server, None)
         weights, expected = None, None
         for candidate in WEIGHT_SETS:
@@ -301,18 +334,25 @@ def main():
         check_hits_page(page, weights, expected, default)
         check_figures(page, server, QUERY_MOTION)
 
-        page = Page(chromium, server, tmp, "weights",
-                    "motion=%s&weights=left_arm:3&phase=0.5" % QUERY_MOTION, failures)
+        then = other_motion(server)
+        page = Page(chromium, server, tmp, "generate",
+                    "motion=%s&weights=left_arm:3&generate=tempo:1.5,seconds:4,then:%s"
+                    "&phase=0.5" % (QUERY_MOTION, then), failures)
         check_weights_page(page)
+        check_generated(page, "generate", round(4 * info["fps"]))
         check_figures(page, server, QUERY_MOTION)
+
+        page = Page(chromium, server, tmp, "extend",
+                    "motion=%s&extend=2&phase=0.9" % QUERY_MOTION, failures)
+        check_generated(page, "extend", info["frames"] + round(2 * info["fps"]))
 
         if have_markers:
             page = Page(chromium, server, tmp, "markers", "motion=85_12&phase=0.4", failures)
             check_figures(page, server, "85_12")
         else:
             print("skipped the marker take: no %s" % marker_take)
-        print("weights %s; %.1f s (server and corpus %.1f s); screenshots in %s" % (
-            weights, time.time() - started, setup_s, os.path.join(BIN, "test-artifacts")))
+        print("weights %s; then %s; %.1f s (server and corpus %.1f s); screenshots in %s" % (
+            weights, then, time.time() - started, setup_s, os.path.join(BIN, "test-artifacts")))
         for f in failures:
             print("FAIL:", f)
         return 1 if failures else 0

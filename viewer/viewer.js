@@ -2,6 +2,8 @@
 // the server that served it (/api/..., server/http_gateway.h).
 // URL parameters (also used by tests/viewer_test.py): ?motion=NAME loads a
 // motion, &weights=part:w,... then types those weights, &hit=I opens hit I,
+// &generate=tempo:T,seconds:S,then:NAME presses Generate with those
+// settings (each optional), &extend=S presses Extend by S seconds,
 // &phase=X pauses at X in [0, 1]; #token=T sends T as the bearer token.
 // document.body.dataset.state becomes "ready" once all of that is shown.
 'use strict';
@@ -12,13 +14,14 @@ let token = hashParams.get('token') || sessionStorage.getItem('motiondb-token') 
 if (token) sessionStorage.setItem('motiondb-token', token);
 
 const $ = (id) => document.getElementById(id);
-const COLORS = { recorded: 0xe8e8e8, reconstructed: 0xff9f40, hit: 0x5ec8ff };
+const COLORS = { recorded: 0xe8e8e8, reconstructed: 0xff9f40, hit: 0x5ec8ff, generated: 0x7ddc6f };
 // The reconstruction is drawn over its recording, whose larger joints
 // stay visible around it.
 const STYLES = {
   recorded: { color: COLORS.recorded, size: 7, layer: 1 },
   reconstructed: { color: COLORS.reconstructed, size: 4, layer: 2 },
   hit: { color: COLORS.hit, size: 4, layer: 1 },
+  generated: { color: COLORS.generated, size: 4, layer: 1 },
 };
 
 function reportError(text) {
@@ -123,29 +126,49 @@ function frameOn(take, extraWidth) {
 
 // --- playback --------------------------------------------------------------
 
-const player = { phase: 0, playing: true, speed: 1, last: null, query: null, hit: null };
+// `side` is the figure played beside the query: a hit ({kind: 'hit', hit})
+// or a generated take ({kind: 'generated', take, label}).
+const player = { phase: 0, playing: true, speed: 1, last: null, query: null, side: null };
+
+// Seconds one turn of the phase clock spans: the query's duration, or a
+// generated take's when that is longer (the query then loops beside it).
+function clockSeconds() {
+  const q = player.query, s = player.side;
+  const own = q.info.frames / q.info.fps;
+  if (!s || s.kind !== 'generated') return own;
+  return Math.max(own, s.take.frames / s.take.fps);
+}
 
 function showPhase() {
   const q = player.query;
   if (!q) return;
-  // Figures play in place (their root held still), side by side.
-  const frame = player.phase * (q.info.frames - 1);
+  // Figures play in place (their root held still), side by side. A hit's
+  // span follows the query's phase; a generated take plays in real time.
+  const s = player.side;
+  let frame = player.phase * (q.info.frames - 1);
+  let seconds = frame / q.info.fps;
+  let sideFrame = null;
+  if (s && s.kind === 'generated') {
+    seconds = player.phase * clockSeconds();
+    frame = Math.floor(seconds * q.info.fps) % q.info.frames;
+    sideFrame = s.take.first_frame + Math.min(s.take.frames - 1, Math.round(seconds * s.take.fps));
+  } else if (s) {
+    sideFrame = s.hit.start + player.phase * Math.max(1, s.hit.end - s.hit.start - 1);
+  }
   const anchor = rootAnchor(q.base, frame, view.up);
   for (const d of q.drawings) d.show(frame, anchor);
-  if (player.hit) {
-    const h = player.hit;
-    const hitFrame = h.hit.start + player.phase * Math.max(1, h.hit.end - h.hit.start - 1);
-    const hitAnchor = rootAnchor(h.base, hitFrame, view.up);
-    for (const d of h.drawings) d.show(hitFrame, hitAnchor);
+  if (s) {
+    const sideAnchor = rootAnchor(s.base, sideFrame, view.up);
+    for (const d of s.drawings) d.show(sideFrame, sideAnchor);
   }
   $('scrub').value = String(Math.round(player.phase * 1000));
-  $('clock').textContent = (frame / q.info.fps).toFixed(2) + ' s';
+  $('clock').textContent = seconds.toFixed(2) + ' s';
 }
 
 function tick(now) {
   const q = player.query;
   if (q && player.playing && player.last !== null) {
-    const duration = Math.max(0.1, q.info.frames / q.info.fps);
+    const duration = Math.max(0.1, clockSeconds());
     player.phase = (player.phase + ((now - player.last) / 1000) * player.speed / duration) % 1;
   }
   player.last = now;
@@ -190,27 +213,32 @@ function clearFigure(figure) {
 }
 
 function updateCaption() {
-  const q = player.query, h = player.hit;
+  const q = player.query, s = player.side;
   let text = '';
   if (q) {
     text = q.info.name + ' (' + q.info.frames + ' frames, ' + q.info.fps + ' Hz): ' +
       '<span class="legend-recorded">recorded</span> / ' +
       '<span class="legend-reconstructed">reconstructed</span>';
   }
-  if (h) {
-    text += ' | <span class="legend-hit">' + h.hit.motion + '</span> frames ' +
-      h.hit.start + '-' + h.hit.end + ' (' + h.hit.start_s.toFixed(2) + '-' +
-      h.hit.end_s.toFixed(2) + ' s)';
+  if (s && s.kind === 'hit') {
+    text += ' | <span class="legend-hit"></span> frames ' +
+      s.hit.start + '-' + s.hit.end + ' (' + s.hit.start_s.toFixed(2) + '-' +
+      s.hit.end_s.toFixed(2) + ' s)';
+  } else if (s) {
+    text += ' | <span class="legend-generated"></span> (' + s.take.frames + ' frames, ' +
+      (s.take.frames / s.take.fps).toFixed(2) + ' s)';
   }
   $('now-playing').innerHTML = text;
+  const legend = $('now-playing').querySelector('.legend-hit, .legend-generated');
+  if (legend) legend.textContent = s.kind === 'hit' ? s.hit.motion : s.label;
 }
 
 async function selectMotion(name) {
   document.body.dataset.state = 'loading';
   const takes = await loadTakes(name, true);
   clearFigure(player.query);
-  clearFigure(player.hit);
-  player.hit = null;
+  clearFigure(player.side);
+  player.side = null;
   // One bone set for every figure of the motion.
   const base = takes.recorded || takes.reconstructed;
   const { bones, source } = motionBones(takes.info, base);
@@ -232,22 +260,40 @@ async function selectMotion(name) {
   await runQuery();
 }
 
+// Shows `side` (player.side's shape, with `base` its take and `drawings`)
+// beside the query, replacing the one shown before.
+function showBeside(side) {
+  clearFigure(player.side);
+  const size = frameOn(player.query.base, 0);
+  const shift = 1.1 * size;
+  for (const d of side.drawings) d.offset = [shift, 0, 0];
+  player.side = side;
+  frameOn(player.query.base, shift);
+  updateCaption();
+}
+
 // Plays hit `index` beside the query, its matched span in step with it.
 async function selectHit(index) {
   const hit = query.hits[index];
   if (!hit || !player.query) return;
   const takes = await loadTakes(hit.motion, false);
-  clearFigure(player.hit);
   const take = takes.recorded || takes.reconstructed;
   const drawing = new TakeDrawing(scene, take, motionBones(takes.info, take).bones, STYLES.hit);
-  const size = frameOn(player.query.base, 0);
-  const shift = 1.1 * size;
-  drawing.offset = [shift, 0, 0];
-  player.hit = { hit, info: takes.info, drawings: [drawing], base: take };
-  frameOn(player.query.base, shift);
-  updateCaption();
+  showBeside({ kind: 'hit', hit, info: takes.info, drawings: [drawing], base: take });
   [...$('hits').children].forEach((li, i) => li.classList.toggle('selected', i === index));
   document.body.dataset.hit = hit.motion;
+}
+
+// Plays a generated or extended take of the query beside it, with the
+// query's bones; `label` names it in the caption.
+function playGenerated(take, label) {
+  const q = player.query;
+  const drawing = new TakeDrawing(scene, take, bonesForTake(q.bones, q.base.point_names, take),
+                                  STYLES.generated);
+  showBeside({ kind: 'generated', take, label, drawings: [drawing], base: take });
+  [...$('hits').children].forEach((li) => li.classList.remove('selected'));
+  setPlaying(true);
+  player.phase = 0;
 }
 
 // --- query panel -------------------------------------------------------------
@@ -377,6 +423,7 @@ async function loadList() {
   }
   motions = all;
   renderList();
+  fillThenChoices(motions.map((m) => m.name));
 }
 
 function renderList() {
@@ -416,7 +463,8 @@ async function whenQueryIdle() {
 }
 
 // Applies the URL parameters as a user would: typed weights fire their
-// boxes' input events, so the query path is the interactive one.
+// boxes' input events and the buttons' own handlers run, so these paths are
+// the interactive ones.
 async function applyUrlParameters() {
   const motion = params.get('motion');
   if (!motion) return;
@@ -432,6 +480,8 @@ async function applyUrlParameters() {
     await whenQueryIdle();
   }
   if (params.get('hit') !== null) await selectHit(Number(params.get('hit')));
+  if (params.get('generate') !== null) await generateFromUrl(params.get('generate'));
+  if (params.get('extend') !== null) await extendFromUrl(params.get('extend'));
   if (params.get('phase') !== null) {
     setPlaying(false);
     player.phase = Number(params.get('phase'));
@@ -440,6 +490,7 @@ async function applyUrlParameters() {
 
 async function main() {
   buildWeightSliders();
+  setupGenerate();
   requestAnimationFrame(tick);
   try {
     await loadList();
