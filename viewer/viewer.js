@@ -1,7 +1,9 @@
 // MotionDB viewer: motion list, skeleton player, query panel. Talks only to
 // the server that served it (/api/..., server/http_gateway.h).
 // URL parameters (also used by tests/viewer_test.py): ?motion=NAME loads a
-// motion, &weights=part:w,... then moves those sliders, &hit=I opens hit I,
+// motion, &weights=part:w,... then types those weights, &hit=I opens hit I,
+// &generate=tempo:T,seconds:S,then:NAME presses Generate with those
+// settings (each optional), &extend=S presses Extend by S seconds,
 // &phase=X pauses at X in [0, 1]; #token=T sends T as the bearer token.
 // document.body.dataset.state becomes "ready" once all of that is shown.
 'use strict';
@@ -12,7 +14,15 @@ let token = hashParams.get('token') || sessionStorage.getItem('motiondb-token') 
 if (token) sessionStorage.setItem('motiondb-token', token);
 
 const $ = (id) => document.getElementById(id);
-const COLORS = { recorded: 0xe8e8e8, reconstructed: 0xff9f40, hit: 0x5ec8ff };
+const COLORS = { recorded: 0xe8e8e8, reconstructed: 0xff9f40, hit: 0x5ec8ff, generated: 0x7ddc6f };
+// The reconstruction is drawn over its recording, whose larger joints
+// stay visible around it.
+const STYLES = {
+  recorded: { color: COLORS.recorded, size: 7, layer: 1 },
+  reconstructed: { color: COLORS.reconstructed, size: 4, layer: 2 },
+  hit: { color: COLORS.hit, size: 4, layer: 1 },
+  generated: { color: COLORS.generated, size: 4, layer: 1 },
+};
 
 function reportError(text) {
   const li = document.createElement('li');
@@ -116,29 +126,49 @@ function frameOn(take, extraWidth) {
 
 // --- playback --------------------------------------------------------------
 
-const player = { phase: 0, playing: true, speed: 1, last: null, query: null, hit: null };
+// `side` is the figure played beside the query: a hit ({kind: 'hit', hit})
+// or a generated take ({kind: 'generated', take, label}).
+const player = { phase: 0, playing: true, speed: 1, last: null, query: null, side: null };
+
+// Seconds one turn of the phase clock spans: the query's duration, or a
+// generated take's when that is longer (the query then loops beside it).
+function clockSeconds() {
+  const q = player.query, s = player.side;
+  const own = q.info.frames / q.info.fps;
+  if (!s || s.kind !== 'generated') return own;
+  return Math.max(own, s.take.frames / s.take.fps);
+}
 
 function showPhase() {
   const q = player.query;
   if (!q) return;
-  // Figures play in place (their root held still), side by side.
-  const frame = player.phase * (q.info.frames - 1);
+  // Figures play in place (their root held still), side by side. A hit's
+  // span follows the query's phase; a generated take plays in real time.
+  const s = player.side;
+  let frame = player.phase * (q.info.frames - 1);
+  let seconds = frame / q.info.fps;
+  let sideFrame = null;
+  if (s && s.kind === 'generated') {
+    seconds = player.phase * clockSeconds();
+    frame = Math.floor(seconds * q.info.fps) % q.info.frames;
+    sideFrame = s.take.first_frame + Math.min(s.take.frames - 1, Math.round(seconds * s.take.fps));
+  } else if (s) {
+    sideFrame = s.hit.start + player.phase * Math.max(1, s.hit.end - s.hit.start - 1);
+  }
   const anchor = rootAnchor(q.base, frame, view.up);
   for (const d of q.drawings) d.show(frame, anchor);
-  if (player.hit) {
-    const h = player.hit;
-    const hitFrame = h.hit.start + player.phase * Math.max(1, h.hit.end - h.hit.start - 1);
-    const hitAnchor = rootAnchor(h.base, hitFrame, view.up);
-    for (const d of h.drawings) d.show(hitFrame, hitAnchor);
+  if (s) {
+    const sideAnchor = rootAnchor(s.base, sideFrame, view.up);
+    for (const d of s.drawings) d.show(sideFrame, sideAnchor);
   }
   $('scrub').value = String(Math.round(player.phase * 1000));
-  $('clock').textContent = (frame / q.info.fps).toFixed(2) + ' s';
+  $('clock').textContent = seconds.toFixed(2) + ' s';
 }
 
 function tick(now) {
   const q = player.query;
   if (q && player.playing && player.last !== null) {
-    const duration = Math.max(0.1, q.info.frames / q.info.fps);
+    const duration = Math.max(0.1, clockSeconds());
     player.phase = (player.phase + ((now - player.last) / 1000) * player.speed / duration) % 1;
   }
   player.last = now;
@@ -183,39 +213,43 @@ function clearFigure(figure) {
 }
 
 function updateCaption() {
-  const q = player.query, h = player.hit;
+  const q = player.query, s = player.side;
   let text = '';
   if (q) {
     text = q.info.name + ' (' + q.info.frames + ' frames, ' + q.info.fps + ' Hz): ' +
       '<span class="legend-recorded">recorded</span> / ' +
       '<span class="legend-reconstructed">reconstructed</span>';
   }
-  if (h) {
-    text += ' | <span class="legend-hit">' + h.hit.motion + '</span> frames ' +
-      h.hit.start + '-' + h.hit.end + ' (' + h.hit.start_s.toFixed(2) + '-' +
-      h.hit.end_s.toFixed(2) + ' s)';
+  if (s && s.kind === 'hit') {
+    text += ' | <span class="legend-hit"></span> frames ' +
+      s.hit.start + '-' + s.hit.end + ' (' + s.hit.start_s.toFixed(2) + '-' +
+      s.hit.end_s.toFixed(2) + ' s)';
+  } else if (s) {
+    text += ' | <span class="legend-generated"></span> (' + s.take.frames + ' frames, ' +
+      (s.take.frames / s.take.fps).toFixed(2) + ' s)';
   }
   $('now-playing').innerHTML = text;
+  const legend = $('now-playing').querySelector('.legend-hit, .legend-generated');
+  if (legend) legend.textContent = s.kind === 'hit' ? s.hit.motion : s.label;
 }
 
 async function selectMotion(name) {
   document.body.dataset.state = 'loading';
   const takes = await loadTakes(name, true);
   clearFigure(player.query);
-  clearFigure(player.hit);
-  player.hit = null;
+  clearFigure(player.side);
+  player.side = null;
+  // One bone set for every figure of the motion.
   const base = takes.recorded || takes.reconstructed;
-  const bones = guessBones(takes.info, base);
+  const { bones, source } = motionBones(takes.info, base);
   const figure = { info: takes.info, drawings: [], bones, base };
-  if (takes.recorded) {
-    figure.recorded = new TakeDrawing(scene, takes.recorded, bones, COLORS.recorded);
-    figure.drawings.push(figure.recorded);
+  for (const kind of ['recorded', 'reconstructed']) {
+    if (!takes[kind]) continue;
+    figure[kind] = new TakeDrawing(scene, takes[kind],
+                                   bonesForTake(bones, base.point_names, takes[kind]), STYLES[kind]);
+    figure.drawings.push(figure[kind]);
   }
-  if (takes.reconstructed) {
-    figure.reconstructed = new TakeDrawing(scene, takes.reconstructed, bones,
-                                           COLORS.reconstructed);
-    figure.drawings.push(figure.reconstructed);
-  }
+  document.body.dataset.bones = source;
   player.query = figure;
   player.phase = 0;
   frameOn(base, 0);
@@ -226,38 +260,85 @@ async function selectMotion(name) {
   await runQuery();
 }
 
+// Shows `side` (player.side's shape, with `base` its take and `drawings`)
+// beside the query, replacing the one shown before.
+function showBeside(side) {
+  clearFigure(player.side);
+  const size = frameOn(player.query.base, 0);
+  const shift = 1.1 * size;
+  for (const d of side.drawings) d.offset = [shift, 0, 0];
+  player.side = side;
+  frameOn(player.query.base, shift);
+  updateCaption();
+}
+
 // Plays hit `index` beside the query, its matched span in step with it.
 async function selectHit(index) {
   const hit = query.hits[index];
   if (!hit || !player.query) return;
   const takes = await loadTakes(hit.motion, false);
-  clearFigure(player.hit);
   const take = takes.recorded || takes.reconstructed;
-  const drawing = new TakeDrawing(scene, take, guessBones(takes.info, take), COLORS.hit);
-  const size = frameOn(player.query.base, 0);
-  const shift = 1.1 * size;
-  drawing.offset = [shift, 0, 0];
-  player.hit = { hit, info: takes.info, drawings: [drawing], base: take };
-  frameOn(player.query.base, shift);
-  updateCaption();
+  const drawing = new TakeDrawing(scene, take, motionBones(takes.info, take).bones, STYLES.hit);
+  showBeside({ kind: 'hit', hit, info: takes.info, drawings: [drawing], base: take });
   [...$('hits').children].forEach((li, i) => li.classList.toggle('selected', i === index));
   document.body.dataset.hit = hit.motion;
+}
+
+// Plays a generated or extended take of the query beside it, with the
+// query's bones; `label` names it in the caption.
+function playGenerated(take, label) {
+  const q = player.query;
+  const drawing = new TakeDrawing(scene, take, bonesForTake(q.bones, q.base.point_names, take),
+                                  STYLES.generated);
+  showBeside({ kind: 'generated', take, label, drawings: [drawing], base: take });
+  [...$('hits').children].forEach((li) => li.classList.remove('selected'));
+  setPlaying(true);
+  player.phase = 0;
 }
 
 // --- query panel -------------------------------------------------------------
 
 const query = { seq: 0, timer: null, inFlight: 0, hits: [] };
 
+// Weight slider positions: 0 is weight 0, p > 0 is 10^((p - 120) / 40)
+// to three digits, so 120 is 1, 200 is 100 and one step is 6 %. The box
+// beside a slider takes any number >= 0 (the API's range) and always
+// shows the weight the next query sends.
+const WEIGHT_STEPS = 200;
+const weights = {};
+
+function sliderToWeight(p) {
+  return p <= 0 ? 0 : Number(Math.pow(10, (p - 120) / 40).toPrecision(3));
+}
+
+function weightToSlider(w) {
+  if (w <= 0) return 0;
+  return Math.max(1, Math.min(WEIGHT_STEPS, Math.round(120 + 40 * Math.log10(w))));
+}
+
 function buildWeightSliders() {
   for (const part of PARTS) {
+    weights[part] = 1;
     const row = document.createElement('label');
     row.className = 'weight';
-    row.innerHTML = '<span>' + part + '</span><input type="range" min="0" max="2" step="0.05"' +
-      ' value="1" id="w-' + part + '"><span id="wv-' + part + '">1.00</span>';
+    row.innerHTML = '<span>' + part + '</span><input type="range" min="0" max="' + WEIGHT_STEPS +
+      '" step="1" value="120" id="w-' + part + '"><input type="number" min="0" step="any"' +
+      ' value="1" id="wv-' + part + '" title="weight of ' + part + ' (any number >= 0)">';
     $('weights').appendChild(row);
-    const slider = row.querySelector('input');
+    const slider = $('w-' + part), box = $('wv-' + part);
     slider.addEventListener('input', () => {
-      $('wv-' + part).textContent = Number(slider.value).toFixed(2);
+      weights[part] = sliderToWeight(Number(slider.value));
+      box.value = String(weights[part]);
+      box.classList.remove('invalid');
+      scheduleQuery();
+    });
+    box.addEventListener('input', () => {
+      const w = box.value.trim() === '' ? NaN : Number(box.value);
+      const ok = Number.isFinite(w) && w >= 0;
+      box.classList.toggle('invalid', !ok);
+      if (!ok) return;  // the last valid weight stays in use
+      weights[part] = w;
+      slider.value = String(weightToSlider(w));
       scheduleQuery();
     });
   }
@@ -269,9 +350,7 @@ function scheduleQuery() {
 }
 
 function currentWeights() {
-  const w = {};
-  for (const part of PARTS) w[part] = Number($('w-' + part).value);
-  return w;
+  return { ...weights };
 }
 
 async function runQuery() {
@@ -344,6 +423,7 @@ async function loadList() {
   }
   motions = all;
   renderList();
+  fillThenChoices(motions.map((m) => m.name));
 }
 
 function renderList() {
@@ -382,8 +462,9 @@ async function whenQueryIdle() {
   while (query.timer !== null || query.inFlight > 0) await sleep(20);
 }
 
-// Applies the URL parameters as a user would: moving sliders fires their
-// input events, so the query path is the interactive one.
+// Applies the URL parameters as a user would: typed weights fire their
+// boxes' input events and the buttons' own handlers run, so these paths are
+// the interactive ones.
 async function applyUrlParameters() {
   const motion = params.get('motion');
   if (!motion) return;
@@ -391,14 +472,16 @@ async function applyUrlParameters() {
   if (params.get('weights')) {
     for (const pair of params.get('weights').split(',')) {
       const [part, value] = pair.split(':');
-      const slider = $('w-' + part);
-      if (!slider) throw new Error('weights: unknown part ' + part);
-      slider.value = value;
-      slider.dispatchEvent(new Event('input'));
+      const box = $('wv-' + part);
+      if (!box) throw new Error('weights: unknown part ' + part);
+      box.value = value;
+      box.dispatchEvent(new Event('input'));
     }
     await whenQueryIdle();
   }
   if (params.get('hit') !== null) await selectHit(Number(params.get('hit')));
+  if (params.get('generate') !== null) await generateFromUrl(params.get('generate'));
+  if (params.get('extend') !== null) await extendFromUrl(params.get('extend'));
   if (params.get('phase') !== null) {
     setPlaying(false);
     player.phase = Number(params.get('phase'));
@@ -407,6 +490,7 @@ async function applyUrlParameters() {
 
 async function main() {
   buildWeightSliders();
+  setupGenerate();
   requestAnimationFrame(tick);
   try {
     await loadList();
