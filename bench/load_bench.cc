@@ -27,8 +27,10 @@
 // index/catalog.h (no gRPC, no fit per row): a few synthetic motions are
 // fitted for real (--segments per motion, --prepopulate-satellites
 // satellites, kept small so 100k segments stay ~1 GB on disk), then stored
-// again and again under new names with their features jittered (2% noise
-// per dimension), so the kd-tree sees distinct, clustered points. A
+// again and again under new names with their segment vectors jittered (2%
+// noise per dimension: distinct, clustered query vectors); the whole-motion
+// and window vectors (what the server indexes) are the template's, of the
+// current layout, so the server's first Open has nothing to recompute. A
 // database already holding at least that many segments is reused as is.
 //
 // Reproduce (Release-like build, nothing else running, numbers in

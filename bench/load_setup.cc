@@ -12,9 +12,11 @@
 #include <fstream>
 #include <memory>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "core/features/features.h"
+#include "core/features/window_features.h"
 #include "core/io/motion_io.h"
 #include "core/model/fit.h"
 #include "core/synth/synth.h"
@@ -52,6 +54,16 @@ Status FitTemplate(const std::string& style, uint64_t seed, int segments,
     MOTIONDB_RETURN_IF_ERROR(motiondb::ComputeSegmentFeatures(
         motion, m.model.segments[i], &m.segment_features[i]));
   }
+  // The whole motion's and the windows' vectors as MotionStore::Open
+  // computes them for a motion without a kept recording (from the network's
+  // replay). Stored without them, every copy would be of an older feature
+  // layout, and the server's first Open would recompute them all.
+  motiondb::Motion replay = motion;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::ReconstructMotion(m.model, &replay.positions));
+  motiondb::MotionFeatures features;
+  MOTIONDB_RETURN_IF_ERROR(motiondb::ComputeMotionFeatures(replay, m.model, &features));
+  m.whole_features = std::move(features.whole);
+  m.window_features = std::move(features.windows);
   m.label = "synthetic-" + style;
   m.source_file = style + ".bvh";
   m.source_format = motion.source_format;
