@@ -156,8 +156,10 @@ class Catalog {
   // in PutMotion); name, content, source and creation time stay.
   // NotFound for an unknown id.
   Status ReplaceModel(const StoredMotion& motion);
-  // Calls fn for every stored motion in id order. fn must not call this
-  // Catalog (the internal mutex is held). Corruption stops the walk.
+  // Every stored motion's index entry, in id order. Corruption when a
+  // stored vector has the wrong size or a row is out of order.
+  Status ReadMotionIndex(std::vector<MotionIndexEntry>* entries);
+  // Calls fn for every entry ReadMotionIndex gives, in id order.
   Status ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn);
   // Ids (ascending) of motions whose feature vectors were computed with
   // another layout than the current one (kFeaturesVersion for segments,

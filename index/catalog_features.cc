@@ -152,11 +152,16 @@ Status Catalog::ReplaceModel(const StoredMotion& m) {
   return txn.Commit(what);
 }
 
-Status Catalog::ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn) {
+Status Catalog::ReadMotionIndex(std::vector<MotionIndexEntry>* entries) {
   std::lock_guard<std::mutex> lock(mu_);
+  entries->clear();
+  MOTIONDB_RETURN_IF_ERROR(ReadIndexMotions(db_, entries));
+  return ReadIndexRows(db_, entries);
+}
+
+Status Catalog::ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn) {
   std::vector<MotionIndexEntry> entries;
-  MOTIONDB_RETURN_IF_ERROR(ReadIndexMotions(db_, &entries));
-  MOTIONDB_RETURN_IF_ERROR(ReadIndexRows(db_, &entries));
+  MOTIONDB_RETURN_IF_ERROR(ReadMotionIndex(&entries));
   for (const MotionIndexEntry& e : entries) fn(e);
   return Status::OK();
 }

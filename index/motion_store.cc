@@ -100,6 +100,17 @@ Status FitAndDescribe(const Motion& motion, const IngestOptions& options, Stored
   return Status::OK();
 }
 
+// Calls `progress`, when set, with one OpenProgress.
+Status Report(const std::function<Status(const OpenProgress&)>& progress,
+              OpenProgress::Stage stage, size_t done, size_t total) {
+  if (!progress) return Status::OK();
+  OpenProgress p;
+  p.stage = stage;
+  p.done = static_cast<int64_t>(done);
+  p.total = static_cast<int64_t>(total);
+  return progress(p);
+}
+
 }  // namespace
 
 Status MotionStore::Open(const std::string& db_path,
@@ -116,14 +127,8 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   for (IndexSet* set : {&store->index_, &store->tempo_index_})
     for (auto& index : *set) index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
-  MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
-  Status add_status;
-  MOTIONDB_RETURN_IF_ERROR(store->catalog_->ForEachMotionIndex([&](const MotionIndexEntry& e) {
-    if (add_status.ok()) add_status = store->AddToIndex(e);
-  }));
-  if (!add_status.ok())
-    return Status::Corruption("rebuilding the index from " + db_path + ": " +
-                              add_status.message());
+  MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures(options.progress));
+  MOTIONDB_RETURN_IF_ERROR(store->BuildIndex(db_path, options.progress));
   // From here on searches run concurrently: trees are built off the lock.
   for (IndexSet* set : {&store->index_, &store->tempo_index_})
     for (auto& index : *set) index->SetDeferredMaintenance(true);
@@ -131,10 +136,14 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   return Status::OK();
 }
 
-Status MotionStore::RecomputeStaleFeatures() {
+Status MotionStore::RecomputeStaleFeatures(
+    const std::function<Status(const OpenProgress&)>& progress) {
   std::vector<int64_t> stale;
   MOTIONDB_RETURN_IF_ERROR(catalog_->ListStaleFeatures(&stale));
-  for (int64_t id : stale) {
+  const OpenProgress::Stage stage = OpenProgress::Stage::kRecomputing;
+  if (!stale.empty()) MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, stale.size()));
+  for (size_t i = 0; i < stale.size(); ++i) {
+    const int64_t id = stale[i];
     StoredMotion m;
     MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
     // The kept recording when there is one, else the networks' replay.
@@ -148,6 +157,23 @@ Status MotionStore::RecomputeStaleFeatures() {
     // Current segment vectors came from the recording at ingest: kept.
     if (m.segment_features_current) f.segments = m.segment_features;
     MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows));
+    MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, stale.size()));
+  }
+  return Status::OK();
+}
+
+Status MotionStore::BuildIndex(const std::string& db_path,
+                               const std::function<Status(const OpenProgress&)>& progress) {
+  std::vector<MotionIndexEntry> entries;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->ReadMotionIndex(&entries));
+  const OpenProgress::Stage stage = OpenProgress::Stage::kIndexing;
+  MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, entries.size()));
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const Status st = AddToIndex(entries[i]);
+    if (!st.ok())
+      return Status::Corruption("rebuilding the index from " + db_path + ": " + st.message());
+    entries[i] = MotionIndexEntry();  // the index holds its own copy
+    MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, entries.size()));
   }
   return Status::OK();
 }

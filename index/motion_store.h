@@ -88,12 +88,29 @@ struct StoreStats {
   int64_t indexed_windows = 0;   // index entries over every window length
 };
 
+// How far MotionStore::Open has come (StoreOptions::progress).
+struct OpenProgress {
+  enum class Stage {
+    kRecomputing,  // motions whose features are of an older layout get new ones
+    kIndexing,     // every motion's windows go into the in-memory index
+  };
+  Stage stage = Stage::kIndexing;
+  int64_t done = 0;   // motions of this stage finished
+  int64_t total = 0;  // motions this stage works through
+};
+
 struct StoreOptions {
   // The k-NN index: "kdtree" (our own tree with byte-coded leaves, the
   // default) or "flann" (FLANN KDTreeSingleIndex trees). Same exact
   // results; at 1M segments the own tree answers in about half the time
   // (bench/README index_bench).
   std::string index = "kdtree";
+  // Called by Open on its own thread: when a stage starts (done = 0;
+  // kRecomputing only when some motion is stale), then after each motion,
+  // so the last call of a stage has done == total. A non-OK return stops
+  // Open, which returns that Status; what was recomputed so far stays
+  // stored (one transaction per motion). Empty: no reports.
+  std::function<Status(const OpenProgress&)> progress;
 };
 
 struct ResegmentResult {
@@ -182,7 +199,10 @@ class MotionStore {
   };
 
   MotionStore() = default;
-  Status RecomputeStaleFeatures();
+  // Both report to `progress` (may be empty) as StoreOptions says.
+  Status RecomputeStaleFeatures(const std::function<Status(const OpenProgress&)>& progress);
+  Status BuildIndex(const std::string& db_path,
+                    const std::function<Status(const OpenProgress&)>& progress);
   // Adds a motion's windows to the indexes and its entry to motions_; on
   // failure removes whatever it added. The caller holds index_mu_.
   Status AddToIndex(const MotionIndexEntry& entry);

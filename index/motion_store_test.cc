@@ -380,5 +380,73 @@ TEST(MotionStoreTest, FitRunnerRunsTheFitElsewhere) {
   EXPECT_EQ(store->GetMotion("walker", &stored).code(), Status::Code::kNotFound);
 }
 
+
+// Open reports each stage from 0 up to its total, one motion at a time:
+// recomputing only the motions whose features are stale, then indexing
+// every motion. A progress error stops Open with that error, and the
+// motions recomputed before it stay current.
+TEST(MotionStoreTest, OpenReportsProgressUpToTheTotal) {
+  const std::string db = testing_util::MakeTempDir("motion-store-progress") + "/m.db";
+  {
+    std::unique_ptr<MotionStore> store;
+    ASSERT_TRUE(MotionStore::Open(db, &store).ok());
+    for (int i = 0; i < 3; ++i) {
+      Motion m = SynthMotion(i == 1 ? "wave" : "walk", 2.5, 40 + i, "m" + std::to_string(i));
+      IngestOrDie(store.get(), m, QuickTwoSegments(m));
+    }
+  }
+  using Stage = OpenProgress::Stage;
+  std::vector<OpenProgress> calls;
+  StoreOptions options;
+  options.progress = [&](const OpenProgress& p) {
+    calls.push_back(p);
+    return Status::OK();
+  };
+  // Every call of `stage` in `calls`, as "done/total".
+  auto counts = [&](Stage stage) {
+    std::vector<std::string> out;
+    for (const OpenProgress& p : calls)
+      if (p.stage == stage) out.push_back(std::to_string(p.done) + "/" + std::to_string(p.total));
+    return out;
+  };
+  const std::vector<std::string> none;
+  const std::vector<std::string> three = {"0/3", "1/3", "2/3", "3/3"};
+  std::unique_ptr<MotionStore> store;
+  ASSERT_TRUE(MotionStore::Open(db, options, &store).ok());
+  EXPECT_EQ(counts(Stage::kRecomputing), none);
+  EXPECT_EQ(counts(Stage::kIndexing), three);
+  store.reset();
+
+  // Two motions of an older window layout: recomputed first, in order.
+  catalog_test::RawExec(db, "UPDATE motions SET features_version = 0 WHERE name != 'm1';");
+  calls.clear();
+  ASSERT_TRUE(MotionStore::Open(db, options, &store).ok());
+  EXPECT_EQ(counts(Stage::kRecomputing), (std::vector<std::string>{"0/2", "1/2", "2/2"}));
+  EXPECT_EQ(counts(Stage::kIndexing), three);
+  ASSERT_EQ(calls.size(), 7u);
+  EXPECT_EQ(calls[2].stage, Stage::kRecomputing);
+  EXPECT_EQ(calls[3].stage, Stage::kIndexing);
+  std::vector<QueryHit> hits;
+  ASSERT_TRUE(store->QueryByMotion("m0", -1, QueryOptions(), &hits).ok());
+  EXPECT_FALSE(hits.empty());
+  store.reset();
+
+  // Stopped after the first recomputed motion: Open fails with the
+  // callback's error; the next Open recomputes only the other one.
+  catalog_test::RawExec(db, "UPDATE motions SET features_version = 0;");
+  StoreOptions stopping;
+  stopping.progress = [](const OpenProgress& p) {
+    return p.done == 1 ? Status::FailedPrecondition("stop here") : Status::OK();
+  };
+  Status st = MotionStore::Open(db, stopping, &store);
+  EXPECT_EQ(st.code(), Status::Code::kFailedPrecondition);
+  EXPECT_EQ(st.message(), "stop here");
+  EXPECT_EQ(store, nullptr);
+  calls.clear();
+  ASSERT_TRUE(MotionStore::Open(db, options, &store).ok());
+  EXPECT_EQ(counts(Stage::kRecomputing), (std::vector<std::string>{"0/2", "1/2", "2/2"}));
+  EXPECT_EQ(counts(Stage::kIndexing), three);
+}
+
 }  // namespace
 }  // namespace motiondb
