@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <climits>
@@ -30,6 +31,7 @@
 #include "core/io/motion_io.h"
 #include "index/motion_store.h"
 #include "server/http_gateway.h"
+#include "server/open_progress.h"
 #include "server/service.h"
 
 namespace {
@@ -51,6 +53,7 @@ struct Flags {
   std::string fit_priority = "idle";
   std::string http;       // "" = no HTTP endpoint
   std::string http_root;  // "" = viewer/ beside the executable
+  std::string test_hold_open;  // tests: the open waits until this file exists
 };
 
 [[noreturn]] void UsageError(const std::string& message) {
@@ -70,8 +73,10 @@ CLI::Validator NonEmpty(const std::string& what) {
 Flags ParseFlags(int argc, char** argv) {
   Flags flags;
   CLI::App app("Serves the MotionDB gRPC API (proto/motiondb.proto) over the database "
-               "PATH.\nPrints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT shut "
-               "down cleanly.",
+               "PATH.\nListens at once, answering health checks NOT_SERVING and RPCs "
+               "UNAVAILABLE while the database opens (with 'opening: ...' progress "
+               "lines), then prints 'listening on HOST:PORT' when ready; SIGTERM/SIGINT "
+               "shut down cleanly.",
                "motiondb-server");
   app.add_option("--db", flags.db, "SQLite database, created if missing")
       ->type_name("PATH")->capture_default_str()->check(NonEmpty("needs a path"));
@@ -113,6 +118,11 @@ Flags ParseFlags(int argc, char** argv) {
   app.add_option("--http-root", flags.http_root,
                  "the viewer's files (default: viewer/ beside this executable)")
       ->type_name("DIR")->check(CLI::ExistingDirectory);
+  // Hidden (no group): lets a test see the server while its store opens.
+  app.add_option("--test-hold-open", flags.test_hold_open,
+                 "tests: hold the store's open at its first progress report until "
+                 "FILE exists")
+      ->type_name("FILE")->group("");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -164,6 +174,9 @@ void InstallSignalHandlers() {
   sigaction(SIGINT, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
 }
+
+// Makes WaitForSignal return as a signal would.
+void RequestShutdown() { OnSignal(0); }
 
 // Blocks until a signal arrives (or the pipe is closed).
 void WaitForSignal() {
@@ -270,8 +283,11 @@ std::unique_ptr<grpc::Server> StartServer(
     return nullptr;
   }
   ReleaseGrpcLog();
+  // NOT_SERVING, for the server ("") and the service by name, until the
+  // store is open.
   if (auto* health = server->GetHealthCheckService()) {
-    health->SetServingStatus("motiondb.v1.MotionDb", true);
+    health->SetServingStatus("motiondb.v1.MotionDb", false);
+    health->SetServingStatus(false);
   }
   return server;
 }
@@ -308,6 +324,51 @@ std::unique_ptr<motiondb::HttpGateway> StartHttp(const Flags& flags, grpc::Serve
   return gateway;
 }
 
+// What the shutdown thread stops: the gRPC server, and the HTTP endpoint
+// once the store is open.
+struct Running {
+  grpc::Server* server = nullptr;
+  std::atomic<bool> stopping{false};
+  std::mutex mu;
+  motiondb::HttpGateway* http = nullptr;  // guarded by mu
+};
+
+// Waits for SIGTERM/SIGINT (or RequestShutdown), then stops `running`.
+void StopOnSignal(Running* running) {
+  WaitForSignal();
+  running->stopping = true;
+  {
+    std::lock_guard<std::mutex> lock(running->mu);
+    if (running->http != nullptr) running->http->Stop();
+  }
+  if (auto* health = running->server->GetHealthCheckService()) {
+    health->SetServingStatus(false);
+  }
+  // In-flight calls get a moment to finish, then are cancelled.
+  running->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
+}
+
+// Opens the store for `service`, printing its progress; a non-OK status
+// when it fails or the server is stopping (running.stopping).
+motiondb::Status OpenStore(const Flags& flags, motiondb::MotionDbService* service,
+                           const Running& running,
+                           std::unique_ptr<motiondb::MotionStore>* store) {
+  motiondb::OpenReporter reporter(service, &std::cout, std::chrono::seconds(5));
+  motiondb::StoreOptions options;
+  options.index = flags.index;
+  options.progress = [&](const motiondb::OpenProgress& p) {
+    reporter.Report(p);
+    std::error_code ec;
+    while (!flags.test_hold_open.empty() && !running.stopping &&
+           !std::filesystem::exists(flags.test_hold_open, ec)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return running.stopping ? motiondb::Status::FailedPrecondition("shutting down")
+                            : motiondb::Status::OK();
+  };
+  return motiondb::MotionStore::Open(flags.db, options, store);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -329,41 +390,42 @@ int main(int argc, char** argv) {
   const std::shared_ptr<grpc::ServerCredentials> credentials = MakeCredentials(flags);
   InstallSignalHandlers();
 
-  std::unique_ptr<motiondb::MotionStore> store;
-  motiondb::StoreOptions store_options;
-  store_options.index = flags.index;
-  motiondb::Status st = motiondb::MotionStore::Open(flags.db, store_options, &store);
-  if (!st.ok()) {
-    std::cerr << "motiondb-server: " << st.message() << std::endl;
-    return 1;
-  }
+  // The listener starts first, so that health checks see the open.
   const motiondb::ServiceOptions options = ServiceOptionsFrom(flags);
-  auto service = std::make_unique<motiondb::MotionDbService>(store.get(), options);
+  auto service = std::make_unique<motiondb::MotionDbService>(options);
   int selected_port = 0;
   std::unique_ptr<grpc::Server> server =
       StartServer(flags, credentials, options.max_upload_bytes, service.get(), &selected_port);
   if (server == nullptr) return 1;
+  const std::string address = host + ":" + std::to_string(selected_port);
+  std::cout << "opening " << flags.db << "; health checks on " << address
+            << " answer NOT_SERVING until it is open" << std::endl;
+  Running running;
+  running.server = server.get();
+  std::thread shutdown_thread(StopOnSignal, &running);
 
-  std::cout << "listening on " << host << ":" << selected_port << std::endl;
+  std::unique_ptr<motiondb::MotionStore> store;
+  const motiondb::Status st = OpenStore(flags, service.get(), running, &store);
   std::unique_ptr<motiondb::HttpGateway> http;
-  if (!flags.http.empty()) {
-    http = StartHttp(flags, server.get(), store.get(), options.max_upload_bytes);
-    if (http == nullptr) {
-      server->Shutdown();
-      return 1;
+  int code = 0;
+  if (!st.ok() && !running.stopping) {
+    std::cerr << "motiondb-server: " << st.message() << std::endl;
+    code = 1;
+  } else if (st.ok()) {
+    service->SetStore(store.get());
+    std::lock_guard<std::mutex> lock(running.mu);
+    if (!running.stopping) {
+      if (auto* health = server->GetHealthCheckService()) health->SetServingStatus(true);
+      std::cout << "listening on " << address << std::endl;
+      if (!flags.http.empty()) {
+        http = StartHttp(flags, server.get(), store.get(), options.max_upload_bytes);
+        running.http = http.get();
+        if (http == nullptr) code = 1;
+      }
     }
   }
   std::cout.flush();
-
-  std::thread shutdown_thread([&server, &http] {
-    WaitForSignal();
-    if (http != nullptr) http->Stop();
-    if (auto* health = server->GetHealthCheckService()) {
-      health->SetServingStatus(false);
-    }
-    // In-flight calls get a moment to finish, then are cancelled.
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
-  });
+  if (code != 0) RequestShutdown();
 
   server->Wait();
   shutdown_thread.join();
@@ -371,5 +433,5 @@ int main(int argc, char** argv) {
   server.reset();
   service.reset();
   store.reset();  // closes the catalog (WAL checkpoint) after the last call
-  return 0;
+  return code;
 }

@@ -48,18 +48,39 @@ grpc::Status ToGrpcStatus(const Status& status) {
 }
 
 MotionDbService::MotionDbService(MotionStore* store, ServiceOptions options)
-    : store_(store),
-      options_(std::move(options)),
+    : MotionDbService(std::move(options)) {
+  SetStore(store);
+}
+
+MotionDbService::MotionDbService(ServiceOptions options)
+    : options_(std::move(options)),
       fit_workers_(options_.fit_workers > 0 ? options_.fit_workers : DefaultFitWorkers()),
       fit_permits_(fit_workers_),
       fit_pool_(std::make_unique<FitPool>(fit_workers_, options_.fit_priority)) {}
+
+void MotionDbService::SetOpening(const std::string& message) {
+  std::lock_guard<std::mutex> lock(opening_mu_);
+  opening_ = message;
+}
+
+void MotionDbService::SetStore(MotionStore* store) {
+  store_ = store;
+  ready_.store(true, std::memory_order_release);
+}
 
 MotionDbService::~MotionDbService() {
   std::unique_lock<std::mutex> lock(clip_mu_);
   clip_done_.wait(lock, [&] { return clip_threads_ == 0; });
 }
 
-grpc::Status MotionDbService::CheckAuth(grpc::ServerContextBase* ctx) const {
+grpc::Status MotionDbService::CheckCall(grpc::ServerContextBase* ctx) const {
+  grpc::Status auth = CheckToken(ctx);
+  if (!auth.ok() || ready_.load(std::memory_order_acquire)) return auth;
+  std::lock_guard<std::mutex> lock(opening_mu_);
+  return grpc::Status(grpc::StatusCode::UNAVAILABLE, opening_);
+}
+
+grpc::Status MotionDbService::CheckToken(grpc::ServerContextBase* ctx) const {
   if (options_.token.empty()) return grpc::Status::OK;
   const std::string expected = "Bearer " + options_.token;
   const auto& metadata = ctx->client_metadata();
@@ -93,8 +114,8 @@ grpc::Status MotionDbService::GetMotion(grpc::ServerContext* ctx,
                                         const v1::GetMotionRequest* request,
                                         v1::MotionInfo* reply) {
   return Guarded([&] {
-    grpc::Status auth = CheckAuth(ctx);
-    if (!auth.ok()) return auth;
+    grpc::Status checked = CheckCall(ctx);
+    if (!checked.ok()) return checked;
     if (request->motion().empty()) return Invalid("motion: a name is required");
     StoredMotion stored;
     Status st = store_->GetMotion(request->motion(), &stored);
@@ -108,8 +129,8 @@ grpc::Status MotionDbService::ListMotions(grpc::ServerContext* ctx,
                                           const v1::ListMotionsRequest* request,
                                           v1::ListMotionsReply* reply) {
   return Guarded([&] {
-    grpc::Status auth = CheckAuth(ctx);
-    if (!auth.ok()) return auth;
+    grpc::Status checked = CheckCall(ctx);
+    if (!checked.ok()) return checked;
     const int page_size = request->page_size();
     if (page_size < 0 || page_size > kMaxListPageSize) {
       return Invalid("page_size: must be in 0.." + std::to_string(kMaxListPageSize) +
@@ -140,8 +161,8 @@ grpc::Status MotionDbService::DeleteMotion(grpc::ServerContext* ctx,
                                            const v1::DeleteMotionRequest* request,
                                            v1::DeleteMotionReply* reply) {
   return Guarded([&] {
-    grpc::Status auth = CheckAuth(ctx);
-    if (!auth.ok()) return auth;
+    grpc::Status checked = CheckCall(ctx);
+    if (!checked.ok()) return checked;
     if (request->motion().empty()) return Invalid("motion: a name is required");
     Status st = store_->DeleteMotion(request->motion());
     if (!st.ok()) return ToGrpcStatus(st);
@@ -154,8 +175,8 @@ grpc::Status MotionDbService::Stats(grpc::ServerContext* ctx,
                                     const v1::StatsRequest* /*request*/,
                                     v1::StatsReply* reply) {
   return Guarded([&] {
-    grpc::Status auth = CheckAuth(ctx);
-    if (!auth.ok()) return auth;
+    grpc::Status checked = CheckCall(ctx);
+    if (!checked.ok()) return checked;
     StoreStats stats;
     Status st = store_->Stats(&stats);
     if (!st.ok()) return ToGrpcStatus(st);
@@ -174,8 +195,8 @@ grpc::Status MotionDbService::FindContent(grpc::ServerContext* ctx,
                                           const v1::FindContentRequest* request,
                                           v1::FindContentReply* reply) {
   return Guarded([&] {
-    grpc::Status auth = CheckAuth(ctx);
-    if (!auth.ok()) return auth;
+    grpc::Status checked = CheckCall(ctx);
+    if (!checked.ok()) return checked;
     if (request->content_hashes_size() > kMaxFindContentHashes) {
       return Invalid("content_hashes: at most " +
                      std::to_string(kMaxFindContentHashes) + " per call (got " +

@@ -71,6 +71,10 @@ class MotionDbService final
  public:
   // `store` must outlive the service.
   MotionDbService(MotionStore* store, ServiceOptions options);
+  // A service whose store is still opening: every RPC fails UNAVAILABLE
+  // (after the token check) with the last SetOpening message, "opening the
+  // store" before the first, until SetStore.
+  explicit MotionDbService(ServiceOptions options);
   ~MotionDbService() override;
   MotionDbService(const MotionDbService&) = delete;
   MotionDbService& operator=(const MotionDbService&) = delete;
@@ -111,6 +115,12 @@ class MotionDbService final
   grpc::Status Extend(grpc::ServerContext* ctx, const v1::ExtendRequest* request,
                       grpc::ServerWriter<v1::ReconstructChunk>* writer) override;
 
+  // The message RPCs fail with while the store opens.
+  void SetOpening(const std::string& message);
+  // Serves `store` (which must outlive the service) from now on; at most
+  // once, and only on a service made without a store.
+  void SetStore(MotionStore* store);
+
   const ServiceOptions& options() const { return options_; }
   // Fits allowed at once (ServiceOptions.fit_workers resolved).
   int fit_workers() const { return fit_workers_; }
@@ -120,7 +130,10 @@ class MotionDbService final
  private:
   class StreamSlot;
 
-  grpc::Status CheckAuth(grpc::ServerContextBase* ctx) const;
+  // UNAUTHENTICATED without the token, then UNAVAILABLE until the store
+  // is open; every RPC starts with it.
+  grpc::Status CheckCall(grpc::ServerContextBase* ctx) const;
+  grpc::Status CheckToken(grpc::ServerContextBase* ctx) const;
   grpc::Status IngestImpl(grpc::ServerContext* ctx,
                           grpc::ServerReader<v1::IngestRequest>* reader,
                           v1::IngestReply* reply);
@@ -170,7 +183,12 @@ class MotionDbService final
   // Waits for a fit permit; a non-OK status when the call ended meanwhile.
   grpc::Status AcquireFitPermit(grpc::ServerContextBase* ctx);
 
-  MotionStore* store_;
+  // Written once before ready_ turns true, read only after CheckCall saw
+  // ready_ (its release/acquire order makes that safe).
+  MotionStore* store_ = nullptr;
+  std::atomic<bool> ready_{false};
+  mutable std::mutex opening_mu_;
+  std::string opening_ = "opening the store";  // guarded by opening_mu_
   ServiceOptions options_;
   int fit_workers_;
   CountingSemaphore fit_permits_;

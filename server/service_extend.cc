@@ -21,8 +21,8 @@ grpc::Status MotionDbService::Extend(grpc::ServerContext* ctx,
 grpc::Status MotionDbService::ExtendImpl(grpc::ServerContext* ctx,
                                          const v1::ExtendRequest* request,
                                          grpc::ServerWriter<v1::ReconstructChunk>* writer) {
-  grpc::Status auth = CheckAuth(ctx);
-  if (!auth.ok()) return auth;
+  grpc::Status checked = CheckCall(ctx);
+  if (!checked.ok()) return checked;
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();
   if (request->motion().empty()) return Invalid("motion: a name is required");

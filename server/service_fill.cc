@@ -73,7 +73,7 @@ grpc::Status MotionDbService::Fill(
 
 grpc::Status MotionDbService::FillImpl(
     grpc::ServerContext* ctx, grpc::ServerReaderWriter<v1::FillChunk, v1::IngestRequest>* stream) {
-  grpc::Status ok = CheckAuth(ctx);
+  grpc::Status ok = CheckCall(ctx);
   if (!ok.ok()) return ok;
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();

@@ -156,7 +156,7 @@ grpc::Status MotionDbService::FitGenerators(grpc::ServerContext* ctx,
 grpc::Status MotionDbService::GenerateImpl(grpc::ServerContext* ctx,
                                            const v1::GenerateRequest* request,
                                            grpc::ServerWriter<v1::ReconstructChunk>* writer) {
-  grpc::Status status = CheckAuth(ctx);
+  grpc::Status status = CheckCall(ctx);
   if (!status.ok()) return status;
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();

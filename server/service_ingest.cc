@@ -236,7 +236,7 @@ void MotionDbService::IngestReplyFor(const IngestResult& result, const std::stri
 grpc::Status MotionDbService::IngestImpl(grpc::ServerContext* ctx,
                                          grpc::ServerReader<v1::IngestRequest>* reader,
                                          v1::IngestReply* reply) {
-  grpc::Status ok = CheckAuth(ctx);
+  grpc::Status ok = CheckCall(ctx);
   if (!ok.ok()) return ok;
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();

@@ -78,16 +78,16 @@ void MotionDbService::EndClipThread() {
 grpc::Status MotionDbService::QueryImpl(grpc::ServerContextBase* ctx,
                                         const v1::QueryRequest* request,
                                         v1::QueryReply* reply) {
-  grpc::Status auth = CheckAuth(ctx);
-  if (!auth.ok()) return auth;
+  grpc::Status checked = CheckCall(ctx);
+  if (!checked.ok()) return checked;
   return RunQuery(ctx, *request, reply);
 }
 
 grpc::Status MotionDbService::QueryBatchImpl(grpc::ServerContextBase* ctx,
                                              const v1::QueryBatchRequest* request,
                                              v1::QueryBatchReply* reply) {
-  grpc::Status auth = CheckAuth(ctx);
-  if (!auth.ok()) return auth;
+  grpc::Status checked = CheckCall(ctx);
+  if (!checked.ok()) return checked;
   const int count = request->queries_size();
   if (count > kMaxBatchQueries) {
     return Invalid("queries: at most " + std::to_string(kMaxBatchQueries) +

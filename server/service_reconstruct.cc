@@ -64,8 +64,8 @@ grpc::Status MotionDbService::Reconstruct(
 grpc::Status MotionDbService::ReconstructImpl(
     grpc::ServerContext* ctx, const v1::ReconstructRequest* request,
     grpc::ServerWriter<v1::ReconstructChunk>* writer) {
-  grpc::Status auth = CheckAuth(ctx);
-  if (!auth.ok()) return auth;
+  grpc::Status checked = CheckCall(ctx);
+  if (!checked.ok()) return checked;
   StreamSlot slot(&active_streams_, options_.max_concurrent_streams);
   if (!slot.status().ok()) return slot.status();
 
@@ -118,8 +118,8 @@ grpc::Status MotionDbService::Resegment(grpc::ServerContext* ctx,
 grpc::Status MotionDbService::ResegmentImpl(grpc::ServerContext* ctx,
                                             const v1::ResegmentRequest* request,
                                             v1::ResegmentReply* reply) {
-  grpc::Status auth = CheckAuth(ctx);
-  if (!auth.ok()) return auth;
+  grpc::Status checked = CheckCall(ctx);
+  if (!checked.ok()) return checked;
   if (request->motion().empty()) return Invalid("motion: a name is required");
   IngestOptions options;
   Status st = FitOptionsFromProto(request->fit(), &options.fit);

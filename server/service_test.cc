@@ -176,12 +176,15 @@ class ServiceTest : public ::testing::Test {
  protected:
   void TearDown() override { Stop(); }
 
-  void Start(ServiceOptions options = ServiceOptions()) {
+  // Without `with_store` the service is made as while its store opens
+  // (store_ is open; SetStore hands it over).
+  void Start(ServiceOptions options = ServiceOptions(), bool with_store = true) {
     Stop();
     dir_ = testing_util::MakeTempDir("motiondb-service-test");
     ASSERT_TRUE(MotionStore::Open(dir_ + "/db.sqlite", &store_).ok());
     if (options.fit_workers <= 0) options.fit_workers = 2;
-    service_ = std::make_unique<MotionDbService>(store_.get(), options);
+    service_ = with_store ? std::make_unique<MotionDbService>(store_.get(), options)
+                          : std::make_unique<MotionDbService>(options);
     grpc::EnableDefaultHealthCheckService(true);
     grpc::ServerBuilder builder;
     int port = 0;
@@ -1534,6 +1537,69 @@ TEST_F(ServiceTest, TokenIsRequiredExceptForHealthChecks) {
   st = HealthCheck(&serving);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_TRUE(serving);
+}
+
+// A service made before its store is open answers every MotionDb RPC
+// UNAVAILABLE with the opening message (after the token check) while
+// health checks are answered, and serves once SetStore gives it the store.
+TEST_F(ServiceTest, RpcsAreUnavailableUntilTheStoreIsSet) {
+  ServiceOptions options;
+  options.token = "s3cret";
+  Start(options, /*with_store=*/false);
+  auto stats = [&](const std::string& token, v1::StatsReply* reply) {
+    auto ctx = Context(token);
+    return stub_->Stats(ctx.get(), v1::StatsRequest(), reply);
+  };
+  v1::StatsReply reply;
+  grpc::Status st = stats("s3cret", &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(st.error_message(), "opening the store");
+  EXPECT_EQ(stats("wrong", &reply).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+
+  const std::string opening = "opening the store: indexing 2 of 3 motions";
+  service_->SetOpening(opening);
+  st = stats("s3cret", &reply);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(st.error_message(), opening);
+  v1::QueryRequest q;
+  q.set_motion("t");
+  v1::QueryReply qr;
+  st = Query(q, &qr, "s3cret");
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(st.error_message(), opening);
+  {
+    v1::QueryBatchRequest batch;
+    *batch.add_queries() = q;
+    v1::QueryBatchReply br;
+    auto ctx = Context("s3cret");
+    st = stub_->QueryBatch(ctx.get(), batch, &br);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+    EXPECT_EQ(st.error_message(), opening);
+  }
+  v1::IngestReply ingest;
+  st = UploadBvh("t.bvh", MakeBvh(1.0, 30.0, 90), &ingest, FastFit(), "", "s3cret");
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(st.error_message(), opening);
+  {
+    v1::ReconstructRequest r;
+    r.set_motion("t");
+    auto ctx = Context("s3cret");
+    auto reader = stub_->Reconstruct(ctx.get(), r);
+    v1::ReconstructChunk chunk;
+    EXPECT_FALSE(reader->Read(&chunk));
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::UNAVAILABLE);
+  }
+  bool serving = false;
+  st = HealthCheck(&serving);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+
+  service_->SetStore(store_.get());
+  st = stats("s3cret", &reply);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(reply.motions(), 0);
+  st = UploadBvh("t.bvh", MakeBvh(1.0, 30.0, 90), &ingest, FastFit(), "", "s3cret");
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(Query(q, &qr, "s3cret").ok());
 }
 
 TEST_F(ServiceTest, StreamsBeyondTheLimitAreResourceExhausted) {

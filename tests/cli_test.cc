@@ -25,8 +25,11 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <sqlite3.h>
 
 #include <nlohmann/json.hpp>
 
@@ -34,6 +37,7 @@
 #include "clients/cli/json_output.h"
 #include "core/base/motion.h"
 #include "core/io/motion_io.h"
+#include "index/motion_store.h"
 #include "tests/test_util.h"
 
 extern char** environ;
@@ -1587,6 +1591,129 @@ TEST_F(CliTest, ServerHttpFlag) {
   const std::string bad_err = ReadAll(tmp_ + "/bad.err");
   EXPECT_NE(bad_err.find("--http must be HOST:PORT or PORT"), std::string::npos) << bad_err;
   EXPECT_EQ(std::count(bad_err.begin(), bad_err.end(), '\n'), 1) << bad_err;
+}
+
+// grpc.health.v1.Health/Check of `service` at `address`: 1 SERVING,
+// 2 NOT_SERVING, -1 when the call fails.
+int HealthStatus(const std::string& address, const std::string& service) {
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  grpc::GenericStub generic(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  // HealthCheckRequest{service}: field 1, length-delimited.
+  const std::string request_bytes =
+      service.empty() ? "" : "\x0a" + std::string(1, static_cast<char>(service.size())) + service;
+  grpc::Slice slice(request_bytes);
+  grpc::ByteBuffer request(&slice, 1);
+  grpc::CompletionQueue cq;
+  auto call = generic.PrepareUnaryCall(&ctx, "/grpc.health.v1.Health/Check", request, &cq);
+  call->StartCall();
+  grpc::ByteBuffer response;
+  grpc::Status status;
+  call->Finish(&response, &status, reinterpret_cast<void*>(1));
+  void* tag = nullptr;
+  bool ok = false;
+  EXPECT_TRUE(cq.Next(&tag, &ok));
+  cq.Shutdown();
+  while (cq.Next(&tag, &ok)) {
+  }
+  std::vector<grpc::Slice> slices;
+  if (!status.ok() || !response.Dump(&slices).ok()) return -1;
+  std::string bytes;
+  for (const grpc::Slice& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  // HealthCheckResponse{status}: field 1 varint.
+  return bytes.size() == 2 && bytes[0] == '\x08' ? bytes[1] : -1;
+}
+
+// Waits up to 60 s for `text` in the file at `path`; returns the file.
+std::string WaitForText(const std::string& path, const std::string& text) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::string out = ReadAll(path);
+  while (out.find(text) == std::string::npos || out.find('\n', out.find(text)) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ADD_FAILURE() << "no '" << text << "' in " << path << ":\n" << out;
+      return out;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    out = ReadAll(path);
+  }
+  return out;
+}
+
+// While the store opens (held open by --test-hold-open), the server
+// already listens: health checks answer NOT_SERVING, RPCs UNAVAILABLE with
+// how far the open is, progress lines are printed; then SERVING and the
+// usual "listening on" line. SIGTERM during the open exits cleanly.
+TEST_F(CliTest, ServerAnswersNotServingWhileTheStoreOpens) {
+  const std::string db = tmp_ + "/opening.sqlite";
+  {
+    std::unique_ptr<MotionStore> store;
+    ASSERT_TRUE(MotionStore::Open(db, &store).ok());
+    for (int i = 0; i < 3; ++i) {
+      const Motion m = testing_util::SynthMotion("walk", 2.0, 50 + i, "m" + std::to_string(i));
+      IngestOptions io;
+      io.fit.satellites = 25;
+      IngestResult r;
+      ASSERT_TRUE(store->Ingest(m, "", io, &r).ok());
+    }
+  }
+  {
+    // One motion with window features of an older layout.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(raw, "UPDATE motions SET features_version = 0 WHERE name = 'm1'",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  const std::string go = tmp_ + "/go";
+  const std::vector<std::string> argv = {server_bin_, "--db", db, "--listen", "127.0.0.1:0",
+                                         "--test-hold-open", go};
+  const std::string first = "opening: recomputing the features of 0 of 1 motions";
+
+  // Stopped while opening: exit 0, never ready.
+  pid_t pid = Spawn(argv, tmp_ + "/stopped.out", tmp_ + "/stopped.err");
+  ASSERT_GT(pid, 0);
+  WaitForText(tmp_ + "/stopped.out", first);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitFor(pid, std::chrono::seconds(30)), 0) << ReadAll(tmp_ + "/stopped.err");
+  EXPECT_EQ(ReadAll(tmp_ + "/stopped.out").find("listening on "), std::string::npos);
+
+  server_log_ = tmp_ + "/opening";
+  server_pid_ = Spawn(argv, server_log_ + ".out", server_log_ + ".err");
+  ASSERT_GT(server_pid_, 0);
+  std::string out = WaitForText(server_log_ + ".out", "health checks on ");
+  const size_t at = out.find("health checks on ") + 17;
+  addr_ = out.substr(at, out.find(' ', at) - at);
+  ASSERT_EQ(addr_.rfind("127.0.0.1:", 0), 0u) << out;
+  out = WaitForText(server_log_ + ".out", first);
+  EXPECT_EQ(HealthStatus(addr_, ""), 2);
+  EXPECT_EQ(HealthStatus(addr_, "motiondb.v1.MotionDb"), 2);
+  RunResult r = RunClient({"stats"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("UNAVAILABLE"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("opening the store: recomputing the features of 0 of 1 motions"),
+            std::string::npos) << r.err;
+  EXPECT_EQ(ReadAll(server_log_ + ".out").find("listening on "), std::string::npos);
+
+  std::ofstream(go).put('\n');
+  out = WaitForText(server_log_ + ".out", "listening on " + addr_);
+  EXPECT_EQ(HealthStatus(addr_, ""), 1);
+  EXPECT_EQ(HealthStatus(addr_, "motiondb.v1.MotionDb"), 1);
+  r = RunClient({"stats", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Num(Json(r), "motions"), 3);
+  size_t last = 0;
+  for (const std::string& line :
+       {first, std::string("opening: recomputing the features of 1 of 1 motions"),
+        std::string("opening: indexing 0 of 3 motions"),
+        std::string("opening: indexing 3 of 3 motions"), "listening on " + addr_}) {
+    const size_t found = out.find(line);
+    ASSERT_NE(found, std::string::npos) << line << " not in:\n" << out;
+    EXPECT_GT(found, last) << line << " out of order:\n" << out;
+    last = found;
+  }
+  EXPECT_EQ(StopServer(), 0);
 }
 
 }  // namespace
