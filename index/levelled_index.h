@@ -53,9 +53,9 @@ class LevelledIndex : public FeatureIndex {
     }
     try {
       std::vector<Loc>& locs = motions_[key.motion_id];
-      locs.reserve(locs.size() + 1);
-      buffer_feats_.reserve(buffer_feats_.size() + kFeatureDims);
-      buffer_keys_.reserve(buffer_keys_.size() + 1);
+      ReserveFor(&locs, 1);
+      ReserveFor(&buffer_feats_, kFeatureDims);
+      ReserveFor(&buffer_keys_, 1);
       // No allocation below: the add is all or nothing.
       locs.push_back(Loc{key.segment, kInBuffer,
                          static_cast<uint32_t>(buffer_keys_.size())});
@@ -173,6 +173,14 @@ class LevelledIndex : public FeatureIndex {
     int level;  // kInBuffer or an index into levels_
     uint32_t row;
   };
+
+  // Room for `more` elements in *v, growing it geometrically: a buffer
+  // filled by many Adds (deferred maintenance at Open) is not copied once
+  // per row. Throws like reserve.
+  template <typename T>
+  static void ReserveFor(std::vector<T>* v, size_t more) {
+    if (v->size() + more > v->capacity()) v->reserve(std::max(v->size() + more, 2 * v->capacity()));
+  }
 
   // Records a live segment's new place; does not allocate.
   void SetLoc(const SegmentKey& key, int level, size_t row) {

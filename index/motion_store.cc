@@ -1,9 +1,12 @@
 #include "index/motion_store.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <functional>
+#include <thread>
 #include <utility>
 
 #include "core/features/features.h"
@@ -126,12 +129,14 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   std::unique_ptr<MotionStore> store(new MotionStore());
   for (IndexSet* set : {&store->index_, &store->tempo_index_})
     for (auto& index : *set) index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
+  // Adds only fill the write buffers; BuildIndex builds each tree once at
+  // the end. From then on searches run concurrently, so trees are built
+  // off the lock (MaintainIndex).
+  for (IndexSet* set : {&store->index_, &store->tempo_index_})
+    for (auto& index : *set) index->SetDeferredMaintenance(true);
   MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
   MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures(options.progress));
   MOTIONDB_RETURN_IF_ERROR(store->BuildIndex(db_path, options.progress));
-  // From here on searches run concurrently: trees are built off the lock.
-  for (IndexSet* set : {&store->index_, &store->tempo_index_})
-    for (auto& index : *set) index->SetDeferredMaintenance(true);
   *out = std::move(store);
   return Status::OK();
 }
@@ -173,9 +178,38 @@ Status MotionStore::BuildIndex(const std::string& db_path,
     if (!st.ok())
       return Status::Corruption("rebuilding the index from " + db_path + ": " + st.message());
     entries[i] = MotionIndexEntry();  // the index holds its own copy
-    MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, entries.size()));
+    // The last report waits for the trees.
+    if (i + 1 < entries.size())
+      MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, entries.size()));
   }
-  return Status::OK();
+  BuildTrees();
+  if (entries.empty()) return Status::OK();
+  return Report(progress, stage, entries.size(), entries.size());
+}
+
+void MotionStore::BuildTrees() {
+  // Independent indexes that nothing else reads yet: built side by side,
+  // largest first, each on one thread.
+  std::vector<FeatureIndex*> all;
+  for (IndexSet* set : {&index_, &tempo_index_})
+    for (auto& index : *set) all.push_back(index.get());
+  std::sort(all.begin(), all.end(),
+            [](FeatureIndex* a, FeatureIndex* b) { return a->size() > b->size(); });
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i = next++; i < all.size(); i = next++)
+      while (std::unique_ptr<FeatureIndex::Maintenance> plan = all[i]->PlanMaintenance())
+        all[i]->CommitMaintenance(plan.get());
+  };
+  const size_t threads = std::min<size_t>(all.size(), std::thread::hardware_concurrency());
+  std::vector<std::thread> helpers;
+  try {
+    while (helpers.size() + 1 < threads) helpers.emplace_back(work);
+  } catch (const std::exception&) {
+    // Fewer threads: this one works through the rest.
+  }
+  work();
+  for (std::thread& t : helpers) t.join();
 }
 
 Status MotionStore::AddToIndex(const MotionIndexEntry& e) {

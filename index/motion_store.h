@@ -203,6 +203,9 @@ class MotionStore {
   Status RecomputeStaleFeatures(const std::function<Status(const OpenProgress&)>& progress);
   Status BuildIndex(const std::string& db_path,
                     const std::function<Status(const OpenProgress&)>& progress);
+  // Builds the trees of every index's write buffer (Open only: nothing else
+  // may use the indexes meanwhile).
+  void BuildTrees();
   // Adds a motion's windows to the indexes and its entry to motions_; on
   // failure removes whatever it added. The caller holds index_mu_.
   Status AddToIndex(const MotionIndexEntry& entry);
