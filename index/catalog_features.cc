@@ -53,9 +53,7 @@ Status ReadIndexMotions(sqlite3* db, std::vector<MotionIndexEntry>* out) {
 // Adds the segment and window rows to `entries` (both in id order).
 Status ReadIndexRows(sqlite3* db, std::vector<MotionIndexEntry>* entries) {
   Stmt seg(db);
-  MOTIONDB_RETURN_IF_ERROR(seg.Prepare(
-      "SELECT motion_id, idx, start, features FROM segments ORDER BY motion_id, idx",
-      "reading segment features"));
+  MOTIONDB_RETURN_IF_ERROR(seg.Prepare(kIndexRowsSql, "reading segment features"));
   size_t at = 0;
   for (bool row = true;;) {
     MOTIONDB_RETURN_IF_ERROR(seg.Step(&row));
@@ -170,10 +168,7 @@ Status Catalog::ListStaleFeatures(std::vector<int64_t>* motion_ids) {
   std::lock_guard<std::mutex> lock(mu_);
   motion_ids->clear();
   Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "SELECT id FROM motions WHERE features_version != ? OR id IN "
-      "(SELECT motion_id FROM segments WHERE features_version != ?) ORDER BY id",
-      "listing stale features in " + path_));
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(kStaleFeaturesSql, "listing stale features in " + path_));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, kWindowFeaturesVersion));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, kFeaturesVersion));
   for (;;) {

@@ -21,6 +21,15 @@ constexpr const char* kMotionColumns =
     "mpjpe_mm, fit_seconds, created, blend_frames, segmentation, "
     "source IS NOT NULL, features, legacy_hash";
 
+// What Open reads of every segment (ReadMotionIndex) and the stale-feature
+// check (ListStaleFeatures); both scan the index segments_index_rows
+// (catalog_schema.cc), never the segment rows.
+constexpr const char* kIndexRowsSql =
+    "SELECT motion_id, idx, start, features FROM segments ORDER BY motion_id, idx";
+constexpr const char* kStaleFeaturesSql =
+    "SELECT id FROM motions WHERE features_version != ? OR id IN "
+    "(SELECT motion_id FROM segments WHERE features_version != ?) ORDER BY id";
+
 // One of two values that must agree; 0 means "not set".
 template <typename T>
 Status Reconcile(T a, T b, const std::string& what, T* out) {

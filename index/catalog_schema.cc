@@ -137,6 +137,20 @@ constexpr Migration kMigrations[] = {
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion,
               "one migration per schema version");
 
+// Indexes that only speed reads up, made when missing. Not a schema
+// version: they change no stored value, so a build of the same version
+// without them opens the file as before (and SQLite keeps them current).
+// segments_index_rows holds what MotionStore::Open reads of every segment
+// (Catalog::ListStaleFeatures, ReadMotionIndex), so Open scans it instead
+// of the rows, whose weights come first: about 90 bytes a segment instead
+// of 12 kB (1.2 GB at 100k segments, read twice per Open without it).
+Status CreateReadIndexes(sqlite3* db, const std::string& path) {
+  return Exec(db,
+              "CREATE INDEX IF NOT EXISTS segments_index_rows ON segments"
+              "(motion_id, idx, start, features_version, features);",
+              "indexing the segments of " + path);
+}
+
 }  // namespace
 
 Status MigrateCatalog(sqlite3* db, const std::string& path) {
@@ -168,7 +182,7 @@ Status MigrateCatalog(sqlite3* db, const std::string& path) {
     MOTIONDB_RETURN_IF_ERROR(txn.Commit(what));
     version = m.version;
   }
-  return Status::OK();
+  return CreateReadIndexes(db, path);
 }
 
 }  // namespace motiondb

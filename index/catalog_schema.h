@@ -12,7 +12,8 @@
 namespace motiondb {
 
 // Brings the database at `path` to the current schema version, one
-// transaction per version step; Unimplemented for a newer database.
+// transaction per version step, then makes the indexes that only speed
+// reads up when they are missing; Unimplemented for a newer database.
 Status MigrateCatalog(sqlite3* db, const std::string& path);
 
 }  // namespace motiondb

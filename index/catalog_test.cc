@@ -19,6 +19,7 @@
 
 #include "core/features/features.h"
 #include "core/io/content_hash.h"
+#include "index/catalog_rows.h"
 #include "index/catalog_test_util.h"
 #include "tests/test_util.h"
 
@@ -248,6 +249,46 @@ TEST(CatalogTest, ReopenFindsEverything) {
   EXPECT_EQ(stats.schema_version, 6);
   EXPECT_EQ(stats.motions, 4);
   EXPECT_GT(stats.db_bytes, 4096);
+}
+
+// The query plan of `sql` on the file at `path`, one detail per line.
+std::string QueryPlan(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  const std::string explain = "EXPLAIN QUERY PLAN " + sql;
+  EXPECT_EQ(sqlite3_prepare_v2(db, explain.c_str(), -1, &st, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(db);
+  std::string plan;
+  while (st != nullptr && sqlite3_step(st) == SQLITE_ROW)
+    plan += reinterpret_cast<const char*>(sqlite3_column_text(st, 3)) + std::string("\n");
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return plan;
+}
+
+// What Open reads of every segment comes from segments_index_rows, not
+// from the rows (whose weights it would have to page through), and a file
+// without that index (an older build's) gets it at Open.
+TEST(CatalogTest, OpenReadsSegmentsFromTheirIndex) {
+  const std::string path = testing_util::MakeTempDir("catalog-read-index") + "/m.db";
+  StoredMotion m = MakeMotion("m", "h", 3, 1);
+  ASSERT_TRUE(OpenOrDie(path)->PutMotion(&m).ok());
+  RawExec(path, "DROP INDEX segments_index_rows;");
+  EXPECT_EQ(QueryPlan(path, kIndexRowsSql).find("segments_index_rows"), std::string::npos);
+  auto c = OpenOrDie(path);
+  for (const char* sql : {kIndexRowsSql, kStaleFeaturesSql}) {
+    const std::string plan = QueryPlan(path, sql);
+    EXPECT_NE(plan.find("SCAN segments USING COVERING INDEX segments_index_rows"),
+              std::string::npos) << sql << "\n" << plan;
+  }
+  std::vector<MotionIndexEntry> entries;
+  ASSERT_TRUE(c->ReadMotionIndex(&entries).ok());
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].segment_features, m.segment_features);
+  std::vector<int64_t> stale;
+  ASSERT_TRUE(c->ListStaleFeatures(&stale).ok());
+  EXPECT_TRUE(stale.empty());
 }
 
 TEST(CatalogTest, MigratesVersionOneDatabase) {

@@ -179,8 +179,10 @@ inline void RawExec(const std::string& path, const std::string& sql) {
 }
 
 // SQL that takes a current database back to schema version 5 (before the
-// segments' center kind and p0).
+// segments' center kind and p0). The read index goes too: it names
+// columns that older versions lack (any Open makes it again).
 #define MOTIONDB_BACK_TO_VERSION_5                                     \
+  "DROP INDEX IF EXISTS segments_index_rows;"                          \
   "ALTER TABLE segments DROP COLUMN center_kind;"                      \
   "ALTER TABLE segments DROP COLUMN center_p0;"
 constexpr const char* kBackToVersion5 =
