@@ -4,8 +4,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <exception>
 #include <functional>
+#include <mutex>
 #include <thread>
 #include <utility>
 
@@ -141,30 +143,83 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   return Status::OK();
 }
 
+Status MotionStore::RecomputeFeatures(int64_t id) {
+  StoredMotion m;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
+  // The kept recording when there is one, else the networks' replay.
+  Eigen::MatrixXd positions;
+  Status source = m.has_source ? catalog_->GetSource(id, &positions)
+                               : Status::NotFound("no recording");
+  if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
+  const Motion motion = AsMotion(m, std::move(positions));
+  MotionFeatures f;
+  MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
+  // Current segment vectors came from the recording at ingest: kept.
+  if (m.segment_features_current) f.segments = m.segment_features;
+  return catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows);
+}
+
 Status MotionStore::RecomputeStaleFeatures(
     const std::function<Status(const OpenProgress&)>& progress) {
   std::vector<int64_t> stale;
   MOTIONDB_RETURN_IF_ERROR(catalog_->ListStaleFeatures(&stale));
+  if (stale.empty()) return Status::OK();
   const OpenProgress::Stage stage = OpenProgress::Stage::kRecomputing;
-  if (!stale.empty()) MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, stale.size()));
-  for (size_t i = 0; i < stale.size(); ++i) {
-    const int64_t id = stale[i];
-    StoredMotion m;
-    MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
-    // The kept recording when there is one, else the networks' replay.
-    Eigen::MatrixXd positions;
-    Status source = m.has_source ? catalog_->GetSource(id, &positions)
-                                 : Status::NotFound("no recording");
-    if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
-    const Motion motion = AsMotion(m, std::move(positions));
-    MotionFeatures f;
-    MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
-    // Current segment vectors came from the recording at ingest: kept.
-    if (m.segment_features_current) f.segments = m.segment_features;
-    MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows));
-    MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, stale.size()));
+  MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, stale.size()));
+  // Motions are independent: workers recompute them (the catalog
+  // serialises their reads and writes), this thread reports each one done.
+  std::mutex mu;
+  std::condition_variable changed;
+  size_t next = 0, done = 0;
+  int running = 0;
+  Status failed;  // the first error; stops the workers
+  auto work = [&] {
+    std::unique_lock<std::mutex> lock(mu);
+    while (failed.ok() && next < stale.size()) {
+      const int64_t id = stale[next++];
+      lock.unlock();
+      Status st;
+      try {
+        st = RecomputeFeatures(id);
+      } catch (const std::exception& e) {  // no exception leaves a worker
+        st = Status::ResourceExhausted(std::string("recomputing features: ") + e.what());
+      }
+      lock.lock();
+      if (!st.ok() && failed.ok()) failed = st;
+      ++done;
+      changed.notify_all();
+    }
+    --running;
+    changed.notify_all();
+  };
+  std::vector<std::thread> workers;
+  const size_t wanted = std::min<size_t>(stale.size(), std::thread::hardware_concurrency());
+  running = static_cast<int>(std::max<size_t>(wanted, 1));
+  try {
+    while (workers.size() < wanted) workers.emplace_back(work);
+  } catch (const std::exception&) {
+    std::lock_guard<std::mutex> lock(mu);
+    running -= static_cast<int>(wanted - workers.size());  // never started
   }
-  return Status::OK();
+  if (workers.empty()) {
+    running = 1;
+    work();  // no thread to spare: reports come after the last motion
+  }
+  std::unique_lock<std::mutex> lock(mu);
+  for (size_t reported = 0;;) {
+    changed.wait(lock, [&] { return (done > reported && failed.ok()) || running == 0; });
+    while (reported < done && failed.ok()) {
+      ++reported;
+      lock.unlock();
+      const Status st = Report(progress, stage, reported, stale.size());
+      lock.lock();
+      if (!st.ok() && failed.ok()) failed = st;
+    }
+    if (running == 0) break;
+  }
+  lock.unlock();
+  for (std::thread& t : workers) t.join();
+  return failed;
 }
 
 Status MotionStore::BuildIndex(const std::string& db_path,

@@ -199,7 +199,10 @@ class MotionStore {
   };
 
   MotionStore() = default;
-  // Both report to `progress` (may be empty) as StoreOptions says.
+  // Recomputes the features of motion `id` and stores them.
+  Status RecomputeFeatures(int64_t id);
+  // Both report to `progress` (may be empty) as StoreOptions says; the
+  // first recomputes stale motions on hardware_concurrency threads.
   Status RecomputeStaleFeatures(const std::function<Status(const OpenProgress&)>& progress);
   Status BuildIndex(const std::string& db_path,
                     const std::function<Status(const OpenProgress&)>& progress);
