@@ -368,8 +368,9 @@ int RunLoad(const Flags& flags) {
     StopServer(server);
     return 1;
   }
-  std::printf("server pid %d on 127.0.0.1:%d (opened the database in %.1f s)\n",
-              static_cast<int>(server.pid), server.port, Since(open_start));
+  std::printf("server pid %d on 127.0.0.1:%d (opened the database in %.1f s, %.1f s CPU)\n",
+              static_cast<int>(server.pid), server.port, Since(open_start),
+              CpuSeconds(server.pid));
   std::vector<Target> targets;
   int64_t stored_segments = 0;
   if (!ListTargets(server.port, &targets, &stored_segments) ||

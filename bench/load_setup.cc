@@ -163,6 +163,10 @@ bool StartServer(const Flags& flags, ServerProcess* server) {
         server->port = std::atoi(line.c_str() + line.rfind(':') + 1);
         break;
       }
+      if (line.rfind("opening", 0) == 0) {  // the server's progress while it opens
+        std::printf("  server: %s\n", line.c_str());
+        std::fflush(stdout);
+      }
       line.clear();
     } else {
       line.push_back(c);

@@ -24,7 +24,8 @@ struct ServerProcess {
   int port = 0;
 };
 
-// Starts motiondb-server and reads its "listening on HOST:PORT" line.
+// Starts motiondb-server and reads its "listening on HOST:PORT" line,
+// printing the progress lines ("opening...") it prints before.
 bool StartServer(const Flags& flags, ServerProcess* server);
 void StopServer(const ServerProcess& server);
 
