@@ -51,7 +51,7 @@ run_asan() {
 
 # The index tests that use threads; the rest of index_tests has no threads
 # and runs under ASan.
-TSAN_INDEX_TESTS='*Concurrency*:*Concurrent*:MotionStoreTest.StatsWhileIngesting:MotionStoreTest.FitRunnerRunsTheFitElsewhere'
+TSAN_INDEX_TESTS='*Concurrency*:*Concurrent*:MotionStoreTest.StatsWhileIngesting:MotionStoreTest.FitRunnerRunsTheFitElsewhere:MotionStoreTest.OpenReportsProgressUpToTheTotal'
 
 # The canary must make TSan report a race in its handler, in every mode.
 tsan_canary() {
