@@ -27,8 +27,10 @@
 // index/catalog.h (no gRPC, no fit per row): a few synthetic motions are
 // fitted for real (--segments per motion, --prepopulate-satellites
 // satellites, kept small so 100k segments stay ~1 GB on disk), then stored
-// again and again under new names with their features jittered (2% noise
-// per dimension), so the kd-tree sees distinct, clustered points. A
+// again and again under new names with their segment vectors jittered (2%
+// noise per dimension: distinct, clustered query vectors); the whole-motion
+// and window vectors (what the server indexes) are the template's, of the
+// current layout, so the server's first Open has nothing to recompute. A
 // database already holding at least that many segments is reused as is.
 //
 // Reproduce (Release-like build, nothing else running, numbers in
@@ -366,8 +368,9 @@ int RunLoad(const Flags& flags) {
     StopServer(server);
     return 1;
   }
-  std::printf("server pid %d on 127.0.0.1:%d (opened the database in %.1f s)\n",
-              static_cast<int>(server.pid), server.port, Since(open_start));
+  std::printf("server pid %d on 127.0.0.1:%d (opened the database in %.1f s, %.1f s CPU)\n",
+              static_cast<int>(server.pid), server.port, Since(open_start),
+              CpuSeconds(server.pid));
   std::vector<Target> targets;
   int64_t stored_segments = 0;
   if (!ListTargets(server.port, &targets, &stored_segments) ||

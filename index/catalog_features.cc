@@ -53,9 +53,7 @@ Status ReadIndexMotions(sqlite3* db, std::vector<MotionIndexEntry>* out) {
 // Adds the segment and window rows to `entries` (both in id order).
 Status ReadIndexRows(sqlite3* db, std::vector<MotionIndexEntry>* entries) {
   Stmt seg(db);
-  MOTIONDB_RETURN_IF_ERROR(seg.Prepare(
-      "SELECT motion_id, idx, start, features FROM segments ORDER BY motion_id, idx",
-      "reading segment features"));
+  MOTIONDB_RETURN_IF_ERROR(seg.Prepare(kIndexRowsSql, "reading segment features"));
   size_t at = 0;
   for (bool row = true;;) {
     MOTIONDB_RETURN_IF_ERROR(seg.Step(&row));
@@ -152,11 +150,16 @@ Status Catalog::ReplaceModel(const StoredMotion& m) {
   return txn.Commit(what);
 }
 
-Status Catalog::ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn) {
+Status Catalog::ReadMotionIndex(std::vector<MotionIndexEntry>* entries) {
   std::lock_guard<std::mutex> lock(mu_);
+  entries->clear();
+  MOTIONDB_RETURN_IF_ERROR(ReadIndexMotions(db_, entries));
+  return ReadIndexRows(db_, entries);
+}
+
+Status Catalog::ForEachMotionIndex(const std::function<void(const MotionIndexEntry&)>& fn) {
   std::vector<MotionIndexEntry> entries;
-  MOTIONDB_RETURN_IF_ERROR(ReadIndexMotions(db_, &entries));
-  MOTIONDB_RETURN_IF_ERROR(ReadIndexRows(db_, &entries));
+  MOTIONDB_RETURN_IF_ERROR(ReadMotionIndex(&entries));
   for (const MotionIndexEntry& e : entries) fn(e);
   return Status::OK();
 }
@@ -165,10 +168,7 @@ Status Catalog::ListStaleFeatures(std::vector<int64_t>* motion_ids) {
   std::lock_guard<std::mutex> lock(mu_);
   motion_ids->clear();
   Stmt st(db_);
-  MOTIONDB_RETURN_IF_ERROR(st.Prepare(
-      "SELECT id FROM motions WHERE features_version != ? OR id IN "
-      "(SELECT motion_id FROM segments WHERE features_version != ?) ORDER BY id",
-      "listing stale features in " + path_));
+  MOTIONDB_RETURN_IF_ERROR(st.Prepare(kStaleFeaturesSql, "listing stale features in " + path_));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(1, kWindowFeaturesVersion));
   MOTIONDB_RETURN_IF_ERROR(st.BindInt(2, kFeaturesVersion));
   for (;;) {

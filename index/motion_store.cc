@@ -1,9 +1,14 @@
 #include "index/motion_store.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <functional>
+#include <mutex>
+#include <thread>
 #include <utility>
 
 #include "core/features/features.h"
@@ -117,6 +122,17 @@ Status FitAndDescribe(const Motion& motion, const IngestOptions& options, Stored
   return Status::OK();
 }
 
+// Calls `progress`, when set, with one OpenProgress.
+Status Report(const std::function<Status(const OpenProgress&)>& progress,
+              OpenProgress::Stage stage, size_t done, size_t total) {
+  if (!progress) return Status::OK();
+  OpenProgress p;
+  p.stage = stage;
+  p.done = static_cast<int64_t>(done);
+  p.total = static_cast<int64_t>(total);
+  return progress(p);
+}
+
 }  // namespace
 
 Status MotionStore::Open(const std::string& db_path,
@@ -132,41 +148,140 @@ Status MotionStore::Open(const std::string& db_path, const StoreOptions& options
   std::unique_ptr<MotionStore> store(new MotionStore());
   for (IndexSet* set : {&store->index_, &store->tempo_index_})
     for (auto& index : *set) index = options.index == "flann" ? NewFlannIndex() : NewKdTreeIndex();
-  MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
-  MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures());
-  Status add_status;
-  MOTIONDB_RETURN_IF_ERROR(store->catalog_->ForEachMotionIndex([&](const MotionIndexEntry& e) {
-    if (add_status.ok()) add_status = store->AddToIndex(e);
-  }));
-  if (!add_status.ok())
-    return Status::Corruption("rebuilding the index from " + db_path + ": " +
-                              add_status.message());
-  // From here on searches run concurrently: trees are built off the lock.
+  // Adds only fill the write buffers; BuildIndex builds each tree once at
+  // the end. From then on searches run concurrently, so trees are built
+  // off the lock (MaintainIndex).
   for (IndexSet* set : {&store->index_, &store->tempo_index_})
     for (auto& index : *set) index->SetDeferredMaintenance(true);
+  MOTIONDB_RETURN_IF_ERROR(Catalog::Open(db_path, &store->catalog_));
+  MOTIONDB_RETURN_IF_ERROR(store->RecomputeStaleFeatures(options.progress));
+  MOTIONDB_RETURN_IF_ERROR(store->BuildIndex(db_path, options.progress));
   *out = std::move(store);
   return Status::OK();
 }
 
-Status MotionStore::RecomputeStaleFeatures() {
+Status MotionStore::RecomputeFeatures(int64_t id) {
+  StoredMotion m;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
+  // The kept recording when there is one, else the networks' replay.
+  Eigen::MatrixXd positions;
+  Status source = m.has_source ? catalog_->GetSource(id, &positions)
+                               : Status::NotFound("no recording");
+  if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
+  const Motion motion = AsMotion(m, std::move(positions));
+  MotionFeatures f;
+  MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
+  // Current segment vectors came from the recording at ingest: kept.
+  if (m.segment_features_current) f.segments = m.segment_features;
+  return catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows);
+}
+
+Status MotionStore::RecomputeStaleFeatures(
+    const std::function<Status(const OpenProgress&)>& progress) {
   std::vector<int64_t> stale;
   MOTIONDB_RETURN_IF_ERROR(catalog_->ListStaleFeatures(&stale));
-  for (int64_t id : stale) {
-    StoredMotion m;
-    MOTIONDB_RETURN_IF_ERROR(catalog_->GetMotionById(id, &m));
-    // The kept recording when there is one, else the networks' replay.
-    Eigen::MatrixXd positions;
-    Status source = m.has_source ? catalog_->GetSource(id, &positions)
-                                 : Status::NotFound("no recording");
-    if (!source.ok()) MOTIONDB_RETURN_IF_ERROR(ReconstructMotion(m.model, &positions));
-    const Motion motion = AsMotion(m, std::move(positions));
-    MotionFeatures f;
-    MOTIONDB_RETURN_IF_ERROR(ComputeMotionFeatures(motion, m.model, &f));
-    // Current segment vectors came from the recording at ingest: kept.
-    if (m.segment_features_current) f.segments = m.segment_features;
-    MOTIONDB_RETURN_IF_ERROR(catalog_->ReplaceFeatures(id, f.segments, f.whole, f.windows));
+  if (stale.empty()) return Status::OK();
+  const OpenProgress::Stage stage = OpenProgress::Stage::kRecomputing;
+  MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, stale.size()));
+  // Motions are independent: workers recompute them (the catalog
+  // serialises their reads and writes), this thread reports each one done.
+  std::mutex mu;
+  std::condition_variable changed;
+  size_t next = 0, done = 0;
+  int running = 0;
+  Status failed;  // the first error; stops the workers
+  auto work = [&] {
+    std::unique_lock<std::mutex> lock(mu);
+    while (failed.ok() && next < stale.size()) {
+      const int64_t id = stale[next++];
+      lock.unlock();
+      Status st;
+      try {
+        st = RecomputeFeatures(id);
+      } catch (const std::exception& e) {  // no exception leaves a worker
+        st = Status::ResourceExhausted(std::string("recomputing features: ") + e.what());
+      }
+      lock.lock();
+      if (!st.ok() && failed.ok()) failed = st;
+      ++done;
+      changed.notify_all();
+    }
+    --running;
+    changed.notify_all();
+  };
+  std::vector<std::thread> workers;
+  const size_t wanted = std::min<size_t>(stale.size(), std::thread::hardware_concurrency());
+  running = static_cast<int>(std::max<size_t>(wanted, 1));
+  try {
+    while (workers.size() < wanted) workers.emplace_back(work);
+  } catch (const std::exception&) {
+    std::lock_guard<std::mutex> lock(mu);
+    running -= static_cast<int>(wanted - workers.size());  // never started
   }
-  return Status::OK();
+  if (workers.empty()) {
+    running = 1;
+    work();  // no thread to spare: reports come after the last motion
+  }
+  std::unique_lock<std::mutex> lock(mu);
+  for (size_t reported = 0;;) {
+    changed.wait(lock, [&] { return (done > reported && failed.ok()) || running == 0; });
+    while (reported < done && failed.ok()) {
+      ++reported;
+      lock.unlock();
+      const Status st = Report(progress, stage, reported, stale.size());
+      lock.lock();
+      if (!st.ok() && failed.ok()) failed = st;
+    }
+    if (running == 0) break;
+  }
+  lock.unlock();
+  for (std::thread& t : workers) t.join();
+  return failed;
+}
+
+Status MotionStore::BuildIndex(const std::string& db_path,
+                               const std::function<Status(const OpenProgress&)>& progress) {
+  std::vector<MotionIndexEntry> entries;
+  MOTIONDB_RETURN_IF_ERROR(catalog_->ReadMotionIndex(&entries));
+  const OpenProgress::Stage stage = OpenProgress::Stage::kIndexing;
+  MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, 0, entries.size()));
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const Status st = AddToIndex(entries[i]);
+    if (!st.ok())
+      return Status::Corruption("rebuilding the index from " + db_path + ": " + st.message());
+    entries[i] = MotionIndexEntry();  // the index holds its own copy
+    // The last report waits for the trees.
+    if (i + 1 < entries.size())
+      MOTIONDB_RETURN_IF_ERROR(Report(progress, stage, i + 1, entries.size()));
+  }
+  BuildTrees();
+  if (entries.empty()) return Status::OK();
+  return Report(progress, stage, entries.size(), entries.size());
+}
+
+void MotionStore::BuildTrees() {
+  // Independent indexes that nothing else reads yet: built side by side,
+  // largest first, each on one thread.
+  std::vector<FeatureIndex*> all;
+  for (IndexSet* set : {&index_, &tempo_index_})
+    for (auto& index : *set) all.push_back(index.get());
+  std::sort(all.begin(), all.end(),
+            [](FeatureIndex* a, FeatureIndex* b) { return a->size() > b->size(); });
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i = next++; i < all.size(); i = next++)
+      while (std::unique_ptr<FeatureIndex::Maintenance> plan = all[i]->PlanMaintenance())
+        all[i]->CommitMaintenance(plan.get());
+  };
+  const size_t threads = std::min<size_t>(all.size(), std::thread::hardware_concurrency());
+  std::vector<std::thread> helpers;
+  try {
+    while (helpers.size() + 1 < threads) helpers.emplace_back(work);
+  } catch (const std::exception&) {
+    // Fewer threads: this one works through the rest.
+  }
+  work();
+  for (std::thread& t : helpers) t.join();
 }
 
 Status MotionStore::AddToIndex(const MotionIndexEntry& e) {
