@@ -223,6 +223,7 @@ if(MOTIONDB_BUILD_TESTS)
     PROPERTIES ENVIRONMENT
       "MOTIONDB_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR};MOTIONDB_SIMD=portable")
   motiondb_test_binary(server_tests server motiondb_service)
+  motiondb_test_binary(cli_tests clients/cli motiondb_cli)
   motiondb_test_binary(integration_tests tests motiondb_service motiondb_cli)
   # A deliberate race in a gRPC handler, for the TSan build only:
   # scripts/sanitize.sh fails unless TSan reports it under tsan.supp.
