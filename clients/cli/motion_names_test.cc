@@ -1,9 +1,9 @@
 #include "clients/cli/motion_names.h"
 
+#include <gtest/gtest.h>
+
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace motiondb {
 namespace cli {
@@ -29,42 +29,37 @@ TEST(ParseNameModeTest, KnowsStemAndPath) {
 }
 
 TEST(MotionNamesForTest, StemModeIsTheFileStemEvenWhenNamesCollide) {
-  const std::vector<IngestFile> files = {{"data/a/x.amc", "data"},
-                                         {"data/a/x.c3d", "data"},
-                                         {"y.bvh", ""}};
+  const std::vector<IngestFile> files = {
+      {"data/a/x.amc", "data"}, {"data/a/x.c3d", "data"}, {"y.bvh", ""}};
   EXPECT_EQ(NamesOk(files, NameMode::kStem), (Names{"x", "x", "y"}));
 }
 
 TEST(MotionNamesForTest, PathModeNamesByThePathBelowTheRoot) {
-  const std::vector<IngestFile> files = {
-      {"data/top.bvh", "data"},
-      {"data/sub/dir/name.bvh", "data"},
-      {"data/sub/dir/name.v2.trc", "data"},
-      {"./rel/x.bvh", "./rel"},
-      {"slash/y.bvh", "slash/"},
-      {"dot/z.c3d", "."}};
-  EXPECT_EQ(NamesOk(files, NameMode::kPath),
-            (Names{"top", "sub/dir/name", "sub/dir/name.v2", "x", "y",
-                   "dot/z"}));
+  const std::vector<IngestFile> files = {{"data/top.bvh", "data"},
+                                         {"data/sub/dir/name.bvh", "data"},
+                                         {"data/sub/dir/name.v2.trc", "data"},
+                                         {"./rel/x.bvh", "./rel"},
+                                         {"slash/y.bvh", "slash/"},
+                                         {"dot/z.c3d", "."}};
+  EXPECT_EQ(
+      NamesOk(files, NameMode::kPath),
+      (Names{"top", "sub/dir/name", "sub/dir/name.v2", "x", "y", "dot/z"}));
 }
 
 TEST(MotionNamesForTest, PathModeAddsTheExtensionWhereNamesWouldCollide) {
-  const std::vector<IngestFile> files = {
-      {"d/HDM_dg_06-03_03_120.amc", "d"},
-      {"d/HDM_dg_06-03_03_120.c3d", "d"},
-      {"d/sub/HDM_dg_06-03_03_120.C3D", "d"},
-      {"d/other.bvh", "d"}};
+  const std::vector<IngestFile> files = {{"d/HDM_dg_06-03_03_120.amc", "d"},
+                                         {"d/HDM_dg_06-03_03_120.c3d", "d"},
+                                         {"d/sub/HDM_dg_06-03_03_120.C3D", "d"},
+                                         {"d/other.bvh", "d"}};
   EXPECT_EQ(NamesOk(files, NameMode::kPath),
             (Names{"HDM_dg_06-03_03_120.amc", "HDM_dg_06-03_03_120.c3d",
                    "sub/HDM_dg_06-03_03_120", "other"}));
 }
 
 TEST(MotionNamesForTest, PathModeGivesAFileWithoutARootItsStem) {
-  const std::vector<IngestFile> files = {{"some/where/x.bvh", ""},
-                                         {"d/x.trc", "d"},
-                                         {"d/y.bvh", "d"}};
-  EXPECT_EQ(NamesOk(files, NameMode::kPath),
-            (Names{"x.bvh", "x.trc", "y"}));
+  const std::vector<IngestFile> files = {
+      {"some/where/x.bvh", ""}, {"d/x.trc", "d"}, {"d/y.bvh", "d"}};
+  EXPECT_EQ(NamesOk(files, NameMode::kPath), (Names{"x.bvh", "x.trc", "y"}));
 }
 
 TEST(MotionNamesForTest, PathModeRefusesNamesThatStillCollide) {
