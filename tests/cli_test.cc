@@ -714,6 +714,8 @@ TEST_F(CliTest, UsageErrorsExitTwoWithOneLine) {
       {{"delete"}, "--motion"},
       {{"query", "--motion"}, "--motion"},
       {{"ingest", tmp_, "--segments", "grid"}, "--segments"},
+      {{"ingest", tmp_, "--names", "full"}, "--names"},
+      {{"ingest", tmp_, "--names", "path", "--name", "a"}, "--names"},
       {{"resegment"}, "--motion NAME or --all"},
       {{"resegment", "--motion", "a", "--all"}, "exclusive"},
       {{"resegment", "--all", "--segments", "1,x"}, "--segments"},
@@ -1464,6 +1466,122 @@ TEST_F(CliTest, IngestAmcWithoutSkeletonFailsThatFile) {
   EXPECT_NE(r.err.find("--asf"), std::string::npos) << r.err;
   JsonValue v = Json(r);
   EXPECT_EQ(Num(v, "failed"), 1) << r.out;
+}
+
+// The motion names of `list --json`, sorted.
+std::vector<std::string> ListedNames(const JsonValue& list) {
+  std::vector<std::string> names;
+  const JsonValue* motions = Find(list, "motions");
+  if (motions == nullptr || !motions->is_array()) return names;
+  for (const JsonValue& m : *motions) names.push_back(Str(m, "name"));
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// The `"motion"` of every `ingest --json` file entry, in order.
+std::vector<std::string> IngestedNames(const JsonValue& reply) {
+  std::vector<std::string> names;
+  const JsonValue* files = Find(reply, "files");
+  if (files == nullptr || !files->is_array()) return names;
+  for (const JsonValue& f : *files) names.push_back(Str(f, "motion"));
+  return names;
+}
+
+// The shared corpus holds one HDM05 take as .amc and as .c3d in one folder:
+// by stem the second collides (and the message names --names), by path
+// each gets its extension.
+TEST_F(CliTest, IngestNamesPathKeepsOneTakeInTwoFormatsApart) {
+  MOTIONDB_REQUIRE_DATA();
+  const std::string folder = testing_util::DataPath("hdm05_parser_sample");
+  const std::string take = "HDM_dg_06-03_03_120";
+  StartServer(tmp_ + "/stem.sqlite");
+  std::vector<std::string> args = {"ingest", folder, "--jobs", "1", "--json"};
+  RunResult r = RunClient(args);
+  EXPECT_EQ(r.code, 1) << Describe(args, r);
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 1) << r.out;
+  EXPECT_EQ(Num(v, "failed"), 1) << r.out;
+  const std::string expected =
+      "ALREADY_EXISTS: motion '" + take +
+      "' already exists with other content; ingest --names path names "
+      "motions by their path";
+  EXPECT_NE(r.err.find(take + ".c3d: " + expected), std::string::npos)
+      << r.err;
+  const JsonValue* files = Find(v, "files");
+  ASSERT_TRUE(files != nullptr && files->size() == 2) << r.out;
+  EXPECT_EQ(Str((*files)[1], "status"), "failed");
+  EXPECT_EQ(Str((*files)[1], "error").rfind(expected, 0), 0u) << r.out;
+  StopServer();
+
+  StartServer(tmp_ + "/path.sqlite");
+  args = {"ingest", folder, "--names", "path", "--json"};
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 2) << r.out;
+  EXPECT_EQ(IngestedNames(v),
+            (std::vector<std::string>{take + ".amc", take + ".c3d"}));
+  r = RunClient({"list", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ListedNames(Json(r)),
+            (std::vector<std::string>{take + ".amc", take + ".c3d"}));
+  // Again: both are skips, under the names they are stored as.
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  v = Json(r);
+  EXPECT_EQ(Num(v, "skipped"), 2) << r.out;
+  EXPECT_EQ(IngestedNames(v),
+            (std::vector<std::string>{take + ".amc", take + ".c3d"}));
+}
+
+// Folders below the ingested one become part of the name; files named on
+// the command line keep their stem; names that would still collide are a
+// usage error before anything is sent.
+TEST_F(CliTest, IngestNamesPathNamesByFoldersBelowTheRoot) {
+  const std::string corpus = Synth(2);
+  std::vector<std::string> bvhs;
+  for (const auto& e : fs::recursive_directory_iterator(corpus)) {
+    if (e.path().extension() == ".bvh") bvhs.push_back(e.path().string());
+  }
+  std::sort(bvhs.begin(), bvhs.end());
+  ASSERT_EQ(bvhs.size(), 2u);
+  const std::string root = tmp_ + "/takes";
+  fs::create_directories(root + "/sub/dir");
+  fs::copy_file(bvhs[0], root + "/clip.bvh");
+  fs::copy_file(bvhs[1], root + "/sub/dir/clip.bvh");
+  std::vector<std::string> args = {"convert", bvhs[1], "--out",
+                                   root + "/sub/dir/clip.trc"};
+  RunResult r = Run(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  const std::string lone = tmp_ + "/lone.trc";
+  args = {"convert", bvhs[0], "--out", lone};
+  r = Run(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+
+  // takes/sub/dir/clip.bvh is clip.bvh below its folder, and so is
+  // takes/clip.bvh with its extension added: a usage error before any
+  // upload (no server runs yet).
+  args = {"ingest", root + "/sub/dir", root, "--names", "path"};
+  r = Run(args);
+  EXPECT_EQ(r.code, 2) << Describe(args, r);
+  EXPECT_EQ(r.err,
+            "motiondb ingest: --names path: " + root + "/sub/dir/clip.bvh and " +
+                root + "/clip.bvh would both be named 'clip.bvh'; "
+                "ingest the folder that holds both, or each file with "
+                "--name\n")
+      << Describe(args, r);
+
+  StartServer(tmp_ + "/motiondb.sqlite");
+  args = {"ingest", root, lone, "--names", "path", "--jobs", "1", "--json"};
+  r = RunClient(args);
+  ASSERT_EQ(r.code, 0) << Describe(args, r);
+  JsonValue v = Json(r);
+  EXPECT_EQ(Num(v, "ingested"), 4) << r.out;
+  EXPECT_EQ(IngestedNames(v),
+            (std::vector<std::string>{"clip", "sub/dir/clip.bvh",
+                                      "sub/dir/clip.trc", "lone"}));
+  r = RunClient({"info", "--motion", "sub/dir/clip.trc"});
+  EXPECT_EQ(r.code, 0) << r.err;
 }
 
 // --- CLI library units ------------------------------------------------------

@@ -18,6 +18,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/fit_flags.h"
 #include "clients/cli/json_output.h"
+#include "clients/cli/motion_names.h"
 #include "clients/cli/motion_summary.h"
 #include "core/base/text.h"
 #include "core/io/body_part_map.h"
@@ -55,6 +56,7 @@ struct IngestFlags {
   int jobs = 2;
   std::string label;
   std::string name;
+  std::string names = "stem";
   std::string format = "auto";
   std::string body_parts;
   std::string asf;
@@ -63,6 +65,7 @@ struct IngestFlags {
   bool json = false;
   ClientFlags client;
   CLI::Option* name_option = nullptr;
+  CLI::Option* names_option = nullptr;
   CLI::Option* body_parts_option = nullptr;
   CLI::Option* asf_option = nullptr;
 };
@@ -70,8 +73,9 @@ struct IngestFlags {
 void AddIngestFlags(CLI::App* app, IngestFlags* f) {
   SetUpCommand(
       app, "ingest",
-      "ingest PATH... [--jobs N] [--label TEXT] [--name NAME] [--asf FILE]\n"
-      "           [--no-resume] [--json]\n"
+      "ingest PATH... [--jobs N] [--label TEXT] [--name NAME | --names "
+      "stem|path]\n"
+      "           [--asf FILE] [--no-resume] [--json]\n"
       "           [--oscillators N] [--satellites M] [--basis KIND] "
       "[--centers KIND]\n"
       "           [--segments none|auto|F1,...]\n"
@@ -87,7 +91,11 @@ void AddIngestFlags(CLI::App* app, IngestFlags* f) {
       "On a terminal\na progress bar is drawn on stderr. Long takes are cut "
       "where the motion\nchanges (--segments auto, the default), each "
       "segment at the size AICc picks\nunless --oscillators/--satellites "
-      "are given.");
+      "are given.\nA motion is named by its file name without the extension "
+      "(--names stem);\n--names path names it by its path below the folder "
+      "given (sub/dir/NAME),\nand adds the extension where two files of the "
+      "run would share a name\n(NAME.amc, NAME.c3d). Content already stored "
+      "is skipped under its stored name.");
   app->add_option("PATH...", f->paths, "motion files or directories")
       ->type_name("");
   app->add_option("--jobs", f->jobs, "files uploaded in parallel (default 2)")
@@ -97,9 +105,16 @@ void AddIngestFlags(CLI::App* app, IngestFlags* f) {
       ->type_name("TEXT");
   f->name_option =
       app->add_option("--name", f->name,
-                      "motion name (single file only; default: file name "
-                      "without extension)")
+                      "motion name (single file only, not with --names; "
+                      "default: file name without extension)")
           ->type_name("NAME");
+  f->names_option =
+      app->add_option("--names", f->names,
+                      "how motions are named: stem (default; the file name "
+                      "without extension) or path (the path below the "
+                      "folder given, '/' between folders, plus .EXT where "
+                      "two files would share a name)")
+          ->type_name("stem|path");
   app->add_option("--format", f->format,
                   "input format (default: from the file extension)")
       ->type_name("FORMAT");
@@ -127,6 +142,8 @@ void AddIngestFlags(CLI::App* app, IngestFlags* f) {
 
 struct IngestItem {
   std::string path;
+  std::string name;  // sent as header.name (--names path); "": the server's
+                     // default, the file stem (or --name)
   // Result.
   enum class Outcome { kIngested, kSkipped, kFailed } outcome =
       Outcome::kFailed;
@@ -166,6 +183,8 @@ struct IngestPlan {
   v1::IngestHeader header;
   std::string asf_override;  // --asf: the skeleton of every AMC
   bool resume = true;        // ask FindContent before uploading
+  NameMode name_mode = NameMode::kStem;
+  std::string exists_hint;  // appended to an ALREADY_EXISTS message
   std::atomic<bool> find_content_supported{true};
 };
 
@@ -180,6 +199,7 @@ bool ReadUpload(const IngestPlan& plan, IngestItem* item,
   }
   item->bytes = static_cast<int64_t>(bytes->size());
   *header = plan.header;
+  if (!item->name.empty()) header->set_name(item->name);
   header->set_file_name(fs::path(item->path).filename().string());
   header->set_total_bytes(static_cast<int64_t>(bytes->size()));
   const std::string format =
@@ -246,8 +266,10 @@ bool FinishedByContentHash(const Client& client, IngestPlan* plan,
 }
 
 // Streams the header and the bytes in chunks; records the server's answer.
+// An ALREADY_EXISTS answer gets `exists_hint` appended.
 void Upload(const Client& client, v1::IngestHeader header,
-            const std::string& bytes, IngestItem* item) {
+            const std::string& bytes, const std::string& exists_hint,
+            IngestItem* item) {
   grpc::ClientContext ctx;
   client.Prepare(&ctx);
   v1::IngestReply reply;
@@ -266,6 +288,9 @@ void Upload(const Client& client, v1::IngestHeader header,
   item->uploaded = true;
   if (!status.ok()) {
     item->message = RpcMessage(status);
+    if (status.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+      item->message += exists_hint;
+    }
     return;
   }
   item->outcome = reply.skipped() ? IngestItem::Outcome::kSkipped
@@ -280,7 +305,7 @@ void IngestOne(const Client& client, IngestPlan* plan, IngestItem* item) {
   std::string bytes;
   if (!ReadUpload(*plan, item, &header, &bytes)) return;
   if (FinishedByContentHash(client, plan, header, bytes, item)) return;
-  Upload(client, std::move(header), bytes, item);
+  Upload(client, std::move(header), bytes, plan->exists_hint, item);
 }
 
 // --- run --------------------------------------------------------------------
@@ -297,6 +322,20 @@ int BuildPlan(const IngestFlags& f, IngestPlan* plan) {
     return UsageError("ingest", error);
   }
   plan->resume = !f.no_resume;
+  if (!ParseNameMode(f.names, &plan->name_mode)) {
+    return UsageError("ingest", "--names: unknown naming '" + f.names +
+                                    "' (expected stem or path)");
+  }
+  if (f.name_option->count() > 0 && f.names_option->count() > 0) {
+    return UsageError("ingest",
+                      "--name and --names cannot be combined (--name names "
+                      "the one file given)");
+  }
+  if (plan->name_mode == NameMode::kStem && f.name_option->count() == 0) {
+    plan->exists_hint =
+        "; ingest --names path names motions by their path, with the "
+        "extension where two files share a stem";
+  }
   if (f.body_parts_option->count() > 0) {
     // Sent as text (the server never opens files); checked here first so a
     // bad map fails before any upload.
@@ -320,16 +359,17 @@ int BuildPlan(const IngestFlags& f, IngestPlan* plan) {
 }
 
 // Collects files: explicit files as given, directories walked for known
-// motion extensions, each file once, directory contents sorted. Returns -1
-// to continue, else the exit code after reporting the bad PATH.
+// motion extensions (each file with the directory as its root), each file
+// once, directory contents sorted. Returns -1 to continue, else the exit
+// code after reporting the bad PATH.
 int CollectFiles(const std::vector<std::string>& paths,
-                 std::vector<std::string>* files) {
+                 std::vector<IngestFile>* files) {
   std::set<std::string> seen;
-  auto add = [&](const std::string& p) {
+  auto add = [&](const std::string& p, const std::string& root) {
     std::error_code ec;
     fs::path canon = fs::weakly_canonical(p, ec);
     const std::string key = ec ? p : canon.string();
-    if (seen.insert(key).second) files->push_back(p);
+    if (seen.insert(key).second) files->push_back({p, root});
   };
   for (const std::string& p : paths) {
     std::error_code ec;
@@ -338,7 +378,7 @@ int CollectFiles(const std::vector<std::string>& paths,
       return UsageError("ingest", p + ": no such file or directory");
     }
     if (!fs::is_directory(st)) {
-      add(p);
+      add(p, "");
       continue;
     }
     std::vector<std::string> found;
@@ -355,7 +395,7 @@ int CollectFiles(const std::vector<std::string>& paths,
                         p + ": cannot read directory: " + ec.message());
     }
     std::sort(found.begin(), found.end());
-    for (const std::string& f : found) add(f);
+    for (const std::string& f : found) add(f, p);
   }
   return -1;
 }
@@ -493,19 +533,27 @@ int RunIngest(const Args& args) {
   rc = BuildPlan(flags, &plan);
   if (rc >= 0) return rc;
   if (flags.paths.empty()) return UsageError("ingest", "missing PATH argument");
-  std::vector<std::string> files;
+  std::vector<IngestFile> files;
   rc = CollectFiles(flags.paths, &files);
   if (rc >= 0) return rc;
   if (flags.name_option->count() > 0 && files.size() != 1) {
     return UsageError("ingest", "--name needs exactly one file, got " +
                                     std::to_string(files.size()));
   }
+  std::vector<IngestItem> items(files.size());
+  std::vector<std::string> names;
+  if (plan.name_mode == NameMode::kPath) {
+    Status st = MotionNamesFor(files, plan.name_mode, &names);
+    if (!st.ok()) return UsageError("ingest", st.message());
+  }
+  for (size_t i = 0; i < files.size(); ++i) {
+    items[i].path = files[i].path;
+    if (!names.empty()) items[i].name = names[i];
+  }
   std::unique_ptr<Client> client = Connect("ingest", flags.client, &rc);
   if (client == nullptr) return rc;
 
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<IngestItem> items(files.size());
-  for (size_t i = 0; i < files.size(); ++i) items[i].path = files[i];
   IngestAll(*client, &plan, flags.jobs, flags.json, t0, &items);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
