@@ -4,6 +4,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <climits>
@@ -13,6 +14,7 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -169,6 +171,36 @@ std::string HostHeaderName(const std::string& header) {
   return header.substr(0, header.find(':'));
 }
 
+// `text` with every %XX escape decoded ('+' stays '+', as in a URL path).
+std::string PercentDecoded(const std::string& text) {
+  std::string out;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '%' && i + 2 < text.size() &&
+        std::isxdigit(static_cast<unsigned char>(text[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(text[i + 2]))) {
+      out.push_back(static_cast<char>(std::stoi(text.substr(i + 1, 2), nullptr, 16)));
+      i += 2;
+    } else {
+      out.push_back(text[i]);
+    }
+  }
+  return out;
+}
+
+// Splits the raw target of /api/motions/NAME[/WHAT][?query] into the decoded
+// NAME and WHAT ("" for the motion itself). NAME is decoded only after the
+// split, so a name holding '/' (sent as %2F) stays one name. False when the
+// target has no NAME.
+bool SplitMotionTarget(const std::string& target, std::string* name, std::string* what) {
+  static const std::string kPrefix = "/api/motions/";
+  const std::string path = target.substr(0, target.find('?'));
+  if (path.compare(0, kPrefix.size(), kPrefix) != 0) return false;
+  const size_t slash = path.find('/', kPrefix.size());
+  *name = PercentDecoded(path.substr(kPrefix.size(), slash - kPrefix.size()));
+  *what = slash == std::string::npos ? "" : PercentDecoded(path.substr(slash + 1));
+  return !name->empty();
+}
+
 const char* ContentType(const std::string& path) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".html") return "text/html; charset=utf-8";
@@ -276,15 +308,10 @@ void HttpGateway::Route() {
   using Req = const httplib::Request&;
   using Res = httplib::Response&;
   http_->Get("/api/motions", [this](Req req, Res res) { HandleList(req, res); });
-  http_->Get("/api/motions/([^/]+)", [this](Req req, Res res) { HandleGet(req, res); });
-  http_->Get("/api/motions/([^/]+)/frames",
-             [this](Req req, Res res) { HandleFrames(req, res); });
-  http_->Get("/api/motions/([^/]+)/recording",
-             [this](Req req, Res res) { HandleRecording(req, res); });
-  http_->Get("/api/motions/([^/]+)/extend",
-             [this](Req req, Res res) { HandleExtend(req, res); });
-  http_->Get("/api/motions/([^/]+)/generate",
-             [this](Req req, Res res) { HandleGenerate(req, res); });
+  // The routes below /api/motions/NAME are told apart on the raw target
+  // (SplitMotionTarget): the path httplib matches is decoded, and a stored
+  // name may hold '/' (ingest --names path).
+  http_->Get("/api/motions/.+", [this](Req req, Res res) { HandleMotion(req, res); });
   http_->Post("/api/query", [this](Req req, Res res) { HandleQuery(req, res); });
   http_->Get("/.*", [this](Req req, Res res) { HandleStatic(req, res); });
 }
@@ -315,6 +342,19 @@ void HttpGateway::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
+void HttpGateway::HandleMotion(const httplib::Request& req, httplib::Response& res) {
+  std::string motion, what;
+  if (!SplitMotionTarget(req.target, &motion, &what)) {
+    return SendError(res, grpc::Status(grpc::StatusCode::NOT_FOUND, "no such path"));
+  }
+  if (what.empty()) return HandleGet(req, res, motion);
+  if (what == "frames") return HandleFrames(req, res, motion);
+  if (what == "recording") return HandleRecording(req, res, motion);
+  if (what == "extend") return HandleExtend(req, res, motion);
+  if (what == "generate") return HandleGenerate(req, res, motion);
+  SendError(res, grpc::Status(grpc::StatusCode::NOT_FOUND, "no such path"));
+}
+
 void HttpGateway::HandleList(const httplib::Request& req, httplib::Response& res) {
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
@@ -332,22 +372,24 @@ void HttpGateway::HandleList(const httplib::Request& req, httplib::Response& res
   SendJson(res, ListReplyToJson(reply));
 }
 
-void HttpGateway::HandleGet(const httplib::Request& req, httplib::Response& res) {
+void HttpGateway::HandleGet(const httplib::Request& req, httplib::Response& res,
+                            const std::string& motion) {
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
   v1::GetMotionRequest request;
-  request.set_motion(req.matches[1]);
+  request.set_motion(motion);
   v1::MotionInfo info;
   if (st.ok()) st = stub_->GetMotion(&ctx, request, &info);
   if (!st.ok()) return SendError(res, st);
   SendJson(res, MotionInfoToJson(info));
 }
 
-void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& res) {
+void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& res,
+                               const std::string& motion) {
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
   v1::ReconstructRequest request;
-  request.set_motion(req.matches[1]);
+  request.set_motion(motion);
   if (st.ok() && req.has_param("segment")) {
     int segment = 0;
     st = IntParam(req, "segment", &segment);
@@ -358,11 +400,12 @@ void HttpGateway::HandleFrames(const httplib::Request& req, httplib::Response& r
   SendFramesStream(stub_->Reconstruct(&ctx, request), res);
 }
 
-void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& res) {
+void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& res,
+                               const std::string& motion) {
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
   v1::ExtendRequest request;
-  request.set_motion(req.matches[1]);
+  request.set_motion(motion);
   double seconds = 0.0;
   if (st.ok()) st = DoubleParam(req, "seconds", &seconds);
   request.set_seconds(seconds);
@@ -375,11 +418,12 @@ void HttpGateway::HandleExtend(const httplib::Request& req, httplib::Response& r
   SendFramesStream(stub_->Extend(&ctx, request), res);
 }
 
-void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response& res) {
+void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response& res,
+                                 const std::string& motion) {
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
   v1::GenerateRequest request;
-  AddGeneratePart(req.matches[1], &request);
+  AddGeneratePart(motion, &request);
   if (st.ok() && req.has_param("segment")) {
     int segment = 0;
     st = IntParam(req, "segment", &segment);
@@ -418,13 +462,14 @@ void HttpGateway::HandleGenerate(const httplib::Request& req, httplib::Response&
                    });
 }
 
-void HttpGateway::HandleRecording(const httplib::Request& req, httplib::Response& res) {
+void HttpGateway::HandleRecording(const httplib::Request& req, httplib::Response& res,
+                                  const std::string& motion) {
   // The GetMotion call decides auth and existence, exactly as for gRPC;
   // only then is the recording read.
   grpc::ClientContext ctx;
   grpc::Status st = PrepareContext(req, &ctx);
   v1::GetMotionRequest request;
-  request.set_motion(req.matches[1]);
+  request.set_motion(motion);
   v1::MotionInfo info;
   if (st.ok()) st = stub_->GetMotion(&ctx, request, &info);
   if (!st.ok()) return SendError(res, st);

@@ -72,11 +72,18 @@ class HttpGateway {
  private:
   void Route();
   void HandleList(const httplib::Request& req, httplib::Response& res);
-  void HandleGet(const httplib::Request& req, httplib::Response& res);
-  void HandleFrames(const httplib::Request& req, httplib::Response& res);
-  void HandleRecording(const httplib::Request& req, httplib::Response& res);
-  void HandleExtend(const httplib::Request& req, httplib::Response& res);
-  void HandleGenerate(const httplib::Request& req, httplib::Response& res);
+  // GET /api/motions/NAME[/frames|recording|extend|generate]: one of the
+  // handlers below with the decoded NAME.
+  void HandleMotion(const httplib::Request& req, httplib::Response& res);
+  void HandleGet(const httplib::Request& req, httplib::Response& res, const std::string& motion);
+  void HandleFrames(const httplib::Request& req, httplib::Response& res,
+                    const std::string& motion);
+  void HandleRecording(const httplib::Request& req, httplib::Response& res,
+                       const std::string& motion);
+  void HandleExtend(const httplib::Request& req, httplib::Response& res,
+                    const std::string& motion);
+  void HandleGenerate(const httplib::Request& req, httplib::Response& res,
+                      const std::string& motion);
   void HandleQuery(const httplib::Request& req, httplib::Response& res);
   void HandleStatic(const httplib::Request& req, httplib::Response& res);
 

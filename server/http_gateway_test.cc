@@ -292,6 +292,39 @@ TEST_F(HttpGatewayTest, AnswersAreTheGrpcAnswers) {
   }
 }
 
+// A stored name holding '/' (ingest --names path) is reached as %2F; the
+// routes below it are told apart on the raw path, so 'walk/frames' is a
+// name and sub/dir/walk is not.
+TEST_F(HttpGatewayTest, NamesWithSlashesAreReachedEncoded) {
+  Start();
+  Motion nested = testing_util::SynthMotion("walk", 3.0, 9, "walk");
+  nested.name = "sub/dir/walk";
+  IngestResult result;
+  const Status st = store_->Ingest(nested, "nested-hash", IngestOptions(), &result);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  auto res = client_->Get("/api/motions/sub%2Fdir%2Fwalk");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(json::parse(res->body)["name"], "sub/dir/walk");
+  for (const char* what : {"frames", "recording"}) {
+    SCOPED_TRACE(what);
+    res = client_->Get(std::string("/api/motions/sub%2fdir%2Fwalk/") + what);
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    EXPECT_EQ(json::parse(res->body)["frames"], 180);
+  }
+  res = client_->Get("/api/motions/sub%2Fdir%2Fwalk/extend?seconds=0.5");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  res = client_->Get("/api/motions/sub%2Fdir%2Fwalk/generate?seconds=1");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  ExpectError(client_->Get("/api/motions/sub/dir/walk"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk%2Fframes"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk/nothing"), 404, "NOT_FOUND");
+  ExpectError(client_->Get("/api/motions/walk/frames/more"), 404, "NOT_FOUND");
+}
+
 // GET /api/motions rows hold the values GET /api/motions/NAME has, key by
 // key, the stored format, hash and network among them.
 TEST_F(HttpGatewayTest, ListRowsCarryTheMotionsValues) {
