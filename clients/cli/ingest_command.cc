@@ -73,9 +73,8 @@ struct IngestFlags {
 void AddIngestFlags(CLI::App* app, IngestFlags* f) {
   SetUpCommand(
       app, "ingest",
-      "ingest PATH... [--jobs N] [--label TEXT] [--name NAME | --names "
-      "stem|path]\n"
-      "           [--asf FILE] [--no-resume] [--json]\n"
+      "ingest PATH... [--jobs N] [--label TEXT] [--asf FILE]\n"
+      "           [--name NAME | --names stem|path] [--no-resume] [--json]\n"
       "           [--oscillators N] [--satellites M] [--basis KIND] "
       "[--centers KIND]\n"
       "           [--segments none|auto|F1,...]\n"
