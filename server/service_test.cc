@@ -1733,6 +1733,14 @@ int CountThreads(Pred pred) {
 int IdleThreads() {
   return CountThreads([](int tid) { return sched_getscheduler(tid) == SCHED_IDLE; });
 }
+// The test's own nice value (Linux: the calling thread's).
+int OwnNice() {
+  errno = 0;
+  const int nice = getpriority(PRIO_PROCESS, 0);
+  return errno == 0 ? nice : 0;
+}
+// Threads at nice 19 while the test runs above it: the low pool's. Under
+// `nice -n 19` every thread is there and none can be told apart.
 int Nice19Threads() {
   return CountThreads([](int tid) {
     errno = 0;
@@ -1755,7 +1763,9 @@ TEST_F(ServiceTest, IngestFitsOnThreadsOfEachPriority) {
     options.fit_priority = priority;
     Start(options);
     EXPECT_EQ(IdleThreads() - idle_before, priority == FitPriority::kIdle ? 3 : 0);
-    EXPECT_EQ(Nice19Threads() - low_before, priority == FitPriority::kLow ? 3 : 0);
+    if (OwnNice() < 19) {
+      EXPECT_EQ(Nice19Threads() - low_before, priority == FitPriority::kLow ? 3 : 0);
+    }
     for (int i = 0; i < 2; ++i) {
       v1::IngestReply reply;
       const std::string name = "p" + std::to_string(round) + "_" + std::to_string(i);
