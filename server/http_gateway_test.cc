@@ -97,6 +97,15 @@ class HttpGatewayTest : public ::testing::Test {
     }
     ASSERT_TRUE(http_->Start("127.0.0.1", 0, &port_).ok());
     client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    WaitAsLongAsASanitizerNeeds(client_.get());
+  }
+
+  // httplib's client gives up after 5 s without an answer; an extend under
+  // TSan on a loaded host takes longer than that. The tests check answers,
+  // not latency, so a client waits up to ctest's own timeout.
+  static void WaitAsLongAsASanitizerNeeds(httplib::Client* client) {
+    client->set_read_timeout(std::chrono::seconds(600));
+    client->set_write_timeout(std::chrono::seconds(600));
   }
 
   httplib::Headers Auth(const std::string& token) {
@@ -425,6 +434,7 @@ TEST_F(HttpGatewayTest, ConcurrentClientsAndStop) {
   for (int c = 0; c < kClients; ++c) {
     clients.emplace_back([&, c] {
       httplib::Client client("127.0.0.1", port_);
+      WaitAsLongAsASanitizerNeeds(&client);
       for (int i = 0; i < 6; ++i) {
         const auto a = client.Get("/api/motions");
         const auto b = client.Get("/api/motions/run");
