@@ -324,6 +324,37 @@ class PythonClientTest(unittest.TestCase):
             self.assertEqual(err.exception.code.name, "NOT_FOUND")
 
 
+    def test_ingest_dir_names_by_path(self):
+        # HDM05 ships one take as .amc and .c3d: by stem the second collides,
+        # by path each keeps its extension; nested folders name by path.
+        folder = os.path.join(DATA, "hdm05_parser_sample")
+        fast = {"oscillators": 2, "satellites": 40, "segments": "none"}
+        with motiondb.Client(self.server.address) as db:
+            stem = db.ingest_dir(folder, fit=fast)
+            self.assertEqual(sorted(r.status for r in stem), ["failed", "ingested"])
+            self.assertIn("ALREADY_EXISTS", [r for r in stem if r.status == "failed"][0].error)
+            db.delete(stem[0].motion if stem[0].status == "ingested" else stem[1].motion)
+            by_path = db.ingest_dir(folder, fit=fast, names="path")
+            self.assertEqual(sorted((r.motion, r.status) for r in by_path),
+                             [("HDM_dg_06-03_03_120.amc", "ingested"),
+                              ("HDM_dg_06-03_03_120.c3d", "ingested")])
+            nested = os.path.join(self.tmp, "takes", "sub", "dir")
+            os.makedirs(nested)
+            shutil.copy(os.path.join(folder, "HDM_dg_06-03_03_120.c3d"),
+                        os.path.join(nested, "clip.c3d"))
+            got = db.ingest_dir(os.path.join(self.tmp, "takes"), fit=fast, names="path")
+            # Same content as the stored .c3d: a skip under the stored name.
+            self.assertEqual([(r.status, r.motion) for r in got],
+                             [("skipped", "HDM_dg_06-03_03_120.c3d")])
+            with self.assertRaises(ValueError):
+                db.ingest_dir(folder, names="full")
+        self.assertEqual(motiondb.client._path_names(
+            "/d", ["/d/a/x.bvh", "/d/x.bvh", "/d/b/y.amc", "/d/b/y.c3d"]),
+            ["a/x", "x", "b/y.amc", "b/y.c3d"])
+        with self.assertRaises(ValueError):
+            motiondb.client._path_names("/d", ["/d/x.bvh", "/d/x.bvh"])
+
+
 def main():
     if not os.path.isfile(os.path.join(DATA, "catalog.csv")):
         message = "motion data not found at %s (set MOTIONDB_DATA)" % DATA

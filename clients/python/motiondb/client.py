@@ -9,6 +9,7 @@
 Every failed call raises MotionDbError carrying the gRPC code and the
 server's message unchanged.
 """
+import collections
 import concurrent.futures
 import dataclasses
 import hashlib
@@ -276,6 +277,23 @@ def _result(path: str, reply) -> IngestResult:
                         mpjpe_mm=m.mpjpe_mm, fit_seconds=reply.fit_seconds)
 
 
+
+def _path_names(root: str, files: Sequence[str]) -> List[str]:
+    """Motion names of `files` (found under `root`) as `ingest --names path`
+    gives them: the path below `root` without the extension, '/' between
+    folders, plus ".EXT" as written where two files would share a name.
+    ValueError naming both files when two still would."""
+    stems = [os.path.splitext(os.path.relpath(f, root))[0].replace(os.sep, "/") for f in files]
+    uses = collections.Counter(stems)
+    out = [s + os.path.splitext(f)[1] if uses[s] > 1 else s for s, f in zip(stems, files)]
+    first = {}
+    for f, name in zip(files, out):
+        if name in first:
+            raise ValueError("names='path': %s and %s would both be named %r"
+                             % (first[name], f, name))
+        first[name] = f
+    return out
+
 class Client:
     """A connection to motiondb-server. Thread-safe (gRPC channels are)."""
 
@@ -331,21 +349,29 @@ class Client:
         return _result(path, self._call(self._stub.Ingest, _file_requests(header, data)))
 
     def ingest_dir(self, path: str, jobs: int = 2, label: str = "", asf: Optional[str] = None,
-                   fit: Optional[dict] = None, resume: bool = False) -> List[IngestResult]:
+                   fit: Optional[dict] = None, resume: bool = False,
+                   names: str = "stem") -> List[IngestResult]:
         """Ingests every .bvh/.amc/.c3d/.trc under `path` with `jobs` parallel
         streams. A failing file does not stop the others: its result has
-        status "failed" and the error."""
-        files = sorted(os.path.join(root, n) for root, _, names in os.walk(path)
-                       for n in names if os.path.splitext(n)[1].lower() in MOTION_EXTENSIONS)
+        status "failed" and the error. `names` as `motiondb ingest --names`:
+        "stem" (the file name without extension) or "path" (the path below
+        `path`, plus ".EXT" where two files share it); ValueError for names
+        that would still collide, before anything is uploaded."""
+        if names not in ("stem", "path"):
+            raise ValueError("names: %r is neither 'stem' nor 'path'" % names)
+        files = sorted(os.path.join(root, n) for root, _, found in os.walk(path)
+                       for n in found if os.path.splitext(n)[1].lower() in MOTION_EXTENSIONS)
+        motion_names = _path_names(path, files) if names == "path" else [""] * len(files)
 
-        def one(p):
+        def one(p, name):
             try:
-                return self.ingest_file(p, label=label, asf=asf, fit=fit, resume=resume)
+                return self.ingest_file(p, name=name, label=label, asf=asf, fit=fit,
+                                        resume=resume)
             except (MotionDbError, OSError, ValueError) as err:
                 return IngestResult(path=p, error=str(err))
 
         with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            return list(pool.map(one, files))
+            return list(pool.map(one, files, motion_names))
 
     def ingest_positions(self, name: str, point_names: Sequence[str], positions, fps: float,
                          label: str = "", fit: Optional[dict] = None) -> IngestResult:
