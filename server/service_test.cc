@@ -23,7 +23,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include "core/features/features.h"
@@ -36,6 +35,7 @@
 #include "index/catalog_test_util.h"
 #include "index/motion_store.h"
 #include "motiondb.grpc.pb.h"
+#include "tests/health_check.h"
 #include "tests/test_util.h"
 
 namespace motiondb {
@@ -299,36 +299,12 @@ class ServiceTest : public ::testing::Test {
     return reader->Finish();
   }
 
-  // grpc.health.v1.Health/Check for the overall server ("" service) via the
-  // generic stub; returns the status and sets *serving.
+  // grpc.health.v1.Health/Check for the overall server ("" service);
+  // returns the status and sets *serving.
   grpc::Status HealthCheck(bool* serving) {
-    grpc::GenericStub generic(channel_);
-    grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    grpc::CompletionQueue cq;
-    grpc::Slice empty("", 0);
-    grpc::ByteBuffer request(&empty, 1);  // HealthCheckRequest{service: ""}
-    auto call = generic.PrepareUnaryCall(&ctx, "/grpc.health.v1.Health/Check",
-                                         request, &cq);
-    call->StartCall();
-    grpc::ByteBuffer response;
-    grpc::Status status;
-    call->Finish(&response, &status, reinterpret_cast<void*>(1));
-    void* tag = nullptr;
-    bool ok = false;
-    EXPECT_TRUE(cq.Next(&tag, &ok));
-    std::vector<grpc::Slice> slices;
-    std::string bytes;
-    if (status.ok() && response.Dump(&slices).ok()) {
-      for (const auto& s : slices) {
-        bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
-      }
-    }
-    // HealthCheckResponse{status: SERVING} is field 1 varint 1.
-    *serving = bytes == std::string("\x08\x01", 2);
-    cq.Shutdown();
-    while (cq.Next(&tag, &ok)) {
-    }
+    int serving_status = -1;
+    grpc::Status status = testing_util::CheckHealth(channel_, "", &serving_status);
+    *serving = serving_status == 1;
     return status;
   }
 

@@ -25,7 +25,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
@@ -38,6 +37,7 @@
 #include "core/base/motion.h"
 #include "core/io/motion_io.h"
 #include "index/motion_store.h"
+#include "tests/health_check.h"
 #include "tests/test_util.h"
 
 extern char** environ;
@@ -1837,33 +1837,10 @@ TEST_F(CliTest, ServerHttpFlag) {
 // grpc.health.v1.Health/Check of `service` at `address`: 1 SERVING,
 // 2 NOT_SERVING, -1 when the call fails.
 int HealthStatus(const std::string& address, const std::string& service) {
-  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
-  grpc::GenericStub generic(channel);
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  // HealthCheckRequest{service}: field 1, length-delimited.
-  const std::string request_bytes =
-      service.empty() ? "" : "\x0a" + std::string(1, static_cast<char>(service.size())) + service;
-  grpc::Slice slice(request_bytes);
-  grpc::ByteBuffer request(&slice, 1);
-  grpc::CompletionQueue cq;
-  auto call = generic.PrepareUnaryCall(&ctx, "/grpc.health.v1.Health/Check", request, &cq);
-  call->StartCall();
-  grpc::ByteBuffer response;
-  grpc::Status status;
-  call->Finish(&response, &status, reinterpret_cast<void*>(1));
-  void* tag = nullptr;
-  bool ok = false;
-  EXPECT_TRUE(cq.Next(&tag, &ok));
-  cq.Shutdown();
-  while (cq.Next(&tag, &ok)) {
-  }
-  std::vector<grpc::Slice> slices;
-  if (!status.ok() || !response.Dump(&slices).ok()) return -1;
-  std::string bytes;
-  for (const grpc::Slice& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
-  // HealthCheckResponse{status}: field 1 varint.
-  return bytes.size() == 2 && bytes[0] == '\x08' ? bytes[1] : -1;
+  int serving_status = -1;
+  const grpc::Status status = testing_util::CheckHealth(
+      grpc::CreateChannel(address, grpc::InsecureChannelCredentials()), service, &serving_status);
+  return status.ok() ? serving_status : -1;
 }
 
 // Waits up to 60 s for `text` in the file at `path`; returns the file.
